@@ -1,0 +1,12 @@
+# The one CLI: git-style subcommands, each a thin layer over the libraries.
+file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(teletune ${_src})
+target_link_libraries(teletune PRIVATE teletune::core CLI11::CLI11 fmt::fmt Threads::Threads)
+foreach(_lib plot network tuning ident control control_io sim)
+  if(TARGET teletune_${_lib})
+    target_link_libraries(teletune PRIVATE teletune::${_lib})
+    string(TOUPPER ${_lib} _LIB)
+    target_compile_definitions(teletune PRIVATE TELETUNE_HAVE_${_LIB}=1)
+  endif()
+endforeach()
+teletune_warnings(teletune)

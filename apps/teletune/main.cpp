@@ -1,0 +1,76 @@
+// teletune: analysis and tuning toolkit for bilateral teleoperation.
+#include <cstdio>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "teletune/core/error.hpp"
+#include "teletune/core/provenance.hpp"
+
+namespace teletune::cli {
+namespace {
+std::string g_command_line;
+}
+const std::string& command_line() { return g_command_line; }
+}  // namespace teletune::cli
+
+namespace {
+constexpr const char* kFooter = R"(Exit codes (all subcommands):
+  0  success
+  1  computation failure (no convergence, singular problem)
+  2  bad command line (unknown option, bad or out-of-range value)
+  3  bad file content (CSV, JSON)
+  4  ran correctly but the verdict is negative (e.g. unstable)
+  128+N  interrupted by signal N (130 for Ctrl-C)
+Units are SI throughout: kg, N s/m, N/m, s, rad/s. Run 'teletune <command> --help' for details.)";
+}
+
+int main(int argc, char** argv) {
+  using namespace teletune;
+  for (int i = 0; i < argc; ++i) {
+    if (i) cli::g_command_line += ' ';
+    cli::g_command_line += argv[i];
+  }
+  install_interrupt_handlers();
+  CLI::App app{"teletune: stability, transparency and tuning of delayed bilateral teleoperation"};
+  app.footer(kFooter);
+  app.require_subcommand(0, 1);
+  bool version = false;
+  app.add_flag("--version", version, "Print the version and git revision, then exit");
+  cli::Registry reg;
+  cli::register_network_commands(app, reg);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "teletune: " << e.what() << "\n";
+    std::cerr << "Run 'teletune --help' (or 'teletune <command> --help') for usage.\n";
+    return static_cast<int>(ExitCode::kBadCommandLine);
+  }
+  if (version) {
+    std::cout << version_line() << "\n";
+    return 0;
+  }
+  for (auto& c : reg) {
+    if (c.app->parsed()) {
+      try {
+        return c.run();
+      } catch (const Interrupted& e) {
+        std::cerr << "teletune: interrupted by signal " << e.signal() << "\n";
+        return 128 + e.signal();
+      } catch (const Error& e) {
+        std::cerr << "teletune " << c.app->get_name() << ": error: " << e.what() << "\n";
+        return static_cast<int>(e.code());
+      } catch (const std::exception& e) {
+        std::cerr << "teletune " << c.app->get_name() << ": internal error: " << e.what() << "\n";
+        return static_cast<int>(ExitCode::kComputationFailure);
+      }
+    }
+  }
+  std::cout << app.help();
+  return static_cast<int>(ExitCode::kBadCommandLine);
+}

@@ -1,0 +1,2 @@
+# Runtime controllers: real-time code, depends on Eigen only (no JSON, NLopt, Ceres).
+teletune_library(control DEPS Eigen3::Eigen)

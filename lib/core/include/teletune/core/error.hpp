@@ -1,0 +1,82 @@
+#pragma once
+// Errors and the exit codes the CLI maps them to. Library code throws these (never exits or
+// prints); apps/teletune catches them once and returns the code.
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+
+namespace teletune {
+
+/// Exit codes, identical for every subcommand (documented in `teletune --help` and the README).
+enum class ExitCode : int {
+  kSuccess = 0,
+  kComputationFailure = 1,  ///< no convergence, singular problem
+  kBadCommandLine = 2,      ///< unknown option, bad or out-of-range value
+  kBadInput = 3,            ///< bad file content (CSV, JSON)
+  kNegativeVerdict = 4,     ///< ran correctly but the verdict is negative (e.g. unstable)
+};
+
+class Error : public std::runtime_error {
+ public:
+  Error(ExitCode code, const std::string& message) : std::runtime_error(message), code_(code) {}
+  ExitCode code() const noexcept { return code_; }
+
+ private:
+  ExitCode code_;
+};
+
+/// Bad command line or bad option value (exit 2). `option` names the offending option.
+class UsageError : public Error {
+ public:
+  explicit UsageError(const std::string& message) : Error(ExitCode::kBadCommandLine, message) {}
+};
+
+/// Where in an input file a problem is. Empty/zero fields are omitted from the message.
+struct InputLocation {
+  InputLocation() = default;
+  InputLocation(std::string file_, std::size_t line_ = 0, std::size_t column_ = 0,
+                std::string column_name_ = {})
+      : file(std::move(file_)), line(line_), column(column_), column_name(std::move(column_name_)) {}
+  std::string file;
+  std::size_t line = 0;     // 1-based, 0 = unknown
+  std::size_t column = 0;   // 1-based field/character column, 0 = unknown
+  std::string column_name;  // CSV column header, if known
+  std::string json_path;    // JSON pointer such as /profiles/L/bs
+  std::string to_string() const;
+};
+
+/// Bad file content (exit 3). The message starts with the location.
+class InputError : public Error {
+ public:
+  InputError(InputLocation where, const std::string& what);
+  const InputLocation& where() const noexcept { return where_; }
+
+ private:
+  InputLocation where_;
+};
+
+/// Numerical failure: no convergence, singular matrix (exit 1). Never a silent NaN.
+class ComputationError : public Error {
+ public:
+  explicit ComputationError(const std::string& message)
+      : Error(ExitCode::kComputationFailure, message) {}
+};
+
+/// Raised by long computations when SIGINT/SIGTERM arrived (exit 128 + signal).
+class Interrupted : public std::runtime_error {
+ public:
+  explicit Interrupted(int signal) : std::runtime_error("interrupted"), signal_(signal) {}
+  int signal() const noexcept { return signal_; }
+
+ private:
+  int signal_;
+};
+
+/// Install SIGINT/SIGTERM handlers that only set a flag; long loops call check_interrupted().
+void install_interrupt_handlers();
+/// Signal number received so far (0 if none).
+int interrupt_signal() noexcept;
+/// Throws Interrupted if a signal arrived.
+void check_interrupted();
+
+}  // namespace teletune

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs everything teletune needs to build, test and make its reports, from Debian 12 packages.
+# Run as root (or with sudo). Safe to run twice.
+set -euo pipefail
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+PKGS=(
+  cmake g++ make pkg-config git ca-certificates
+  libeigen3-dev            # linear algebra (runtime controllers depend on it only)
+  libnlopt-cxx-dev         # constrained global/local optimisation (tuning)
+  libceres-dev             # nonlinear least squares with covariance (identification)
+  libcli11-dev             # command-line parsing
+  libfmt-dev               # formatting
+  nlohmann-json3-dev       # JSON tuning files, system files, scenarios
+  libboost-dev             # Boost.Math TOMS 748 root bracketing
+  libfftw3-dev             # FFT for Welch spectral estimates
+  libplplot-dev plplot-driver-cairo  # PNG/SVG plots
+  libssl-dev               # SHA-256 of inputs (provenance)
+  libgtest-dev libbenchmark-dev      # tests and benchmarks
+)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,10 @@
+# Unit tests per library (tests/<lib>/), CLI integration tests (tests/cli/), benchmarks (tests/bench/).
+foreach(_dir core control control_io network tuning ident sim cli)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_dir}/CMakeLists.txt)
+    add_subdirectory(${_dir})
+  endif()
+endforeach()
+if(TELETUNE_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

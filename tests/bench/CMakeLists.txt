@@ -1,0 +1,13 @@
+# One benchmark program per bench_<name>.cpp; not run by ctest (speed is measured, not asserted).
+file(GLOB _benches CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(_b ${_benches})
+  get_filename_component(_name ${_b} NAME_WE)
+  add_executable(${_name} ${_b})
+  target_link_libraries(${_name} PRIVATE benchmark::benchmark benchmark::benchmark_main)
+  foreach(_lib core network tuning ident control control_io sim)
+    if(TARGET teletune_${_lib})
+      target_link_libraries(${_name} PRIVATE teletune::${_lib})
+    endif()
+  endforeach()
+  teletune_warnings(${_name})
+endforeach()
