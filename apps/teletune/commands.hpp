@@ -18,6 +18,12 @@ using Registry = std::vector<Command>;
 /// The full command line as typed (for provenance).
 const std::string& command_line();
 
+/// Gets or creates a command group such as "identify" or "synth" (subcommands under it).
+CLI::App* command_group(CLI::App& root, const std::string& name, const std::string& description);
+
 void register_network_commands(CLI::App& root, Registry& reg);  // stability transparency passivity sweep
+void register_tuning_commands(CLI::App& root, Registry& reg);   // tune check-config
+void register_actuator_commands(CLI::App& root, Registry& reg); // identify actuator, synth actuator
+void register_friction_commands(CLI::App& root, Registry& reg); // identify friction, synth friction
 
 }  // namespace teletune::cli

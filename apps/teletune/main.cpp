@@ -13,6 +13,14 @@ namespace {
 std::string g_command_line;
 }
 const std::string& command_line() { return g_command_line; }
+
+CLI::App* command_group(CLI::App& root, const std::string& name, const std::string& description) {
+  for (CLI::App* a : root.get_subcommands([](const CLI::App*) { return true; }))
+    if (a->get_name() == name) return a;
+  CLI::App* g = root.add_subcommand(name, description);
+  g->require_subcommand(1);
+  return g;
+}
 }  // namespace teletune::cli
 
 namespace {
@@ -40,6 +48,9 @@ int main(int argc, char** argv) {
   app.add_flag("--version", version, "Print the version and git revision, then exit");
   cli::Registry reg;
   cli::register_network_commands(app, reg);
+  cli::register_tuning_commands(app, reg);
+  cli::register_actuator_commands(app, reg);
+  cli::register_friction_commands(app, reg);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

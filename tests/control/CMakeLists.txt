@@ -1,4 +1,6 @@
-file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(_src)
-  teletune_test(test_control SOURCES ${_src} LIBS teletune::control NLopt::nlopt)
-endif()
+# One test executable per file, so a test file being written does not block the others.
+file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(_f ${_src})
+  get_filename_component(_n ${_f} NAME_WE)
+  teletune_test(control_${_n} SOURCES ${_f} LIBS teletune::control NLopt::nlopt)
+endforeach()

@@ -1,0 +1,4 @@
+#include "commands.hpp"
+namespace teletune::cli {
+void register_actuator_commands(CLI::App&, Registry&) {}
+}  // namespace teletune::cli

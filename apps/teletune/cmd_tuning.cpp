@@ -1,0 +1,4 @@
+#include "commands.hpp"
+namespace teletune::cli {
+void register_tuning_commands(CLI::App&, Registry&) {}
+}  // namespace teletune::cli

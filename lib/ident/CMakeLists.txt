@@ -1,0 +1,2 @@
+# Identification from logs: spectral estimates (FFTW), FIR and continuous models, friction (Ceres).
+teletune_library(ident DEPS teletune::core teletune::control Eigen3::Eigen Ceres::ceres PkgConfig::FFTW3)

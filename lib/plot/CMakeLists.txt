@@ -1,0 +1,2 @@
+# Line plots to PNG/SVG through PLplot's cairo driver.
+teletune_library(plot DEPS teletune::core PRIVATE_DEPS PkgConfig::PLPLOT)

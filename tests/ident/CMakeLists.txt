@@ -1,0 +1,6 @@
+# One test executable per file, so a test file being written does not block the others.
+file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(_f ${_src})
+  get_filename_component(_n ${_f} NAME_WE)
+  teletune_test(ident_${_n} SOURCES ${_f} LIBS teletune::ident teletune::control_io)
+endforeach()
