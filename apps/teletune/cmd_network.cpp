@@ -1,4 +1,528 @@
+// teletune stability | transparency | passivity | sweep: network analysis of thesis chapter 4.
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <numbers>
+#include <thread>
+
+#include <fmt/format.h>
+
 #include "commands.hpp"
+#include "system_options.hpp"
+#include "teletune/core/atomic_file.hpp"
+#include "teletune/core/csv.hpp"
+#include "teletune/core/error.hpp"
+#include "teletune/core/grid.hpp"
+#include "teletune/network/transparency.hpp"
+#include "teletune/plot/plot.hpp"
+
 namespace teletune::cli {
-void register_network_commands(CLI::App&, Registry&) {}
+namespace {
+
+using namespace network;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string fmt_w(double w) { return std::isfinite(w) ? fmt::format("{:.6g}", w) : std::string("none"); }
+
+// ------------------------------------------------------------------------------------- stability
+struct StabilityCmd {
+  SystemOptions sys;
+  std::string hybrid_file, curve_file, plot_file;
+  GridFlags grid;
+  bool json = false;
+
+  int run() {
+    if (!hybrid_file.empty()) return run_hybrid();
+    PffParams p = sys.resolve();
+    StabilityBand b = analyze_pff(p);
+    if (json) {
+      Json j;
+      j["model"] = "pff";
+      j["parameters"] = pff_to_json(p);
+      j["w1"] = json_number(b.w1);
+      j["w2"] = json_number(b.w2);
+      j["w2_envelope"] = json_number(b.w2_envelope);
+      j["w_envelope_low"] = json_number(b.w_envelope_low);
+      j["envelope_conservative"] = b.envelope_conservative;
+      j["band"] = to_string(b.band);
+      j["ks_bound"] = json_number(b.ks_bound);
+      j["early_crossing"] = b.early_crossing;
+      j["units"] = "rad/s for frequencies, N/m for ks_bound";
+      std::cout << j.dump(2) << "\n";
+    } else {
+      fmt::print("PF-F Llewellyn analysis (thesis 4.2.1), one-way delay d = {} s, kp kf = {:.6g}\n", p.d, p.kp * p.kf);
+      if (b.band == Band::kUnbounded)
+        fmt::print("  band                 unbounded: absolutely stable at every frequency (no {})\n",
+                   p.d == 0 ? "delay" : "force/position coupling");
+      else
+        fmt::print("  band                 bounded: absolutely stable for w in [{}, {}] rad/s\n", fmt_w(b.w1), fmt_w(b.w2));
+      fmt::print("  w1                   {} rad/s{}\n", fmt_w(b.w1), b.early_crossing ? "  (initial unstable region)" : "");
+      fmt::print("  w2                   {} rad/s\n", b.band == Band::kUnbounded ? "unbounded" : fmt_w(b.w2));
+      fmt::print("  w2_envelope (4.22)   {} rad/s   envelope conservative: {}\n", fmt_w(b.w2_envelope),
+                 b.envelope_conservative ? "yes" : "NO (the actual band ends first)");
+      fmt::print("  ks_bound (4.19)      {} N/m   (ks = {:.6g} N/m: {})\n", fmt_w(b.ks_bound), p.ks,
+                 p.ks <= b.ks_bound ? "within" : "ABOVE the bound");
+      fmt::print("  early_crossing       {}\n", b.early_crossing ? "yes: Lambda < 0 just after w = 0" : "no");
+    }
+    if (!curve_file.empty() || !plot_file.empty()) write_curve_pff(p, b);
+    return (b.band == Band::kEmpty || b.early_crossing) ? static_cast<int>(ExitCode::kNegativeVerdict) : 0;
+  }
+
+  std::vector<double> default_grid(double d, double w_hi) const {
+    const double wmax = grid.wmax > 0 ? grid.wmax : w_hi;
+    const double wmin = grid.wmin > 0 ? grid.wmin : wmax * 1e-4;
+    int n = 2000;
+    if (d > 0 && !grid.linear) {
+      // at least 24 samples per period pi/d of the delay term near wmax
+      const double per_decade = 24.0 * wmax * d / std::numbers::pi * std::log(10.0);
+      n = static_cast<int>(std::min(2e6, std::max(2000.0, per_decade * std::log10(wmax / wmin))));
+    }
+    return grid.grid(wmin, wmax, n);
+  }
+
+  void write_curve_pff(const PffParams& p, const StabilityBand& b) {
+    double hi = 0;
+    for (double v : {b.w2, b.w2_envelope, b.w1}) if (std::isfinite(v)) hi = std::max(hi, v);
+    if (hi == 0) hi = std::max(1.0, std::sqrt(p.ks / p.ms));
+    std::vector<double> w = default_grid(p.d, 3.0 * hi);
+    std::vector<double> lam(w.size()), lmin(w.size());
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      lam[i] = pff_lambda(p, w[i]);
+      lmin[i] = pff_lambda_min(p, w[i]);
+    }
+    if (!curve_file.empty()) {
+      AtomicOutputFile f(curve_file, {sys.system_file});
+      f.stream() << "w,Lambda,Lambda_min\n";
+      for (std::size_t i = 0; i < w.size(); ++i)
+        f.stream() << csv_row({csv_number(w[i]), csv_number(lam[i]), csv_number(lmin[i])}) << "\n";
+      f.commit();
+    }
+    if (!plot_file.empty()) {
+      plot::Panel pn;
+      pn.title = fmt::format("Llewellyn curve, d = {} s (thesis Fig. 4.4/4.6)", p.d);
+      pn.xlabel = "w [rad/s]";
+      pn.ylabel = "Lambda [-]";
+      pn.logx = !grid.linear;
+      pn.series.push_back({"Lambda (4.15)", w, lam});
+      pn.series.push_back({"Lambda_min envelope (4.20)", w, lmin, false, true});
+      pn.hlines.push_back(0.0);
+      if (b.early_crossing) pn.markers.push_back({b.w1, 0.0, "w1"});
+      if (std::isfinite(b.w2)) pn.markers.push_back({b.w2, 0.0, "w2"});
+      if (std::isfinite(b.w2_envelope)) pn.markers.push_back({b.w2_envelope, 0.0, "w2 env"});
+      plot::save(pn, plot_file);
+    }
+  }
+
+  int run_hybrid() {
+    HybridMatrix h = load_hybrid_file(hybrid_file);
+    GridOptions g;
+    g.wmin = grid.wmin;
+    g.wmax = grid.wmax;
+    HybridStability r = analyze_hybrid(h, g);
+    if (json) {
+      Json j;
+      j["model"] = "hybrid";
+      j["pole_conditions"] = r.poles.ok;
+      if (!r.poles.ok) j["pole_conditions_reason"] = r.poles.reason;
+      j["w1"] = json_number(r.w1);
+      j["w2"] = json_number(r.w2);
+      j["w2_envelope"] = json_number(r.w2_envelope);
+      j["envelope_conservative"] = r.envelope_conservative;
+      j["band"] = to_string(r.band);
+      j["ks_bound"] = nullptr;
+      j["early_crossing"] = nullptr;
+      j["grid"] = {{"wmin", r.wmin}, {"wmax", r.wmax}};
+      std::cout << j.dump(2) << "\n";
+    } else {
+      fmt::print("General Llewellyn analysis (corrected 4.12) of {}\n", hybrid_file);
+      fmt::print("  pole conditions      {}\n", r.poles.ok ? "hold" : "FAIL: " + r.poles.reason);
+      fmt::print("  band                 {}\n", to_string(r.band));
+      fmt::print("  w1                   {} rad/s\n", fmt_w(r.w1));
+      fmt::print("  w2                   {} rad/s{}\n", fmt_w(r.w2),
+                 r.band == Band::kUnbounded ? fmt::format(" (no crossing up to wmax = {:.6g})", r.wmax) : "");
+      fmt::print("  w2_envelope          {} rad/s   envelope conservative: {}\n", fmt_w(r.w2_envelope),
+                 r.envelope_conservative ? "yes" : "NO");
+      fmt::print("  scanned              [{:.6g}, {:.6g}] rad/s\n", r.wmin, r.wmax);
+    }
+    if (!curve_file.empty() || !plot_file.empty()) {
+      double hi = std::isfinite(r.w2) ? 3 * r.w2 : r.wmax;
+      std::vector<double> w = default_grid(h.max_delay(), hi);
+      std::vector<double> eta(w.size()), env(w.size());
+      for (std::size_t i = 0; i < w.size(); ++i) {
+        eta[i] = llewellyn_eta(h, w[i]);
+        env[i] = llewellyn_envelope(h, w[i]);
+      }
+      if (!curve_file.empty()) {
+        AtomicOutputFile f(curve_file, {hybrid_file});
+        f.stream() << "w,Lambda,Lambda_min\n";
+        for (std::size_t i = 0; i < w.size(); ++i)
+          f.stream() << csv_row({csv_number(w[i]), csv_number(eta[i]), csv_number(env[i])}) << "\n";
+        f.commit();
+      }
+      if (!plot_file.empty()) {
+        plot::Panel pn;
+        pn.title = "Llewellyn test function eta(w)";
+        pn.xlabel = "w [rad/s]";
+        pn.ylabel = "eta";
+        pn.logx = !grid.linear;
+        pn.series.push_back({"eta (4.12)", w, eta});
+        pn.series.push_back({"envelope", w, env, false, true});
+        pn.hlines.push_back(0.0);
+        if (std::isfinite(r.w2)) pn.markers.push_back({r.w2, 0.0, "w2"});
+        plot::save(pn, plot_file);
+      }
+    }
+    return r.band == Band::kEmpty || r.w1 > 0 ? static_cast<int>(ExitCode::kNegativeVerdict) : 0;
+  }
+};
+
+// ---------------------------------------------------------------------------------- transparency
+struct TransparencyCmd {
+  SystemOptions sys;
+  std::string hybrid_file, curve_file, plot_file;
+  GridFlags grid;
+  Environment env;
+  bool json = false;
+
+  int run() {
+    HybridMatrix h;
+    double kp = 1, kf = 1;
+    std::vector<std::string> inputs;
+    if (!hybrid_file.empty()) {
+      h = load_hybrid_file(hybrid_file);
+      inputs.push_back(hybrid_file);
+    } else {
+      PffParams p = sys.resolve({"bm", "ms", "bs", "ks", "kp", "kf"});
+      h = HybridMatrix::from_pff(p);
+      kp = p.kp;
+      kf = p.kf;
+      inputs.push_back(sys.system_file);
+    }
+    if (!(env.be >= 0) || !(env.ke >= 0) || env.be + env.ke == 0)
+      throw UsageError("--be and --ke must be >= 0 and not both zero");
+    std::vector<double> w = grid.grid(0.1, 1e3, 2000);
+    const double zw = z_width(h, w);
+    std::vector<double> zt(w.size()), ztp(w.size()), zmax(w.size()), zmin(w.size()), ze(w.size()), kt(w.size()),
+        ktp(w.size());
+    double dev_zt = 0, dev_kt = 0;
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      const cplx z = transmitted_impedance(h, env, w[i]);
+      const cplx k = force_fidelity(h, env, w[i]);
+      zt[i] = std::abs(z);
+      ztp[i] = std::arg(z) * 180 / std::numbers::pi;
+      zmax[i] = std::abs(zt_max(h, w[i]));
+      zmin[i] = std::abs(zt_min(h, w[i]));
+      ze[i] = std::abs(env.at(w[i]));
+      kt[i] = std::abs(k);
+      ktp[i] = std::arg(k) * 180 / std::numbers::pi;
+      dev_zt = std::max(dev_zt, std::fabs(20 * std::log10(zt[i] / (kp * kf * ze[i]))));
+      dev_kt = std::max(dev_kt, std::fabs(20 * std::log10(kt[i] / kf)));
+    }
+    if (json) {
+      Json j;
+      j["z_width"] = zw;
+      j["z_width_units"] = "decades (log10 of |Zt,max| / |Zt,min|, averaged over w)";
+      j["wmin"] = w.front();
+      j["wmax"] = w.back();
+      j["environment"] = {{"be", env.be}, {"ke", env.ke}};
+      j["zt_deviation_db_max"] = dev_zt;
+      j["kt_deviation_db_max"] = dev_kt;
+      j["ideal"] = "Zt = kp kf Ze, Kt = kf";
+      std::cout << j.dump(2) << "\n";
+    } else {
+      fmt::print("Transparency (thesis 4.3) for Ze = {} + {}/s over [{:.6g}, {:.6g}] rad/s\n", env.be, env.ke,
+                 w.front(), w.back());
+      fmt::print("  Z-width (2.1)                 {:.6g} decades\n", zw);
+      fmt::print("  max |Zt / (kp kf Ze)|         {:.4g} dB   (0 dB = ideal transparency)\n", dev_zt);
+      fmt::print("  max |Kt / kf|                 {:.4g} dB   (0 dB = ideal force fidelity)\n", dev_kt);
+    }
+    if (!curve_file.empty()) {
+      AtomicOutputFile f(curve_file, inputs);
+      f.stream() << "w,Zt_mag,Zt_phase_deg,Zt_max_mag,Zt_min_mag,Ze_mag,Kt_mag,Kt_phase_deg\n";
+      for (std::size_t i = 0; i < w.size(); ++i)
+        f.stream() << csv_row({csv_number(w[i]), csv_number(zt[i]), csv_number(ztp[i]), csv_number(zmax[i]),
+                               csv_number(zmin[i]), csv_number(ze[i]), csv_number(kt[i]), csv_number(ktp[i])})
+                   << "\n";
+      f.commit();
+    }
+    if (!plot_file.empty()) {
+      std::vector<double> ideal(w.size()), ktdb(w.size()), kf_db(w.size(), 20 * std::log10(kf));
+      for (std::size_t i = 0; i < w.size(); ++i) {
+        ideal[i] = kp * kf * ze[i];
+        ktdb[i] = 20 * std::log10(kt[i]);
+      }
+      plot::Panel a;
+      a.title = "Transmitted impedance (Fig. 4.12)";
+      a.xlabel = "w [rad/s]";
+      a.ylabel = "|Z| [N s/m]";
+      a.logx = a.logy = !grid.linear;
+      a.series.push_back({"|Zt|", w, zt});
+      a.series.push_back({"ideal kp kf |Ze|", w, ideal, false, true});
+      a.series.push_back({"|Zt,max|", w, zmax, false, true});
+      a.series.push_back({"|Zt,min|", w, zmin, false, true});
+      plot::Panel b;
+      b.title = "Force fidelity (Fig. 4.13)";
+      b.xlabel = "w [rad/s]";
+      b.ylabel = "|Kt| [dB]";
+      b.logx = !grid.linear;
+      b.series.push_back({"|Kt|", w, ktdb});
+      b.series.push_back({"ideal kf", w, kf_db, false, true});
+      plot::save({a, b}, plot_file);
+    }
+    return 0;
+  }
+};
+
+// ------------------------------------------------------------------------------------ passivity
+struct PassivityCmd {
+  SystemOptions sys;
+  std::string hybrid_file;
+  GridFlags grid;
+  double b0 = 1.0;
+  bool json = false;
+
+  int run() {
+    HybridMatrix h;
+    if (!hybrid_file.empty()) h = load_hybrid_file(hybrid_file);
+    else h = HybridMatrix::from_pff(sys.resolve({"bm", "ms", "bs", "ks", "kp", "kf", "delay"}));
+    if (!(b0 > 0) || !std::isfinite(b0)) throw UsageError("--b0 must be > 0");
+    GridOptions g;
+    g.wmin = grid.wmin;
+    g.wmax = grid.wmax;
+    PassivityResult r = analyze_passivity(h, b0, g);
+    if (json) {
+      Json j;
+      j["passive"] = r.passive;
+      j["pole_conditions"] = r.poles.ok;
+      if (!r.poles.ok) j["pole_conditions_reason"] = r.poles.reason;
+      j["raisbeck"] = r.raisbeck_ok;
+      j["raisbeck_worst_w"] = r.raisbeck_worst_w;
+      j["raisbeck_worst_value"] = r.raisbeck_worst_value;
+      j["scattering_norm"] = json_number(r.scattering_norm);
+      j["scattering_worst_w"] = r.scattering_worst_w;
+      j["b0"] = b0;
+      j["grid"] = {{"wmin", r.wmin}, {"wmax", r.wmax}};
+      std::cout << j.dump(2) << "\n";
+    } else {
+      fmt::print("Passivity (Raisbeck, corrected 4.11; scattering 4.13 with b0 = {} N s/m)\n", b0);
+      fmt::print("  verdict              {}\n", r.passive ? "passive" : "NOT passive");
+      fmt::print("  pole conditions      {}\n", r.poles.ok ? "hold" : "FAIL: " + r.poles.reason);
+      fmt::print("  Raisbeck worst       {:.6g} at w = {:.6g} rad/s\n", r.raisbeck_worst_value, r.raisbeck_worst_w);
+      fmt::print("  ||S||_inf            {:.6g} at w = {:.6g} rad/s ({} 1)\n", r.scattering_norm, r.scattering_worst_w,
+                 r.scattering_norm <= 1 + 1e-9 ? "<=" : ">");
+      fmt::print("  scanned              [{:.6g}, {:.6g}] rad/s\n", r.wmin, r.wmax);
+    }
+    return r.passive ? 0 : static_cast<int>(ExitCode::kNegativeVerdict);
+  }
+};
+
+// ---------------------------------------------------------------------------------------- sweep
+struct SweepCmd {
+  SystemOptions sys;
+  std::vector<std::string> vary;
+  std::string out_file, format, shard = "1/1";
+  int threads = 0;
+  bool quiet = false;
+
+  int run() {
+    if (vary.empty()) throw UsageError("--vary NAME=START:STOP:COUNT[:log] is required (repeatable)");
+    const std::vector<std::string> names{"mm", "bm", "km", "ms", "bs", "ks", "kp", "kf", "delay"};
+    struct Axis {
+      int index;
+      std::vector<double> values;
+    };
+    std::vector<Axis> axes;
+    std::vector<std::string> varied;
+    for (const auto& v : vary) {
+      auto eq = v.find('=');
+      if (eq == std::string::npos) throw UsageError(fmt::format("--vary '{}': expected NAME=START:STOP:COUNT[:log]", v));
+      std::string name = v.substr(0, eq);
+      auto it = std::find(names.begin(), names.end(), name);
+      if (it == names.end())
+        throw UsageError(fmt::format("--vary '{}': unknown parameter '{}' (one of mm bm km ms bs ks kp kf delay)", v, name));
+      if (std::find(varied.begin(), varied.end(), name) != varied.end())
+        throw UsageError(fmt::format("--vary: parameter '{}' given twice", name));
+      varied.push_back(name);
+      RangeSpec r = parse_range(v.substr(eq + 1), "--vary " + name);
+      axes.push_back({static_cast<int>(it - names.begin()), r.values()});
+    }
+    network::PffParams base = sys.resolve([&] {
+      std::vector<std::string> req;
+      for (const char* k : {"bm", "ms", "bs", "ks", "kp", "kf", "delay"})
+        if (std::find(varied.begin(), varied.end(), k) == varied.end()) req.push_back(k);
+      return req;
+    }());
+    (void)0;
+    auto set = [](network::PffParams& p, int idx, double v) {
+      double* f[9] = {&p.mm, &p.bm, &p.km, &p.ms, &p.bs, &p.ks, &p.kp, &p.kf, &p.d};
+      *f[idx] = v;
+    };
+    // Validate the ranges' end points (the constraints are intervals, so the end points suffice).
+    for (const auto& a : axes)
+      for (double v : {a.values.front(), a.values.back()}) {
+        network::PffParams p = base;
+        set(p, a.index, v);
+        if (std::string e = p.validate(); !e.empty()) throw UsageError("--vary: " + e);
+      }
+    std::size_t total = 1;
+    for (const auto& a : axes) {
+      if (total > 10'000'000'000ull / a.values.size()) throw UsageError("--vary: more than 1e10 points");
+      total *= a.values.size();
+    }
+    // --shard K/N
+    std::size_t K = 1, N = 1;
+    if (std::sscanf(shard.c_str(), "%zu/%zu", &K, &N) != 2 || N == 0 || K == 0 || K > N)
+      throw UsageError(fmt::format("--shard '{}': expected K/N with 1 <= K <= N", shard));
+    const std::size_t first = (K - 1) * total / N, last = K * total / N;
+    std::string fmtname = format;
+    if (fmtname.empty())
+      fmtname = (out_file.size() >= 6 && out_file.substr(out_file.size() - 6) == ".jsonl") ? "jsonl" : "csv";
+    if (fmtname != "csv" && fmtname != "jsonl") throw UsageError("--format must be csv or jsonl");
+
+    std::unique_ptr<AtomicOutputFile> file;
+    std::ostream* os = &std::cout;
+    if (!out_file.empty()) {
+      file = std::make_unique<AtomicOutputFile>(out_file, std::vector<std::string>{sys.system_file});
+      os = &file->stream();
+    }
+    if (fmtname == "csv" && K == 1)
+      *os << "mm,bm,km,ms,bs,ks,kp,kf,delay,w1,w2,w2_envelope,ks_bound,early_crossing,envelope_conservative,band\n";
+
+    const unsigned nt = threads > 0 ? static_cast<unsigned>(threads) : std::max(1u, std::thread::hardware_concurrency());
+    constexpr std::size_t kBlock = 1 << 14;
+    std::vector<std::string> chunks(nt);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto last_report = t0;
+    const bool show = !quiet && ::isatty(2);
+    for (std::size_t start = first; start < last; start += kBlock * nt) {
+      check_interrupted();
+      std::vector<std::thread> pool;
+      for (unsigned t = 0; t < nt; ++t) {
+        const std::size_t lo = start + t * kBlock;
+        const std::size_t hi = std::min(last, lo + kBlock);
+        chunks[t].clear();
+        if (lo >= hi) continue;
+        pool.emplace_back([&, lo, hi, t] {
+          std::string& buf = chunks[t];
+          buf.reserve((hi - lo) * 160);
+          for (std::size_t idx = lo; idx < hi; ++idx) {
+            network::PffParams p = base;
+            std::size_t rem = idx;
+            for (std::size_t k = axes.size(); k-- > 0;) {
+              const std::size_t n = axes[k].values.size();
+              set(p, axes[k].index, axes[k].values[rem % n]);
+              rem /= n;
+            }
+            const network::StabilityBand b = network::analyze_pff(p);
+            if (fmtname == "csv") {
+              buf += csv_row({csv_number(p.mm), csv_number(p.bm), csv_number(p.km), csv_number(p.ms), csv_number(p.bs),
+                              csv_number(p.ks), csv_number(p.kp), csv_number(p.kf), csv_number(p.d), csv_number(b.w1),
+                              csv_number(b.w2), csv_number(b.w2_envelope), csv_number(b.ks_bound),
+                              b.early_crossing ? "1" : "0", b.envelope_conservative ? "1" : "0",
+                              network::to_string(b.band)});
+            } else {
+              Json j = pff_to_json(p);
+              j["w1"] = json_number(b.w1);
+              j["w2"] = json_number(b.w2);
+              j["w2_envelope"] = json_number(b.w2_envelope);
+              j["ks_bound"] = json_number(b.ks_bound);
+              j["early_crossing"] = b.early_crossing;
+              j["envelope_conservative"] = b.envelope_conservative;
+              j["band"] = network::to_string(b.band);
+              buf += j.dump();
+            }
+            buf += '\n';
+          }
+        });
+      }
+      for (auto& th : pool) th.join();
+      for (const auto& c : chunks) *os << c;
+      const auto now = std::chrono::steady_clock::now();
+      if (show && now - last_report > std::chrono::milliseconds(200)) {
+        const double frac = double(std::min(last, start + kBlock * nt) - first) / double(last - first);
+        const int bar = static_cast<int>(frac * 40);
+        std::cerr << fmt::format("\r[{:<40}] {:5.1f}%", std::string(static_cast<std::size_t>(bar), '#'), 100 * frac)
+                  << std::flush;
+        last_report = now;
+      }
+    }
+    if (show) std::cerr << "\r" << std::string(60, ' ') << "\r";
+    os->flush();
+    if (file) file->commit();
+    if (!quiet) {
+      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::cerr << fmt::format("sweep: {} points (shard {}/{} of {}), {} threads, {:.3g} s\n", last - first, K, N,
+                               total, nt, secs);
+    }
+    return 0;
+  }
+};
+
+}  // namespace
+
+void register_network_commands(CLI::App& root, Registry& reg) {
+  {
+    auto cmd = std::make_shared<StabilityCmd>();
+    CLI::App* a = root.add_subcommand("stability", "Absolute stability band of the PF-F scheme under delay (Llewellyn, 4.2)");
+    a->footer("Prints w1, w2 (first stable band, rad/s), the envelope crossing w2_envelope (4.22), ks_bound (4.19)\n"
+              "and early_crossing. Exit 4 when the network is not absolutely stable from w = 0 (early crossing\n"
+              "or empty band). Example:\n"
+              "  teletune stability --bm 4 --ms 1 --bs 10 --ks 20 --kp 1 --kf 0.3 --delay 0.1 --json");
+    cmd->sys.add(a);
+    a->add_option("--hybrid", cmd->hybrid_file, "General hybrid matrix JSON {H11..H22: {num, den, delay}} instead of PF-F");
+    a->add_option("--curve", cmd->curve_file, "Write w, Lambda, Lambda_min to this CSV");
+    a->add_option("--plot", cmd->plot_file, "Plot the curve with the crossings (PNG or SVG)");
+    a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
+    cmd->grid.add(a, "curve/scan");
+    reg.push_back({a, [cmd] { return cmd->run(); }});
+  }
+  {
+    auto cmd = std::make_shared<TransparencyCmd>();
+    CLI::App* a = root.add_subcommand("transparency", "Transmitted impedance, force fidelity and Z-width (4.3, 2.1)");
+    a->footer("Example:\n  teletune transparency --system data/systems/thesis_sensitivity.json --be 100 --ke 6e5 --plot zt.png");
+    cmd->sys.add(a);
+    a->add_option("--hybrid", cmd->hybrid_file, "General hybrid matrix JSON instead of PF-F");
+    a->add_option("--be", cmd->env.be, "Environment damping be [N s/m] (default 100)");
+    a->add_option("--ke", cmd->env.ke, "Environment stiffness ke [N/m] (default 6e5)");
+    a->add_option("--curve", cmd->curve_file, "Write |Zt|, phase, |Zt,max|, |Zt,min|, |Ze|, |Kt| against w to this CSV");
+    a->add_option("--plot", cmd->plot_file, "Plot |Zt| and |Kt| (PNG or SVG)");
+    a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
+    cmd->grid.add(a, "analysis (default 0.1 to 1000 rad/s, 2000 points)");
+    reg.push_back({a, [cmd] { return cmd->run(); }});
+  }
+  {
+    auto cmd = std::make_shared<PassivityCmd>();
+    CLI::App* a = root.add_subcommand("passivity", "Raisbeck passivity and scattering norm (4.11, 4.13)");
+    a->footer("Exit 4 when the two-port is not passive. Example:\n"
+              "  teletune passivity --bm 4 --ms 1 --bs 10 --ks 20 --kp 1 --kf 1 --delay 0");
+    cmd->sys.add(a);
+    a->add_option("--hybrid", cmd->hybrid_file, "General hybrid matrix JSON instead of PF-F");
+    a->add_option("--b0", cmd->b0, "Scattering normalisation b0 [N s/m] (default 1)");
+    a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
+    cmd->grid.add(a, "scan");
+    reg.push_back({a, [cmd] { return cmd->run(); }});
+  }
+  {
+    auto cmd = std::make_shared<SweepCmd>();
+    CLI::App* a = root.add_subcommand("sweep", "Batch sensitivity sweep of the stable band (Fig. 4.7-4.10)");
+    a->footer("Evaluates the cartesian product of the --vary ranges (first --vary slowest) and writes one row per\n"
+              "point: all parameters, w1, w2, w2_envelope, ks_bound, early_crossing (infinite = empty cell).\n"
+              "--shard K/N writes the K-th of N contiguous parts (only shard 1 writes the CSV header), so\n"
+              "`cat shard1.csv shard2.csv ...` is the full sweep. Example:\n"
+              "  teletune sweep --system data/systems/thesis_sensitivity.json --vary bs=1:100:50:log --vary delay=0.01:1:20 -o sweep.csv");
+    cmd->sys.add(a);
+    a->add_option("--vary", cmd->vary, "NAME=START:STOP:COUNT[:log], repeatable (NAME: mm bm km ms bs ks kp kf delay)");
+    a->add_option("-o,--output", cmd->out_file, "Output file (default stdout); .jsonl selects JSON lines");
+    a->add_option("--format", cmd->format, "csv or jsonl (default from the extension, else csv)");
+    a->add_option("--threads", cmd->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
+    a->add_option("--shard", cmd->shard, "K/N: compute only the K-th of N parts (default 1/1)");
+    a->add_flag("-q,--quiet", cmd->quiet, "No progress or summary on stderr");
+    reg.push_back({a, [cmd] { return cmd->run(); }});
+  }
+}
+
 }  // namespace teletune::cli

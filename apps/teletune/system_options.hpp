@@ -1,0 +1,43 @@
+#pragma once
+// Shared CLI options: the PF-F system parameters (flags or --system FILE.json, flags override),
+// the general hybrid matrix file, and frequency grids.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "teletune/core/json.hpp"
+#include "teletune/network/hybrid.hpp"
+#include "teletune/network/pff.hpp"
+
+namespace teletune::cli {
+
+struct SystemOptions {
+  std::optional<double> mm, bm, km, ms, bs, ks, kp, kf, delay;
+  std::string system_file;
+  /// Adds --mm ... --delay and --system to `app`.
+  void add(CLI::App* app, bool with_file = true);
+  /// Resolves flags over the file; UsageError (exit 2) for missing or invalid values, InputError
+  /// (exit 3) for a bad file. `required` lists the keys that must be given.
+  network::PffParams resolve(const std::vector<std::string>& required = {"bm", "ms", "bs", "ks", "kp", "kf",
+                                                                          "delay"}) const;
+};
+
+/// Reads a hybrid-matrix file: {"H11": {"num": [...], "den": [...], "delay": 0}, "H12": ..., ...}.
+network::HybridMatrix load_hybrid_file(const std::string& path);
+
+/// JSON object of the PF-F parameters (keys mm, bm, km, ms, bs, ks, kp, kf, delay).
+Json pff_to_json(const network::PffParams& p);
+
+/// Frequency grid options --wmin --wmax --points --linear.
+struct GridFlags {
+  double wmin = 0, wmax = 0;
+  int points = 0;
+  bool linear = false;
+  void add(CLI::App* app, const std::string& what);
+  /// Grid with defaults filled in from (dwmin, dwmax, dpoints).
+  std::vector<double> grid(double dwmin, double dwmax, int dpoints) const;
+};
+
+}  // namespace teletune::cli

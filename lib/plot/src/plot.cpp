@@ -1,0 +1,189 @@
+#include "teletune/plot/plot.hpp"
+
+#include <plplot.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "teletune/core/error.hpp"
+
+namespace teletune::plot {
+namespace {
+
+// cmap0: 0 background (white), 1 foreground (black), 2.. palette (matplotlib's tab10).
+constexpr int kPalette[][3] = {{31, 119, 180}, {214, 39, 40},  {44, 160, 44},  {255, 127, 14},
+                               {148, 103, 189}, {140, 86, 75}, {227, 119, 194}, {127, 127, 127},
+                               {188, 189, 34},  {23, 190, 207}};
+constexpr int kNPalette = 10;
+
+struct Range {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -std::numeric_limits<double>::infinity();
+  void add(double v) {
+    if (!std::isfinite(v)) return;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  bool valid() const { return lo <= hi; }
+};
+
+double tx(double v, bool log) { return log ? (v > 0 ? std::log10(v) : std::nan("")) : v; }
+
+void draw_panel(const Panel& p) {
+  pladv(0);
+  plvpor(0.09, 0.68, 0.14, 0.88);
+  Range xr, yr;
+  for (const auto& s : p.series)
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      double x = tx(s.x[i], p.logx), y = tx(s.y[i], p.logy);
+      if (std::isfinite(x) && std::isfinite(y)) {
+        xr.add(x);
+        yr.add(y);
+      }
+    }
+  for (double h : p.hlines) yr.add(tx(h, p.logy));
+  for (double v : p.vlines) xr.add(tx(v, p.logx));
+  for (const auto& m : p.markers) {
+    xr.add(tx(m.x, p.logx));
+    yr.add(tx(m.y, p.logy));
+  }
+  if (!xr.valid()) xr = {0, 1};
+  if (!yr.valid()) yr = {0, 1};
+  if (xr.hi - xr.lo <= 0) { xr.lo -= 0.5; xr.hi += 0.5; }
+  if (yr.hi - yr.lo <= 0) { yr.lo -= 0.5; yr.hi += 0.5; }
+  double ypad = 0.05 * (yr.hi - yr.lo);
+  plwind(xr.lo, xr.hi, yr.lo - ypad, yr.hi + ypad);
+  plcol0(1);
+  plschr(0, 0.8);
+  std::string xopt = p.logx ? "bcnstlg" : "bcnstg";
+  std::string yopt = p.logy ? "bcnstlvg" : "bcnstvg";
+  plbox(xopt.c_str(), 0.0, 0, yopt.c_str(), 0.0, 0);
+  pllab(p.xlabel.c_str(), p.ylabel.c_str(), p.title.c_str());
+
+  plwidth(1.0);
+  pllsty(2);
+  for (double h : p.hlines) {
+    double y = tx(h, p.logy);
+    if (!std::isfinite(y)) continue;
+    PLFLT xs[2] = {xr.lo, xr.hi}, ys[2] = {y, y};
+    plcol0(1);
+    plline(2, xs, ys);
+  }
+  for (double v : p.vlines) {
+    double x = tx(v, p.logx);
+    if (!std::isfinite(x)) continue;
+    PLFLT xs[2] = {x, x}, ys[2] = {yr.lo - ypad, yr.hi + ypad};
+    plcol0(1);
+    plline(2, xs, ys);
+  }
+  pllsty(1);
+
+  std::vector<int> colors;
+  int next = 0;
+  for (const auto& s : p.series) {
+    int c = s.color >= 0 ? s.color : 2 + (next++ % kNPalette);
+    colors.push_back(c);
+    std::vector<PLFLT> xs, ys;
+    auto flush = [&] {
+      if (xs.empty()) return;
+      plcol0(c);
+      if (s.points) {
+        plpoin(static_cast<PLINT>(xs.size()), xs.data(), ys.data(), 17);
+      } else {
+        pllsty(s.dashed ? 3 : 1);
+        plwidth(2.0);
+        plline(static_cast<PLINT>(xs.size()), xs.data(), ys.data());
+        pllsty(1);
+        plwidth(1.0);
+      }
+      xs.clear();
+      ys.clear();
+    };
+    for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+      double x = tx(s.x[i], p.logx), y = tx(s.y[i], p.logy);
+      if (std::isfinite(x) && std::isfinite(y)) {
+        xs.push_back(x);
+        ys.push_back(y);
+      } else {
+        flush();  // a gap for undefined points
+      }
+    }
+    flush();
+  }
+  for (const auto& m : p.markers) {
+    double x = tx(m.x, p.logx), y = tx(m.y, p.logy);
+    if (!std::isfinite(x) || !std::isfinite(y)) continue;
+    plcol0(1);
+    PLFLT xs[1] = {x}, ys[1] = {y};
+    plssym(0, 1.5);
+    plpoin(1, xs, ys, 4);
+    plschr(0, 0.7);
+    plptex(x, y + (0.04 + 0.05 * static_cast<double>(&m - p.markers.data())) * (yr.hi - yr.lo), 0, 0, 0.5, m.label.c_str());
+    plschr(0, 0.8);
+  }
+
+  // Legend on the right of the plot area.
+  if (!p.series.empty()) {
+    const int n = static_cast<int>(p.series.size());
+    std::vector<PLINT> opt(n), tcol(n, 1), lcol(n), lsty(n), mcol(n), msc(n, 1), bcol(n, 0), bpat(n, 0);
+    std::vector<PLFLT> lwid(n, 2.0), mscale(n, 1.0), bscale(n, 0.0), bwid(n, 0.0);
+    std::vector<const char*> text(n), sym(n);
+    std::vector<std::string> labels(n);
+    for (int i = 0; i < n; ++i) {
+      const auto& s = p.series[static_cast<std::size_t>(i)];
+      opt[i] = s.points ? PL_LEGEND_SYMBOL : PL_LEGEND_LINE;
+      lcol[i] = mcol[i] = colors[static_cast<std::size_t>(i)];
+      lsty[i] = s.dashed ? 3 : 1;
+      labels[i] = s.label;
+      text[i] = labels[i].c_str();
+      sym[i] = "#(728)";
+    }
+    PLFLT lw, lh;
+    pllegend(&lw, &lh, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_RIGHT | PL_POSITION_OUTSIDE | PL_POSITION_TOP,
+             0.02, -0.25, 0.1, 0, 1, 1, 0, 0, n, opt.data(), 1.0, 0.7, 1.5, 0.0, tcol.data(), text.data(),
+             bcol.data(), bpat.data(), bscale.data(), bwid.data(), lcol.data(), lsty.data(), lwid.data(),
+             mcol.data(), mscale.data(), msc.data(), sym.data());
+  }
+}
+
+}  // namespace
+
+void save(const std::vector<Panel>& panels, const std::string& path, int width_px, int height_px_per_panel) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const char* dev = nullptr;
+  if (ext == ".png") dev = "pngcairo";
+  else if (ext == ".svg") dev = "svgcairo";
+  else throw UsageError(fmt::format("--plot {}: unknown plot format '{}' (expected .png or .svg)", path, ext));
+  if (panels.empty()) throw UsageError("nothing to plot");
+  std::string tmp = fmt::format("{}.tmp-{}{}", path, static_cast<long>(::getpid()), ext);
+  plsstrm(0);
+  plsdev(dev);
+  plsfnam(tmp.c_str());
+  std::string geom = fmt::format("{}x{}", width_px, height_px_per_panel * static_cast<int>(panels.size()));
+  plsetopt("geometry", geom.c_str());
+  plscolbg(255, 255, 255);
+  plscol0(1, 0, 0, 0);
+  for (int i = 0; i < kNPalette; ++i) plscol0(2 + i, kPalette[i][0], kPalette[i][1], kPalette[i][2]);
+  plstar(1, static_cast<PLINT>(panels.size()));
+  plfontld(1);
+  for (const auto& p : panels) draw_panel(p);
+  plend();
+  std::error_code ec;
+  if (!std::filesystem::exists(tmp, ec) || std::filesystem::file_size(tmp, ec) == 0) {
+    std::remove(tmp.c_str());
+    throw Error(ExitCode::kComputationFailure, fmt::format("plotting failed: {} was not written", path));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw Error(ExitCode::kComputationFailure, fmt::format("cannot write plot {}", path));
+  }
+}
+
+}  // namespace teletune::plot
