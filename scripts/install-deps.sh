@@ -18,6 +18,7 @@ PKGS=(
   libplplot-dev plplot-driver-cairo  # PNG/SVG plots
   libssl-dev               # SHA-256 of inputs (provenance)
   libgtest-dev libbenchmark-dev      # tests and benchmarks
+  python3-numpy python3-scipy        # peer comparisons (tests/peers, /usr/bin/python3)
 )
 missing=()
 for p in "${PKGS[@]}"; do

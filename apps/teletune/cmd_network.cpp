@@ -350,13 +350,16 @@ struct SweepCmd {
       RangeSpec r = parse_range(v.substr(eq + 1), "--vary " + name);
       axes.push_back({static_cast<int>(it - names.begin()), r.values()});
     }
-    network::PffParams base = sys.resolve([&] {
-      std::vector<std::string> req;
-      for (const char* k : {"bm", "ms", "bs", "ks", "kp", "kf", "delay"})
-        if (std::find(varied.begin(), varied.end(), k) == varied.end()) req.push_back(k);
-      return req;
-    }());
-    (void)0;
+    std::map<std::string, double> fill;
+    for (std::size_t i = 0; i < axes.size(); ++i) fill[varied[i]] = axes[i].values.front();
+    network::PffParams base = sys.resolve(
+        [&] {
+          std::vector<std::string> req;
+          for (const char* k : {"bm", "ms", "bs", "ks", "kp", "kf", "delay"})
+            if (std::find(varied.begin(), varied.end(), k) == varied.end()) req.push_back(k);
+          return req;
+        }(),
+        fill);
     auto set = [](network::PffParams& p, int idx, double v) {
       double* f[9] = {&p.mm, &p.bm, &p.km, &p.ms, &p.bs, &p.ks, &p.kp, &p.kf, &p.d};
       *f[idx] = v;
@@ -419,11 +422,18 @@ struct SweepCmd {
             }
             const network::StabilityBand b = network::analyze_pff(p);
             if (fmtname == "csv") {
-              buf += csv_row({csv_number(p.mm), csv_number(p.bm), csv_number(p.km), csv_number(p.ms), csv_number(p.bs),
-                              csv_number(p.ks), csv_number(p.kp), csv_number(p.kf), csv_number(p.d), csv_number(b.w1),
-                              csv_number(b.w2), csv_number(b.w2_envelope), csv_number(b.ks_bound),
-                              b.early_crossing ? "1" : "0", b.envelope_conservative ? "1" : "0",
-                              network::to_string(b.band)});
+              // Direct formatting (shortest round-trip doubles, infinite = empty cell): the sweep's
+              // inner loop must not be dominated by output.
+              auto num = [&buf](double v, char sep) {
+                if (std::isfinite(v)) fmt::format_to(std::back_inserter(buf), "{}", v);
+                buf += sep;
+              };
+              for (double v : {p.mm, p.bm, p.km, p.ms, p.bs, p.ks, p.kp, p.kf, p.d, b.w1, b.w2, b.w2_envelope,
+                               b.ks_bound})
+                num(v, ',');
+              buf += b.early_crossing ? "1," : "0,";
+              buf += b.envelope_conservative ? "1," : "0,";
+              buf += network::to_string(b.band);
             } else {
               Json j = pff_to_json(p);
               j["w1"] = json_number(b.w1);

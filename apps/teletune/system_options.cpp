@@ -28,7 +28,8 @@ void SystemOptions::add(CLI::App* app, bool with_file) {
         ->group("System (PF-F scheme, 4.4-4.9)");
 }
 
-network::PffParams SystemOptions::resolve(const std::vector<std::string>& required) const {
+network::PffParams SystemOptions::resolve(const std::vector<std::string>& required,
+                                          const std::map<std::string, double>& fill) const {
   std::optional<double> file_vals[9];
   const char* keys[9] = {"mm", "bm", "km", "ms", "bs", "ks", "kp", "kf", "delay"};
   if (!system_file.empty()) {
@@ -43,6 +44,7 @@ network::PffParams SystemOptions::resolve(const std::vector<std::string>& requir
   for (int i = 0; i < 9; ++i) {
     if (flags[i]->has_value()) vals[i] = **flags[i];
     else if (file_vals[i].has_value()) vals[i] = *file_vals[i];
+    else if (auto it = fill.find(keys[i]); it != fill.end()) vals[i] = it->second;
     else if (std::find(required.begin(), required.end(), keys[i]) != required.end()) missing.push_back(keys[i]);
   }
   if (!missing.empty()) {

@@ -1,6 +1,7 @@
 #pragma once
 // Shared CLI options: the PF-F system parameters (flags or --system FILE.json, flags override),
 // the general hybrid matrix file, and frequency grids.
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,8 +21,10 @@ struct SystemOptions {
   void add(CLI::App* app, bool with_file = true);
   /// Resolves flags over the file; UsageError (exit 2) for missing or invalid values, InputError
   /// (exit 3) for a bad file. `required` lists the keys that must be given.
+  /// `fill` supplies values for keys given neither as flags nor in the file (e.g. swept ones).
   network::PffParams resolve(const std::vector<std::string>& required = {"bm", "ms", "bs", "ks", "kp", "kf",
-                                                                          "delay"}) const;
+                                                                          "delay"},
+                             const std::map<std::string, double>& fill = {}) const;
 };
 
 /// Reads a hybrid-matrix file: {"H11": {"num": [...], "den": [...], "delay": 0}, "H12": ..., ...}.

@@ -270,6 +270,8 @@ StabilityBand analyze_pff(const PffParams& p) noexcept {
   const double ustar = (2.0 * p.ks * p.ms - p.bs * p.bs) / (2.0 * p.ms * p.ms);
   const double wA = ustar > 0.0 ? std::sqrt(ustar) : 0.0;
   const Part part0 = p.ks > 0.0 ? Part::kScaled : Part::kPlain;
+  // End of the scaled part of hump 0: well inside the region where R and sin^2 both rise.
+  const double wc = 0.5 * std::min(w0, 0.5 * period);
 
   int sign = out.early_crossing ? -1 : +1;
   double start = 0.0;  // search resumes here (within hump k)
@@ -288,11 +290,19 @@ StabilityBand analyze_pff(const PffParams& p) noexcept {
       if (jump > k) k = jump;
       continue;
     }
-    bool hit;
-    Part part = (k == 0) ? part0 : Part::kPlain;
-    if (k == 0 && part == Part::kScaled) {
+    bool hit = false;
+    Part part = Part::kPlain;
+    if (k == 0 && part0 == Part::kScaled && from < wc) {
+      // [0, wc] in the scaled form (the zero of Lambda at w = 0 removed), the rest plain:
+      // plain pieces past w0 on the rising side of sin^2 are opposite-direction (a unique root).
       const double br[1] = {wA};
-      hit = search_hump(c, part, sign, from, b, br, 1, lo, hi);
+      part = Part::kScaled;
+      hit = search_hump(c, part, sign, from, wc, br, 1, lo, hi);
+      if (!hit) {
+        part = Part::kPlain;
+        const double br2[2] = {w0, 0.5 * (a + b)};
+        hit = search_hump(c, part, sign, wc, b, br2, 2, lo, hi);
+      }
     } else {
       const double br[2] = {w0, 0.5 * (a + b)};
       hit = search_hump(c, part, sign, from, b, br, 2, lo, hi);
