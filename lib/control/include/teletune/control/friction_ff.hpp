@@ -1,0 +1,86 @@
+#pragma once
+// Friction feed-forward from an identified model (appendix B, 6.3.2). Header-only, noexcept,
+// allocation-free: evaluated once per joint per control step.
+//
+// Full model: the asymmetric Stribeck + viscous + Coulomb + torsional-spring curve (B.4), split by
+// the sign of the speed as in (B.6), each side with its own parameters:
+//   qd >= qd_th:  tau_f = tau_c+ + (tau_s+ - tau_c+) exp(-alpha+ |qd|) + kappa+ qd + eta+ (q + q_o)
+//   qd <= -qd_th: tau_f = tau_c- + (tau_s- - tau_c-) exp(-alpha- |qd|) + kappa- qd + eta- (q + q_o)
+// The sign of (B.4)'s sgn(qd) is carried by the signed parameters (Table B.1: tau_c- = -0.1008,
+// tau_s- = -0.1870 are negative), so the negative side has no extra sign flip.
+// Below the threshold, |qd| < qd_th, the smoothing (B.7) interpolates linearly between the two
+// branches: tau_f = (tau_th+ - tau_th-) / (2 qd_th) qd + (tau_th+ + tau_th-) / 2 with
+// tau_th+- = tau_f(q, +-qd_th). With qd_th = 0 the model is the discontinuous (B.4), qd = 0
+// belonging to the positive side as in (B.6).
+// Note (B.4): eta q_o is a constant offset indistinguishable from tau_c (B.3 of the thesis).
+//
+// Simplified model (6.13): the same with tau_s = tau_c and eta = 0, i.e. Coulomb + viscous per
+// side with the linear interpolation inside +-qd_th (only kappa, tau_c and qd_threshold are used).
+#include <cmath>
+
+namespace teletune::control {
+
+/// Parameters of one speed direction (Table B.1 columns). Units for a rotary joint.
+struct FrictionSide {
+  double kappa = 0.0;  ///< viscous coefficient [N m s/rad], >= 0
+  double tau_c = 0.0;  ///< Coulomb torque, signed (negative on the negative side) [N m]
+  double tau_s = 0.0;  ///< stiction (break-away) torque, signed like tau_c [N m]
+  double alpha = 0.0;  ///< inverse Stribeck speed [s/rad], >= 0
+  double eta = 0.0;    ///< torsional spring stiffness [N m/rad]
+};
+
+struct FrictionModel {
+  FrictionSide positive;       ///< used for qd > 0
+  FrictionSide negative;       ///< used for qd < 0
+  double q_o = 0.0;            ///< spring rest offset of (B.4) [rad]
+  double qd_threshold = 0.005;  ///< smoothing half-width qd_th of (B.7)/(6.13) [rad/s], >= 0
+};
+
+/// nullptr if the model is usable, else the name of the first offending field.
+inline const char* friction_model_error(const FrictionModel& m) noexcept {
+  auto side_ok = [](const FrictionSide& s) {
+    return std::isfinite(s.kappa) && std::isfinite(s.tau_c) && std::isfinite(s.tau_s) &&
+           std::isfinite(s.alpha) && std::isfinite(s.eta) && s.alpha >= 0.0;
+  };
+  if (!side_ok(m.positive)) return "FrictionModel.positive";
+  if (!side_ok(m.negative)) return "FrictionModel.negative";
+  if (!std::isfinite(m.q_o)) return "FrictionModel.q_o";
+  if (!(m.qd_threshold >= 0.0) || !std::isfinite(m.qd_threshold))
+    return "FrictionModel.qd_threshold";
+  return nullptr;
+}
+
+namespace detail {
+// One branch of (B.4)/(B.6), without smoothing.
+inline double friction_branch(const FrictionSide& s, double q, double q_o, double qd) noexcept {
+  return s.tau_c + (s.tau_s - s.tau_c) * std::exp(-s.alpha * std::fabs(qd)) + s.kappa * qd +
+         s.eta * (q + q_o);
+}
+}  // namespace detail
+
+/// (B.4) with the smoothing (B.7) below qd_threshold. Non-finite q or qd: returns 0 (no
+/// feed-forward). A negative qd_threshold is treated as 0.
+inline double friction_torque(const FrictionModel& m, double q, double qd) noexcept {
+  if (!std::isfinite(q) || !std::isfinite(qd)) return 0.0;
+  const double th = m.qd_threshold > 0.0 ? m.qd_threshold : 0.0;
+  if (qd >= th) return detail::friction_branch(m.positive, q, m.q_o, qd);
+  if (qd <= -th) return detail::friction_branch(m.negative, q, m.q_o, qd);
+  // |qd| < th (so th > 0): (B.7) linear interpolation between the branch values at +-th.
+  const double tp = detail::friction_branch(m.positive, q, m.q_o, th);
+  const double tn = detail::friction_branch(m.negative, q, m.q_o, -th);
+  return (tp - tn) / (2.0 * th) * qd + 0.5 * (tp + tn);
+}
+
+/// Simplified piecewise-linear model (6.13): tau_c+- + kappa+- qd outside +-qd_th, linear
+/// interpolation inside. Uses only kappa, tau_c (per side) and qd_threshold. Non-finite qd: 0.
+inline double friction_torque_simplified(const FrictionModel& m, double qd) noexcept {
+  if (!std::isfinite(qd)) return 0.0;
+  const double th = m.qd_threshold > 0.0 ? m.qd_threshold : 0.0;
+  if (qd >= th) return m.positive.tau_c + m.positive.kappa * qd;
+  if (qd <= -th) return m.negative.tau_c + m.negative.kappa * qd;
+  const double tp = m.positive.tau_c + m.positive.kappa * th;
+  const double tn = m.negative.tau_c - m.negative.kappa * th;
+  return 0.5 * ((tp - tn) / th * qd + tp + tn);
+}
+
+}  // namespace teletune::control
