@@ -1,0 +1,109 @@
+#pragma once
+// Identification of the actuator input filter between the feed-forward torque tau_fw (input u)
+// and the torque applied to the motor tau (output y), thesis 6.3.1:
+//   1. dead time d (whole samples): the d in [0, max_delay] that minimises the output-error
+//      residual of the second-order ZOH model (a cross-correlation peak would be biased by the
+//      filter's own lag). The ZOH model of a strictly proper filter already lags one sample, so
+//      the thesis's one-sample read delay tau(t) = tau_fw(t - 1) appears as d = 1;
+//   2. the empirical response F = Sxy/Sxx (6.8) and coherence, Welch-averaged (spectral.hpp);
+//   3. an FIR model (6.10) by least squares (fir.hpp);
+//   4. K/(s+p) (6.12) and (b1 s + b0)/(s^2 + a1 s + a0) (6.11) by output error (tf_fit.hpp);
+//   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data.
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "teletune/ident/fir.hpp"
+#include "teletune/ident/spectral.hpp"
+#include "teletune/ident/tf_fit.hpp"
+
+namespace teletune::ident {
+
+enum class ActuatorModel { kFir, kFirstOrder, kSecondOrder };
+
+struct ActuatorIdentOptions {
+  WelchOptions welch;                ///< Hann, 256 samples, 50 % overlap
+  int fir_taps = 4;                  ///< FIR length, as (6.10)
+  int max_delay = 10;                ///< dead times 0..max_delay samples are tried
+  int fixed_delay = -1;              ///< >= 0: use this dead time, skip the search
+  double coherence_threshold = 0.5;  ///< bins below it are reported as unreliable (warning)
+  OeFitOptions fit;                  ///< Ceres settings of the output-error fits
+  /// Throws UsageError naming the offending field.
+  void validate() const;
+};
+
+struct FirSummary {
+  FirModel model;
+  double dc_gain = 0;
+  double fit_percent = 0;
+};
+
+struct ContinuousSummary {
+  ContinuousTf tf;
+  std::vector<std::complex<double>> poles;  ///< rad/s
+  double dc_gain = 0;
+  double bandwidth_3db = 0;  ///< rad/s, -3 dB relative to the DC gain (inf if none)
+  double fit_percent = 0;
+  bool converged = false;
+  int iterations = 0;
+};
+
+enum class IdentStatus { kOk, kWarning };
+
+struct ActuatorIdentResult {
+  IdentStatus status = IdentStatus::kOk;
+  std::vector<std::string> warnings;  ///< e.g. the band where coherence is low
+  double sample_time = 0;             ///< s
+  std::size_t samples = 0;
+  int delay_samples = 0;
+  std::vector<double> delay_sse;      ///< second-order output-error SSE per tried dead time
+  CrossSpectrum spectrum;
+  std::vector<std::pair<double, double>> low_coherence_bands;  ///< [w_lo, w_hi] rad/s
+  FirSummary fir;
+  ContinuousSummary first, second;
+};
+
+/// Runs steps 1-5 on equally spaced samples. Throws InputError for unusable data (lengths,
+/// too short, constant input), ComputationError if a fit fails.
+ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::vector<double>& y,
+                                      double sample_time, const ActuatorIdentOptions& options = {});
+
+struct ValidationFits {
+  double fir = 0, first = 0, second = 0;  ///< fit percent of each model on the other data
+};
+/// Simulates each identified model (with its dead time) on another log.
+ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector<double>& u,
+                                 const std::vector<double>& y);
+
+// ---- logs ----
+
+/// Where the sample time comes from: a time column (checked to increase at a regular step) or
+/// a given value (then no time column is read).
+struct TimeBase {
+  std::string column = "time";
+  double sample_time = 0;   ///< s; > 0 overrides the column
+  double tolerance = 0.01;  ///< allowed relative deviation of each time step from the mean step
+};
+
+struct ActuatorChannel {
+  std::string input_column, output_column;
+  std::vector<double> input, output;
+};
+
+struct ActuatorLog {
+  std::string file;
+  double sample_time = 0;
+  std::size_t rows = 0;
+  std::vector<ActuatorChannel> channels;
+};
+
+/// Reads (input, output) column pairs and the time base from a CSV log. InputError naming the
+/// file, line and column for: missing columns, bad cells, NaN (CsvReader), a time column that
+/// does not increase or has an irregular step, fewer than `min_rows` rows, a constant input or
+/// output column.
+ActuatorLog read_actuator_log(const std::string& path,
+                              const std::vector<std::pair<std::string, std::string>>& columns,
+                              const TimeBase& time, std::size_t min_rows);
+
+}  // namespace teletune::ident

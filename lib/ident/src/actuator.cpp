@@ -1,0 +1,214 @@
+#include "teletune/ident/actuator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "teletune/core/csv.hpp"
+#include "teletune/core/error.hpp"
+
+namespace teletune::ident {
+namespace {
+
+ContinuousSummary summarise(const OeFitResult& f, const std::vector<double>& u,
+                            const std::vector<double>& y, double Ts, int delay) {
+  ContinuousSummary s;
+  s.tf = f.tf;
+  s.poles = f.tf.poles();
+  s.dc_gain = f.tf.dc_gain();
+  s.bandwidth_3db = f.tf.bandwidth_3db();
+  s.fit_percent = fit_percent(y, f.tf.simulate_zoh(u, Ts, delay));
+  s.converged = f.converged;
+  s.iterations = f.iterations;
+  return s;
+}
+
+bool is_constant(const std::vector<double>& v) {
+  if (v.empty()) return true;
+  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+  return *lo == *hi;
+}
+
+}  // namespace
+
+void ActuatorIdentOptions::validate() const {
+  welch.validate();
+  fit.validate();
+  if (fir_taps < 1 || fir_taps > 1000)
+    throw UsageError(fmt::format("--fir-taps {} must be in 1..1000", fir_taps));
+  if (max_delay < 0 || max_delay > 1000)
+    throw UsageError(fmt::format("--max-delay {} must be in 0..1000", max_delay));
+  if (fixed_delay > 1000) throw UsageError(fmt::format("--delay {} must be at most 1000", fixed_delay));
+  if (!(coherence_threshold >= 0 && coherence_threshold <= 1))
+    throw UsageError(fmt::format("coherence threshold {} must be in [0, 1]", coherence_threshold));
+}
+
+ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::vector<double>& y,
+                                      double Ts, const ActuatorIdentOptions& opt) {
+  opt.validate();
+  if (!(Ts > 0) || !std::isfinite(Ts))
+    throw UsageError(fmt::format("sample time {} s must be positive", Ts));
+  if (u.size() != y.size())
+    throw InputError({}, fmt::format("input and output lengths differ ({} and {})", u.size(), y.size()));
+  if (u.size() < opt.welch.segment_length)
+    throw InputError({}, fmt::format("{} samples are fewer than one Welch segment ({})", u.size(),
+                                     opt.welch.segment_length));
+  if (is_constant(u)) throw InputError({}, "the input is constant: nothing to identify");
+  if (is_constant(y)) throw InputError({}, "the output is constant: nothing to identify");
+
+  ActuatorIdentResult r;
+  r.sample_time = Ts;
+  r.samples = u.size();
+
+  // 1. Dead time: argmin of the second-order output-error residual.
+  if (opt.fixed_delay >= 0) {
+    r.delay_samples = opt.fixed_delay;
+  } else {
+    OeFitOptions quick = opt.fit;
+    quick.multi_start = false;
+    double best = std::numeric_limits<double>::infinity();
+    for (int d = 0; d <= opt.max_delay; ++d) {
+      check_interrupted();
+      double sse = std::numeric_limits<double>::infinity();
+      try {
+        sse = fit_output_error(u, y, Ts, d, 2, quick).sse;
+      } catch (const ComputationError&) {
+      }
+      r.delay_sse.push_back(sse);
+      if (sse < best) {
+        best = sse;
+        r.delay_samples = d;
+      }
+    }
+    if (!std::isfinite(best))
+      throw ComputationError("dead-time search: no output-error fit succeeded for any delay");
+  }
+  const int d = r.delay_samples;
+
+  // 2. Empirical response and coherence (6.8)-(6.9).
+  r.spectrum = welch_cross_spectrum(u, y, Ts, opt.welch);
+  {
+    const auto& c = r.spectrum.coherence;
+    std::size_t low = 0;
+    for (std::size_t k = 1; k < c.size(); ++k) {
+      if (c[k] < opt.coherence_threshold) {
+        ++low;
+        const double w = r.spectrum.omega[k];
+        if (!r.low_coherence_bands.empty() && r.low_coherence_bands.back().second == r.spectrum.omega[k - 1])
+          r.low_coherence_bands.back().second = w;
+        else
+          r.low_coherence_bands.emplace_back(w, w);
+      }
+    }
+    if (low > 0) {
+      std::string bands;
+      for (std::size_t i = 0; i < r.low_coherence_bands.size() && i < 4; ++i)
+        bands += fmt::format("{}{:.4g}-{:.4g}", i ? ", " : "", r.low_coherence_bands[i].first,
+                             r.low_coherence_bands[i].second);
+      if (r.low_coherence_bands.size() > 4) bands += ", ...";
+      r.warnings.push_back(fmt::format(
+          "coherence below {} in {} of {} frequency bins ({} rad/s): the empirical response is "
+          "unreliable there (little excitation or much noise)",
+          opt.coherence_threshold, low, c.size() - 1, bands));
+    }
+  }
+
+  // 3. FIR (6.10).
+  r.fir.model = fit_fir(u, y, d, opt.fir_taps);
+  r.fir.dc_gain = r.fir.model.dc_gain();
+  r.fir.fit_percent = fit_percent(y, r.fir.model.simulate(u));
+
+  // 4. Continuous models by output error on the ZOH discretisation (6.11)-(6.12).
+  r.first = summarise(fit_output_error(u, y, Ts, d, 1, opt.fit), u, y, Ts, d);
+  r.second = summarise(fit_output_error(u, y, Ts, d, 2, opt.fit), u, y, Ts, d);
+  if (!r.first.converged)
+    r.warnings.push_back("first-order fit stopped before convergence (iteration limit)");
+  if (!r.second.converged)
+    r.warnings.push_back("second-order fit stopped before convergence (iteration limit)");
+  if (opt.fixed_delay < 0 && d == opt.max_delay)
+    r.warnings.push_back(fmt::format(
+        "the dead time found is the largest one tried ({} samples): raise the maximum delay", d));
+  if (!r.warnings.empty()) r.status = IdentStatus::kWarning;
+  return r;
+}
+
+ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector<double>& u,
+                                 const std::vector<double>& y) {
+  if (u.size() != y.size() || u.empty())
+    throw InputError({}, "validation data: input and output must have the same, non-zero length");
+  ValidationFits v;
+  v.fir = fit_percent(y, r.fir.model.simulate(u));
+  v.first = fit_percent(y, r.first.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
+  v.second = fit_percent(y, r.second.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
+  return v;
+}
+
+ActuatorLog read_actuator_log(const std::string& path,
+                              const std::vector<std::pair<std::string, std::string>>& columns,
+                              const TimeBase& time, std::size_t min_rows) {
+  CsvReader reader(path);
+  std::vector<std::string> names;
+  const bool use_time_column = !(time.sample_time > 0);
+  if (use_time_column) names.push_back(time.column);
+  for (const auto& [in, out] : columns) {
+    names.push_back(in);
+    names.push_back(out);
+  }
+  // Resolve every column first so a missing one is reported before the data are read.
+  for (const auto& n : names) (void)reader.column_index(n);
+  auto col_loc = [&](const std::string& name, std::size_t line) {
+    return InputLocation(path, line, reader.column_index(name) + 1, name);
+  };
+  std::vector<std::string> unique;
+  for (const auto& n : names)
+    if (std::find(unique.begin(), unique.end(), n) == unique.end()) unique.push_back(n);
+  const CsvTable t = reader.read(unique);
+
+  ActuatorLog log;
+  log.file = path;
+  log.rows = t.rows();
+  if (t.rows() < std::max<std::size_t>(min_rows, 3))
+    throw InputError(InputLocation(path), fmt::format(
+        "the log has {} data rows, fewer than one Welch segment ({} samples)", t.rows(),
+        std::max<std::size_t>(min_rows, 3)));
+  if (use_time_column) {
+    const auto& tc = t.column(time.column);
+    for (std::size_t k = 1; k < tc.size(); ++k)
+      if (!(tc[k] > tc[k - 1]))
+        throw InputError(col_loc(time.column, t.line_of_row[k]),
+                         fmt::format("time does not increase ({} after {})", tc[k], tc[k - 1]));
+    // Reference step: the median (one gap must not shift the reference for every other row).
+    std::vector<double> steps(tc.size() - 1);
+    for (std::size_t k = 1; k < tc.size(); ++k) steps[k - 1] = tc[k] - tc[k - 1];
+    std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
+    const double ref = steps[steps.size() / 2];
+    for (std::size_t k = 1; k < tc.size(); ++k) {
+      const double dt = tc[k] - tc[k - 1];
+      if (std::abs(dt - ref) > time.tolerance * ref)
+        throw InputError(col_loc(time.column, t.line_of_row[k]),
+                         fmt::format("irregular sampling: time step {:.6g} s, the median step is "
+                                     "{:.6g} s (tolerance {:g} %); resample the log first",
+                                     dt, ref, 100 * time.tolerance));
+    }
+    log.sample_time = (tc.back() - tc.front()) / static_cast<double>(tc.size() - 1);
+  } else {
+    log.sample_time = time.sample_time;
+  }
+  for (const auto& [in, out] : columns) {
+    ActuatorChannel c;
+    c.input_column = in;
+    c.output_column = out;
+    c.input = t.column(in);
+    c.output = t.column(out);
+    if (is_constant(c.input))
+      throw InputError(col_loc(in, 0), "the input column is constant: nothing excites the filter");
+    if (is_constant(c.output))
+      throw InputError(col_loc(out, 0), "the output column is constant: nothing to identify");
+    log.channels.push_back(std::move(c));
+  }
+  return log;
+}
+
+}  // namespace teletune::ident

@@ -1,0 +1,362 @@
+#include "teletune/ident/tf_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include <Eigen/Dense>
+#include <ceres/ceres.h>
+#include <fmt/format.h>
+
+#include "teletune/core/error.hpp"
+
+namespace teletune::ident {
+namespace {
+
+constexpr double kMinRate = 1e-6;  // lower bound on p, a1, a0 (keeps the model stable)
+
+inline double scalar_of(double v) { return v; }
+template <class S, int N>
+double scalar_of(const ceres::Jet<S, N>& v) {
+  return v.a;
+}
+
+/// Matrix exponential by scaling and squaring with a degree-18 Taylor series (norm <= 1/2
+/// after scaling: truncation below 1e-22). Templated so Ceres' Jets differentiate through it.
+template <class T, int M>
+Eigen::Matrix<T, M, M> expm(const Eigen::Matrix<T, M, M>& X) {
+  double norm = 0;
+  for (int i = 0; i < M; ++i) {
+    double row = 0;
+    for (int j = 0; j < M; ++j) row += std::abs(scalar_of(X(i, j)));
+    norm = std::max(norm, row);
+  }
+  const int s = norm > 0.5 ? static_cast<int>(std::ceil(std::log2(norm / 0.5))) : 0;
+  const Eigen::Matrix<T, M, M> A = X * T(std::ldexp(1.0, -s));
+  Eigen::Matrix<T, M, M> E = Eigen::Matrix<T, M, M>::Identity();
+  Eigen::Matrix<T, M, M> term = E;
+  for (int k = 1; k <= 18; ++k) {
+    term = (term * A) * T(1.0 / k);
+    E += term;
+  }
+  for (int i = 0; i < s; ++i) E = (E * E).eval();
+  return E;
+}
+
+/// ZOH discretisation of the parameter vector (order 1: {K, p}; order 2: {b1, b0, a1, a0}).
+template <class T, int N>
+void discretise(const T* q, double Ts, Eigen::Matrix<T, N, N>& Ad, Eigen::Matrix<T, N, 1>& Bd,
+                Eigen::Matrix<T, 1, N>& C) {
+  Eigen::Matrix<T, N + 1, N + 1> M = Eigen::Matrix<T, N + 1, N + 1>::Zero();
+  if constexpr (N == 1) {
+    M(0, 0) = -q[1] * Ts;  // A = -p
+    M(0, 1) = q[0] * Ts;   // B = K
+    C(0, 0) = T(1.0);
+  } else {
+    // Controllable canonical form: A = [0 1; -a0 -a1], B = [0; 1], C = [b0 b1].
+    M(0, 1) = T(Ts);
+    M(1, 0) = -q[3] * Ts;
+    M(1, 1) = -q[2] * Ts;
+    M(1, 2) = T(Ts);
+    C(0, 0) = q[1];
+    C(0, 1) = q[0];
+  }
+  const Eigen::Matrix<T, N + 1, N + 1> E = expm<T, N + 1>(M);
+  Ad = E.template topLeftCorner<N, N>();
+  Bd = E.template topRightCorner<N, 1>();
+}
+
+template <int N>
+struct OeResidual {
+  const double* u;
+  const double* y;
+  std::size_t n;
+  double Ts;
+  int delay;
+  template <class T>
+  bool operator()(T const* const* params, T* r) const {
+    Eigen::Matrix<T, N, N> Ad;
+    Eigen::Matrix<T, N, 1> Bd;
+    Eigen::Matrix<T, 1, N> C;
+    discretise<T, N>(params[0], Ts, Ad, Bd, C);
+    Eigen::Matrix<T, N, 1> x = Eigen::Matrix<T, N, 1>::Zero();
+    const long d = delay;
+    for (std::size_t k = 0; k < n; ++k) {
+      r[k] = (C * x)(0, 0) - y[k];
+      const long j = static_cast<long>(k) - d;
+      const double uk = j >= 0 ? u[j] : 0.0;
+      x = (Ad * x + Bd * uk).eval();
+    }
+    return true;
+  }
+};
+
+std::vector<double> params_of(const ContinuousTf& tf) {
+  if (tf.order() == 1 && tf.num.size() == 1) return {tf.num[0], tf.den[1]};
+  if (tf.order() == 2 && tf.num.size() == 2) return {tf.num[0], tf.num[1], tf.den[1], tf.den[2]};
+  throw UsageError("only K/(s+p) and (b1 s + b0)/(s^2 + a1 s + a0) models are supported");
+}
+
+ContinuousTf tf_of(const std::vector<double>& q) {
+  return q.size() == 2 ? first_order(q[0], q[1]) : second_order(q[0], q[1], q[2], q[3]);
+}
+
+template <int N>
+void discretise_tf(const ContinuousTf& tf, double Ts, Eigen::Matrix<double, N, N>& Ad,
+                   Eigen::Matrix<double, N, 1>& Bd, Eigen::Matrix<double, 1, N>& C) {
+  const std::vector<double> q = params_of(tf);
+  discretise<double, N>(q.data(), Ts, Ad, Bd, C);
+}
+
+template <int N>
+std::vector<double> simulate_n(const ContinuousTf& tf, const std::vector<double>& u, double Ts,
+                               int delay) {
+  Eigen::Matrix<double, N, N> Ad;
+  Eigen::Matrix<double, N, 1> Bd;
+  Eigen::Matrix<double, 1, N> C;
+  discretise_tf<N>(tf, Ts, Ad, Bd, C);
+  std::vector<double> y(u.size());
+  Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();
+  for (std::size_t k = 0; k < u.size(); ++k) {
+    y[k] = (C * x)(0, 0);
+    const long j = static_cast<long>(k) - delay;
+    x = (Ad * x + Bd * (j >= 0 ? u[static_cast<std::size_t>(j)] : 0.0)).eval();
+  }
+  return y;
+}
+
+template <int N>
+std::vector<std::complex<double>> response_n(const ContinuousTf& tf,
+                                             const std::vector<double>& omega, double Ts,
+                                             int delay) {
+  Eigen::Matrix<double, N, N> Ad;
+  Eigen::Matrix<double, N, 1> Bd;
+  Eigen::Matrix<double, 1, N> C;
+  discretise_tf<N>(tf, Ts, Ad, Bd, C);
+  using Mc = Eigen::Matrix<std::complex<double>, N, N>;
+  std::vector<std::complex<double>> out;
+  out.reserve(omega.size());
+  for (double w : omega) {
+    const std::complex<double> z = std::polar(1.0, w * Ts);
+    const Mc Mz = z * Mc::Identity() - Ad.template cast<std::complex<double>>();
+    const Eigen::Matrix<std::complex<double>, N, 1> v =
+        Mz.partialPivLu().solve(Bd.template cast<std::complex<double>>());
+    const std::complex<double> h = (C.template cast<std::complex<double>>() * v)(0, 0);
+    out.push_back(h * std::polar(1.0, -w * Ts * delay));
+  }
+  return out;
+}
+
+bool finite_all(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+}  // namespace
+
+ContinuousTf first_order(double K, double p) { return {{K}, {1.0, p}}; }
+ContinuousTf second_order(double b1, double b0, double a1, double a0) {
+  return {{b1, b0}, {1.0, a1, a0}};
+}
+
+std::complex<double> ContinuousTf::operator()(std::complex<double> s) const {
+  std::complex<double> n = 0, d = 0;
+  for (double c : num) n = n * s + c;
+  for (double c : den) d = d * s + c;
+  return n / d;
+}
+
+double ContinuousTf::dc_gain() const {
+  if (den.empty() || num.empty() || den.back() == 0) return std::numeric_limits<double>::quiet_NaN();
+  return num.back() / den.back();
+}
+
+std::vector<std::complex<double>> ContinuousTf::poles() const {
+  if (order() == 1) return {std::complex<double>(-den[1] / den[0], 0.0)};
+  if (order() == 2) {
+    const double a1 = den[1] / den[0], a0 = den[2] / den[0];
+    const double disc = a1 * a1 - 4 * a0;
+    if (disc < 0) {
+      const double im = std::sqrt(-disc) / 2;
+      return {{-a1 / 2, im}, {-a1 / 2, -im}};
+    }
+    // Stable evaluation of real roots.
+    const double q = -0.5 * (a1 + std::copysign(std::sqrt(disc), a1));
+    std::complex<double> r1 = q, r2 = q != 0 ? a0 / q : 0.0;
+    if (r1.real() < r2.real()) std::swap(r1, r2);
+    return {r1, r2};
+  }
+  throw UsageError("poles: only first- and second-order models are supported");
+}
+
+double ContinuousTf::bandwidth_3db() const {
+  const double inf = std::numeric_limits<double>::infinity();
+  const double g0 = dc_gain();
+  if (!std::isfinite(g0) || g0 == 0) return inf;
+  if (order() == 1) {
+    // |K/(jw+p)|^2 = (K/p)^2 / 2  <=>  w = p  (K/p is the DC gain).
+    return den[1] > 0 ? den[1] : inf;
+  }
+  if (order() == 2) {
+    // u = w^2: b0^2 + b1^2 u = (g0^2/2) ((a0 - u)^2 + a1^2 u), one positive root (product < 0).
+    const double b1 = num[0], b0 = num[1], a1 = den[1], a0 = den[2];
+    const double A = 0.5 * g0 * g0;
+    const double B = A * (a1 * a1 - 2 * a0) - b1 * b1;
+    const double Cc = A * a0 * a0 - b0 * b0;  // = -b0^2/2
+    const double disc = B * B - 4 * A * Cc;
+    if (disc < 0) return inf;
+    const double u = (-B + std::sqrt(disc)) / (2 * A);
+    return u > 0 ? std::sqrt(u) : inf;
+  }
+  throw UsageError("bandwidth: only first- and second-order models are supported");
+}
+
+std::vector<double> ContinuousTf::simulate_zoh(const std::vector<double>& u, double Ts,
+                                               int delay) const {
+  return order() == 1 ? simulate_n<1>(*this, u, Ts, delay) : simulate_n<2>(*this, u, Ts, delay);
+}
+
+std::vector<std::complex<double>> ContinuousTf::response_zoh(const std::vector<double>& omega,
+                                                             double Ts, int delay) const {
+  return order() == 1 ? response_n<1>(*this, omega, Ts, delay)
+                      : response_n<2>(*this, omega, Ts, delay);
+}
+
+void OeFitOptions::validate() const {
+  if (max_iterations < 1) throw UsageError("output-error fit: max_iterations must be >= 1");
+  if (!(function_tolerance > 0) || !(parameter_tolerance > 0) || !(gradient_tolerance > 0))
+    throw UsageError("output-error fit: tolerances must be positive");
+}
+
+bool arx_initial_guess(const std::vector<double>& u, const std::vector<double>& y, double Ts,
+                       int delay, int order, ContinuousTf& guess) {
+  if (order != 1 && order != 2) return false;
+  const long n = static_cast<long>(std::min(u.size(), y.size()));
+  const long first = delay + order;
+  if (n - first < 4L * order) return false;
+  const int cols = 2 * order;
+  Eigen::MatrixXd A(n - first, cols);
+  Eigen::VectorXd b(n - first);
+  for (long k = first; k < n; ++k) {
+    const long r = k - first;
+    b(r) = y[static_cast<std::size_t>(k)];
+    for (int i = 1; i <= order; ++i) {
+      A(r, i - 1) = y[static_cast<std::size_t>(k - i)];
+      A(r, order + i - 1) = u[static_cast<std::size_t>(k - delay - i)];
+    }
+  }
+  const Eigen::VectorXd c = A.colPivHouseholderQr().solve(b);
+  if (!c.allFinite()) return false;
+  if (order == 1) {
+    const double alpha = c(0), beta = c(1);
+    if (!(alpha > 0 && alpha < 1)) return false;
+    const double p = -std::log(alpha) / Ts;
+    guess = first_order(beta * p / (1 - alpha), p);
+    return true;
+  }
+  // y[k] = c1 y[k-1] + c2 y[k-2] + ...: poles are roots of z^2 - c1 z - c2.
+  const double c1 = c(0), c2 = c(1);
+  const double den = 1 - c1 - c2;
+  const double g = std::abs(den) > 1e-12 ? (c(2) + c(3)) / den : 1.0;
+  const double disc = c1 * c1 + 4 * c2;
+  double a1, a0;
+  if (disc < 0) {
+    const double r = std::sqrt(-c2);
+    if (!(r > 0 && r < 1)) return false;
+    const double theta = std::acos(std::clamp(c1 / (2 * r), -1.0, 1.0));
+    const double sigma = std::log(r) / Ts, wd = theta / Ts;
+    a1 = -2 * sigma;
+    a0 = sigma * sigma + wd * wd;
+  } else {
+    const double z1 = 0.5 * (c1 + std::sqrt(disc)), z2 = 0.5 * (c1 - std::sqrt(disc));
+    if (!(z1 > 0 && z1 < 1 && z2 > 0 && z2 < 1)) return false;
+    const double s1 = std::log(z1) / Ts, s2 = std::log(z2) / Ts;
+    a1 = -(s1 + s2);
+    a0 = s1 * s2;
+  }
+  if (!std::isfinite(g) || !(a1 > 0) || !(a0 > 0)) return false;
+  guess = second_order(0.0, g * a0, a1, a0);
+  return true;
+}
+
+OeFitResult fit_output_error_from(const std::vector<double>& u, const std::vector<double>& y,
+                                  double Ts, int delay, const ContinuousTf& start,
+                                  const OeFitOptions& opt) {
+  opt.validate();
+  if (u.size() != y.size() || u.empty())
+    throw InputError({}, "output-error fit: input and output must have the same, non-zero length");
+  std::vector<double> q = params_of(start);
+  const int order = start.order();
+  // Start inside the feasible (stable) region.
+  for (std::size_t i = (order == 1 ? 1 : 2); i < q.size(); ++i) q[i] = std::max(q[i], 10 * kMinRate);
+  ceres::Problem problem;
+  if (order == 1) {
+    auto* f = new ceres::DynamicAutoDiffCostFunction<OeResidual<1>, 2>(
+        new OeResidual<1>{u.data(), y.data(), u.size(), Ts, delay});
+    f->AddParameterBlock(2);
+    f->SetNumResiduals(static_cast<int>(u.size()));
+    problem.AddResidualBlock(f, nullptr, q.data());
+    problem.SetParameterLowerBound(q.data(), 1, kMinRate);
+  } else {
+    auto* f = new ceres::DynamicAutoDiffCostFunction<OeResidual<2>, 4>(
+        new OeResidual<2>{u.data(), y.data(), u.size(), Ts, delay});
+    f->AddParameterBlock(4);
+    f->SetNumResiduals(static_cast<int>(u.size()));
+    problem.AddResidualBlock(f, nullptr, q.data());
+    problem.SetParameterLowerBound(q.data(), 2, kMinRate);
+    problem.SetParameterLowerBound(q.data(), 3, kMinRate);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.minimizer_type = ceres::TRUST_REGION;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  so.max_num_iterations = opt.max_iterations;
+  so.function_tolerance = opt.function_tolerance;
+  so.parameter_tolerance = opt.parameter_tolerance;
+  so.gradient_tolerance = opt.gradient_tolerance;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  OeFitResult r;
+  r.tf = tf_of(q);
+  r.sse = 2 * summary.final_cost;
+  r.iterations = static_cast<int>(summary.iterations.size());
+  r.converged = summary.termination_type == ceres::CONVERGENCE;
+  r.message = summary.message;
+  if (!std::isfinite(r.sse) || !finite_all(q)) r.sse = std::numeric_limits<double>::infinity();
+  return r;
+}
+
+OeFitResult fit_output_error(const std::vector<double>& u, const std::vector<double>& y, double Ts,
+                             int delay, int order, const OeFitOptions& opt) {
+  if (order != 1 && order != 2) throw UsageError("output-error fit: order must be 1 or 2");
+  std::vector<ContinuousTf> starts;
+  ContinuousTf g;
+  double gain = 1.0;
+  if (arx_initial_guess(u, y, Ts, delay, order, g)) {
+    starts.push_back(g);
+    gain = g.dc_gain();
+  }
+  if (starts.empty() || opt.multi_start) {
+    const double nyq = std::numbers::pi / Ts;
+    for (double f : {0.05, 0.2, 0.5}) {
+      const double wn = f * nyq;
+      starts.push_back(order == 1 ? first_order(gain * wn, wn)
+                                  : second_order(0.0, gain * wn * wn, 1.6 * wn, wn * wn));
+    }
+  }
+  OeFitResult best;
+  best.sse = std::numeric_limits<double>::infinity();
+  for (const ContinuousTf& s : starts) {
+    OeFitResult r = fit_output_error_from(u, y, Ts, delay, s, opt);
+    if (r.sse < best.sse) best = r;
+  }
+  if (!std::isfinite(best.sse))
+    throw ComputationError(fmt::format(
+        "output-error fit of the order-{} model failed from every starting point", order));
+  return best;
+}
+
+}  // namespace teletune::ident
