@@ -1,4 +1,366 @@
+// teletune tune | check-config: stable-band tuning under delay, profiles, and the tuning file.
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include <fmt/format.h>
+
 #include "commands.hpp"
+#include "system_options.hpp"
+#include "teletune/control_io/tuning.hpp"
+#include "teletune/control_io/tuning_file.hpp"
+#include "teletune/core/atomic_file.hpp"
+#include "teletune/core/error.hpp"
+#include "teletune/core/grid.hpp"
+#include "teletune/tuning/profiles.hpp"
+#include "teletune/tuning/tuner.hpp"
+
 namespace teletune::cli {
-void register_tuning_commands(CLI::App&, Registry&) {}
+namespace {
+
+using namespace tuning;
+
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : std::string("none"); }
+
+Json band_json(const network::StabilityBand& b) {
+  return Json{{"w1", json_number(b.w1)},
+              {"w2", json_number(b.w2)},
+              {"w2_envelope", json_number(b.w2_envelope)},
+              {"band", network::to_string(b.band)},
+              {"ks_bound", json_number(b.ks_bound)},
+              {"early_crossing", b.early_crossing}};
+}
+
+struct TuneCmd {
+  TuneOptions o;
+  std::string objective = "envelope", method = "constrained";
+  std::string out_file, delays, format, band = "0.1:10";
+  ProfileOptions po;
+  double scale = 0;
+  double sample_time = 0.004;
+  tuning_file::SwitchingParams sw;
+  tuning_file::AdaptationParams ad;
+  int threads = 0;
+  bool json = false, quiet = false;
+
+  void resolve() {
+    if (objective == "envelope") o.objective = Objective::kEnvelope;
+    else if (objective == "actual") o.objective = Objective::kActual;
+    else throw UsageError(fmt::format("--objective must be envelope or actual, got '{}'", objective));
+    if (method == "constrained") o.method = Method::kConstrained;
+    else if (method == "substitute") o.method = Method::kSubstitute;
+    else throw UsageError(fmt::format("--method must be constrained or substitute, got '{}'", method));
+    if (auto c = band.find(':'); c == std::string::npos ||
+                                 std::sscanf(band.c_str(), "%lf:%lf", &po.wlo, &po.whi) != 2)
+      throw UsageError(fmt::format("--band '{}': expected WLO:WHI in rad/s", band));
+    if (scale != 0) po.scale = scale;
+    if (!(sample_time > 0 && sample_time <= 1)) throw UsageError("--sample-time must be in (0, 1] s");
+    if (!(sw.energy_threshold > 0)) throw UsageError("--switch-energy must be > 0 J");
+    if (!(sw.recover_fraction >= 0 && sw.recover_fraction <= 1)) throw UsageError("--switch-recover must be in [0, 1]");
+    if (!(sw.dwell >= 0)) throw UsageError("--switch-dwell must be >= 0 s");
+    if (!(ad.e_dead >= 0) || !(ad.e_span > 0) || !(ad.tau_to_l > 0) || !(ad.tau_to_h > 0))
+      throw UsageError("--adapt-dead must be >= 0 J; --adapt-span, --adapt-tau-l, --adapt-tau-h must be > 0");
+    if (std::string e = o.validate(); !e.empty()) throw UsageError(e);
+  }
+
+  int run() {
+    resolve();
+    if (!delays.empty()) return run_delays();
+    TuneResult r = tune(o);
+    ProfilesResult pr = make_profiles(r.params, po);
+    const bool ok = r.stable_from_zero && pr.target_met;
+    if (json) {
+      std::cout << result_json(r, pr).dump(2) << "\n";
+    } else {
+      print_human(r, pr);
+    }
+    if (!out_file.empty()) {
+      if (!ok) {
+        std::cerr << "teletune tune: not writing " << out_file << " (negative verdict, see above)\n";
+      } else {
+        tuning_file::Tuning t;
+        t.sample_time = sample_time;
+        t.design_delay = o.d;
+        t.kp = o.kp;
+        t.kf = o.kf;
+        t.master = {o.mm, r.params.bm, o.km};
+        t.L = {r.params.ms, r.params.bs, r.params.ks, 1.0};
+        t.H = {pr.H.ms, pr.H.bs, pr.H.ks, pr.scale};
+        t.switching = sw;
+        t.adaptation = ad;
+        t.provenance = tuning_file::make_provenance(command_line(), {});
+        Json doc = tuning_file::tuning_to_json(t);
+        Json res = result_json(r, pr);
+        doc["optimisation"] = res["optimisation"];
+        doc["analysis"] = res["analysis"];
+        write_file_atomically(out_file, doc.dump(2) + "\n");
+        if (!quiet) std::cerr << "teletune tune: wrote " << out_file << "\n";
+      }
+    }
+    if (!r.stable_from_zero) return static_cast<int>(ExitCode::kNegativeVerdict);
+    if (!pr.target_met) return static_cast<int>(ExitCode::kNegativeVerdict);
+    return 0;
+  }
+
+  Json result_json(const TuneResult& r, const ProfilesResult& pr) const {
+    Json j;
+    j["bm"] = r.params.bm;
+    j["bs"] = r.params.bs;
+    j["ks"] = r.params.ks;
+    j["ms"] = r.params.ms;
+    j["mm"] = o.mm;
+    j["km"] = o.km;
+    j["w2"] = r.w2;
+    j["w2_envelope"] = json_number(r.w2_envelope);
+    j["ks_bound"] = json_number(r.ks_bound);
+    j["verdict"] = {{"absolutely_stable_from_zero", r.stable_from_zero}, {"message", r.verdict},
+                    {"actual", band_json(r.check)}};
+    Json runs = Json::array();
+    for (const auto& x : r.runs)
+      runs.push_back({{"optimiser", x.name}, {"w2", json_number(x.w2)}, {"evaluations", x.evaluations},
+                      {"status", x.status}});
+    j["optimisation"] = {{"objective", to_string(o.objective)}, {"method", to_string(o.method)},
+                         {"alpha", o.method == Method::kSubstitute ? Json(o.alpha) : Json(nullptr)},
+                         {"ks_margin", o.ks_margin},
+                         {"bounds", {{"bm_max", o.bm_max}, {"ms_min", o.ms_min}, {"bs_max", o.bs_max}}},
+                         {"active_constraints", r.active}, {"constraint_slack", r.constraint_slack},
+                         {"optimisers", runs}, {"evaluations", r.evaluations}, {"seconds", r.seconds},
+                         {"seed", o.seed}};
+    auto prof = [&](const ProfileMetrics& m, const network::PffParams& p, double s) {
+      return Json{{"ms", p.ms}, {"bs", p.bs}, {"ks", p.ks}, {"scale", s},
+                  {"zt_deviation_db", m.zt_deviation_db}, {"kt_deviation_db", m.kt_deviation_db},
+                  {"z_width", m.z_width}, {"stability", band_json(m.band)}};
+    };
+    j["profiles"] = {{"L", prof(pr.metrics_L, pr.L, 1.0)}, {"H", prof(pr.metrics_H, pr.H, pr.scale)}};
+    j["profiles"]["H"]["target_met"] = pr.target_met;
+    j["analysis"] = {{"transparency_band", {po.wlo, po.whi}}, {"tolerance_db", po.tolerance_db},
+                     {"environment", {{"be", po.env.be}, {"ke", po.env.ke}}},
+                     {"L", j["profiles"]["L"]}, {"H", j["profiles"]["H"]},
+                     {"note", "transparency without delay (4.3); stability at the design delay"}};
+    return j;
+  }
+
+  void print_human(const TuneResult& r, const ProfilesResult& pr) const {
+    fmt::print("Stable-band tuning (4.23), objective {}, method {}, d = {} s, kp = {}, kf = {}\n",
+               to_string(o.objective), to_string(o.method), o.d, o.kp, o.kf);
+    fmt::print("  bounds           bm <= {}, ms >= {}, bs <= {}, ks <= {} x bound (4.19)\n", o.bm_max, o.ms_min,
+               o.bs_max, o.method == Method::kConstrained ? o.ks_margin : o.alpha);
+    fmt::print("  optimum          bm = {:.6g} N s/m, bs = {:.6g} N s/m, ks = {:.6g} N/m, ms = {:.6g} kg\n",
+               r.params.bm, r.params.bs, r.params.ks, r.params.ms);
+    fmt::print("  master           mm = {} kg, km = {} N/m (do not affect stability, carried through)\n", o.mm, o.km);
+    fmt::print("  w2               {:.10g} rad/s ({})   w2_envelope {} rad/s\n", r.w2, to_string(o.objective),
+               num(r.w2_envelope));
+    fmt::print("  ks_bound         {:.6g} N/m, slack {:.3g} N/m; active: {}\n", r.ks_bound, r.constraint_slack,
+               fmt::join(r.active, ", "));
+    for (const auto& x : r.runs)
+      fmt::print("  optimiser        {}: w2 = {:.10g}, {} evaluations, {}\n", x.name, x.w2, x.evaluations, x.status);
+    fmt::print("  total            {} evaluations, {:.3g} s\n", r.evaluations, r.seconds);
+    fmt::print("  verdict          {}\n", r.verdict);
+    {
+      network::PffParams q = r.params;
+      q.d = o.d + sample_time;
+      const network::StabilityBand b = network::analyze_pff(q);
+      if (b.early_crossing || b.w1 > 0)
+        fmt::print("  warning          with the sample time counted (d + T = {:.6g} s, as check-config does) the\n"
+                   "                   optimum has an early crossing: use --ks-margin < 1 (the thesis's \"<<\" in 4.19)\n",
+                   q.d);
+    }
+    fmt::print("Profiles (4.3): transparency over [{}, {}] rad/s for Ze = {} + {}/s, target {} dB\n", po.wlo, po.whi,
+               po.env.be, po.env.ke, po.tolerance_db);
+    auto line = [&](const char* n, const network::PffParams& p, const ProfileMetrics& m, double s) {
+      fmt::print("  {}  x{:<9.4g} ms {:<10.5g} bs {:<10.5g} ks {:<10.5g} |Zt/kpkfZe| {:6.2f} dB  |Kt/kf| {:6.2f} dB  "
+                 "Z-width {:.4g}  band [{}, {}] rad/s\n",
+                 n, s, p.ms, p.bs, p.ks, m.zt_deviation_db, m.kt_deviation_db, m.z_width, num(m.band.w1), num(m.band.w2));
+    };
+    line("L", pr.L, pr.metrics_L, 1.0);
+    line("H", pr.H, pr.metrics_H, pr.scale);
+    if (!pr.target_met)
+      fmt::print("  H: NO factor up to --scale-max {} meets the {} dB target (best {:.3g} dB)\n", po.scale_max,
+                 po.tolerance_db, pr.metrics_H.zt_deviation_db);
+    else
+      fmt::print("  H is not meant to be stable under delay in contact (4.5): its band is reported, not judged.\n");
+  }
+
+  int run_delays() {
+    RangeSpec rs = parse_range(delays, "--delays");
+    std::vector<double> ds = rs.values();
+    for (double d : ds)
+      if (!(d > 0)) throw UsageError("--delays: every delay must be > 0 s");
+    std::string f = format;
+    if (f.empty()) f = (out_file.size() > 6 && out_file.substr(out_file.size() - 6) == ".jsonl") ? "jsonl" : "csv";
+    if (f != "csv" && f != "jsonl") throw UsageError("--format must be csv or jsonl");
+    std::vector<std::string> rows(ds.size());
+    std::vector<std::string> errors(ds.size());
+    std::atomic<std::size_t> next{0}, done{0};
+    const unsigned nt = threads > 0 ? static_cast<unsigned>(threads) : std::max(1u, std::thread::hardware_concurrency());
+    auto worker = [&] {
+      for (std::size_t i; (i = next++) < ds.size();) {
+        if (interrupt_signal()) return;
+        TuneOptions oi = o;
+        oi.d = ds[i];
+        try {
+          TuneResult r = tune(oi);
+          if (f == "csv")
+            rows[i] = fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", ds[i], r.params.bm, r.params.bs, r.params.ks,
+                                  r.params.ms, r.w2, std::isfinite(r.w2_envelope) ? fmt::format("{}", r.w2_envelope) : "",
+                                  r.ks_bound, r.check.w2, r.stable_from_zero ? 1 : 0, r.evaluations);
+          else
+            rows[i] = Json{{"delay", ds[i]}, {"bm", r.params.bm}, {"bs", r.params.bs}, {"ks", r.params.ks},
+                           {"ms", r.params.ms}, {"w2", r.w2}, {"w2_envelope", json_number(r.w2_envelope)},
+                           {"ks_bound", r.ks_bound}, {"w2_actual", json_number(r.check.w2)},
+                           {"stable_from_zero", r.stable_from_zero}, {"evaluations", r.evaluations}}
+                          .dump() + "\n";
+        } catch (const std::exception& e) {
+          errors[i] = e.what();
+        }
+        ++done;
+      }
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < nt; ++t) pool.emplace_back(worker);
+    const bool show = !quiet && ::isatty(2);
+    while (done < ds.size() && !interrupt_signal()) {
+      if (show) std::cerr << fmt::format("\rtuning {} / {} delays", done.load(), ds.size()) << std::flush;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    for (auto& t : pool) t.join();
+    if (show) std::cerr << "\r" << std::string(40, ' ') << "\r";
+    check_interrupted();
+    for (std::size_t i = 0; i < ds.size(); ++i)
+      if (!errors[i].empty()) throw ComputationError(fmt::format("delay {} s: {}", ds[i], errors[i]));
+    std::unique_ptr<AtomicOutputFile> file;
+    std::ostream* os = &std::cout;
+    if (!out_file.empty()) {
+      file = std::make_unique<AtomicOutputFile>(out_file);
+      os = &file->stream();
+    }
+    if (f == "csv") *os << "delay,bm,bs,ks,ms,w2,w2_envelope,ks_bound,w2_actual,stable_from_zero,evaluations\n";
+    for (const auto& r : rows) *os << r;
+    os->flush();
+    if (file) file->commit();
+    return 0;
+  }
+};
+
+struct CheckConfigCmd {
+  std::string file;
+  bool json = false;
+
+  int run() {
+    tuning_file::Tuning t = tuning_file::load_tuning(file);
+    // Sampled-data model: each one-way path gains the zero-order hold's T/2 at the sender plus up
+    // to T/2 of sampling latency at the receiver, so the analysis uses d_eff = d + T.
+    const double d_eff = t.design_delay + t.sample_time;
+    auto analyse = [&](const tuning_file::SlaveProfile& s) {
+      network::PffParams p;
+      p.mm = t.master.mm;
+      p.bm = t.master.bm;
+      p.km = t.master.km;
+      p.ms = s.ms;
+      p.bs = s.bs;
+      p.ks = s.ks;
+      p.kp = t.kp;
+      p.kf = t.kf;
+      p.d = d_eff;
+      return network::analyze_pff(p);
+    };
+    const network::StabilityBand L = analyse(t.L), H = analyse(t.H);
+    auto stable0 = [](const network::StabilityBand& b) { return !b.early_crossing && b.w1 == 0.0; };
+    if (json) {
+      Json j;
+      j["file"] = file;
+      j["schema"] = "ok";
+      j["delay_model"] = "d_eff = design_delay + sample_time";
+      j["d_eff"] = d_eff;
+      j["L"] = band_json(L);
+      j["L"]["absolutely_stable_from_zero"] = stable0(L);
+      j["H"] = band_json(H);
+      j["H"]["absolutely_stable_from_zero"] = stable0(H);
+      j["sections"] = {{"actuator", !t.actuator.empty()}, {"friction", !t.friction.empty()}, {"smc", !t.smc.is_null()}};
+      std::cout << j.dump(2) << "\n";
+    } else {
+      fmt::print("{}: schema ok (format {} version {})\n", file, tuning_file::kFormatName, tuning_file::kFormatVersion);
+      fmt::print("  delay model      d_eff = design delay {} s + sample time {} s = {:.6g} s\n", t.design_delay,
+                 t.sample_time, d_eff);
+      auto line = [&](const char* n, const network::StabilityBand& b) {
+        fmt::print("  profile {}        {}: band [{}, {}] rad/s{}\n", n,
+                   stable0(b) ? "absolutely stable from w = 0" : "NOT absolutely stable from w = 0", num(b.w1),
+                   num(b.w2), b.early_crossing ? " (early crossing)" : "");
+      };
+      line("L", L);
+      line("H", H);
+      fmt::print("  sections         actuator: {}, friction: {}, smc: {}\n", t.actuator.empty() ? "no" : "yes",
+                 t.friction.empty() ? "no" : "yes", t.smc.is_null() ? "no" : "yes");
+    }
+    return stable0(L) ? 0 : static_cast<int>(ExitCode::kNegativeVerdict);
+  }
+};
+
+}  // namespace
+
+void register_tuning_commands(CLI::App& root, Registry& reg) {
+  {
+    auto cmd = std::make_shared<TuneCmd>();
+    CLI::App* a = root.add_subcommand("tune", "Maximise the stable band under delay (4.23) and build profiles L and H");
+    a->footer("Profile L is the optimum; profile H keeps L's slave poles, scaled so that |Zt/(kp kf Ze)| stays within\n"
+              "--tolerance-db over --band. Exit 4 if the optimum is not absolutely stable from w = 0 at this delay,\n"
+              "or no factor up to --scale-max meets the transparency target (no tuning file is written then).\n"
+              "Example:\n  teletune tune --kp 1 --kf 0.3 --delay 0.1 --bm-max 4 --ms-min 1 -o tuning.json");
+    auto& o = cmd->o;
+    a->add_option("--kp", o.kp, "Position scaling kp [-]")->required()->group("Problem");
+    a->add_option("--kf", o.kf, "Force scaling kf [-]")->required()->group("Problem");
+    a->add_option("--delay", o.d, "Design one-way delay d [s] (> 0)")->group("Problem");
+    a->add_option("--bm-max", o.bm_max, "Upper bound on master damping [N s/m] (default 4)")->group("Problem");
+    a->add_option("--ms-min", o.ms_min, "Lower bound on slave mass [kg] (default 1)")->group("Problem");
+    a->add_option("--bs-max", o.bs_max, "Upper bound on slave damping [N s/m] (default 1e4)")->group("Problem");
+    a->add_option("--ks-margin", o.ks_margin, "A: require ks <= A * bound (4.19), 0 < A <= 1 (default 1)")->group("Problem");
+    a->add_option("--objective", cmd->objective, "envelope (delay-robust w2 of 4.22, default) or actual")->group("Problem");
+    a->add_option("--method", cmd->method, "constrained (4.23, default) or substitute (4.24)")->group("Problem");
+    a->add_option("--alpha", o.alpha, "Substitution fraction of (4.24): ks = alpha * bound (default 0.5)")->group("Problem");
+    a->add_option("--global-evals", o.global_evaluations, "GN_ISRES evaluation budget (default 20000)")->group("Problem");
+    a->add_option("--seed", o.seed, "Random seed of the global optimiser (default 1)")->group("Problem");
+    a->add_option("--mm", o.mm, "Master mass [kg] (default 1; carried into the output)")->group("Master");
+    a->add_option("--km", o.km, "Master stiffness [N/m] (default 0; carried into the output)")->group("Master");
+    a->add_option("--band", cmd->band, "Transparency band WLO:WHI [rad/s] (default 0.1:10)")->group("Profiles");
+    a->add_option("--tolerance-db", cmd->po.tolerance_db, "Allowed |Zt/(kp kf Ze)| deviation [dB] (default 1)")->group("Profiles");
+    a->add_option("--be", cmd->po.env.be, "Environment damping [N s/m] (default 100)")->group("Profiles");
+    a->add_option("--ke", cmd->po.env.ke, "Environment stiffness [N/m] (default 6e5)")->group("Profiles");
+    a->add_option("--scale", cmd->scale, "Use this factor for profile H instead of searching")->group("Profiles");
+    a->add_option("--scale-max", cmd->po.scale_max, "Largest factor searched (default 1e6)")->group("Profiles");
+    a->add_option("--switch-energy", cmd->sw.energy_threshold, "Two-state threshold Ebar [J] (default 0.05)")->group("Switching");
+    a->add_option("--switch-recover", cmd->sw.recover_fraction, "L -> H when trend >= -f Ebar (default 0.5)")->group("Switching");
+    a->add_option("--switch-dwell", cmd->sw.dwell, "Minimum time between switches [s] (default 0.2)")->group("Switching");
+    a->add_option("--adapt-dead", cmd->ad.e_dead, "Continuous law: active energy ignored [J] (default 0.01)")->group("Switching");
+    a->add_option("--adapt-span", cmd->ad.e_span, "Continuous law: energy selecting L fully [J] (default 0.1)")->group("Switching");
+    a->add_option("--adapt-tau-l", cmd->ad.tau_to_l, "Continuous law: time constant towards L [s] (default 0.02)")->group("Switching");
+    a->add_option("--adapt-tau-h", cmd->ad.tau_to_h, "Continuous law: time constant back to H [s] (default 1)")->group("Switching");
+    a->add_option("--sample-time", cmd->sample_time, "Controller sample time written to the file [s] (default 0.004)")->group("Output");
+    a->add_option("-o,--output", cmd->out_file, "Write the tuning file (or, with --delays, the table)")->group("Output");
+    a->add_option("--delays", cmd->delays, "START:STOP:COUNT[:log]: tune every delay, write a table")->group("Output");
+    a->add_option("--format", cmd->format, "Table format for --delays: csv or jsonl")->group("Output");
+    a->add_option("--threads", cmd->threads, "Worker threads for --delays (default: all cores)")->check(CLI::Range(1, 1024))->group("Output");
+    a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout")->group("Output");
+    a->add_flag("-q,--quiet", cmd->quiet, "No progress on stderr")->group("Output");
+    reg.push_back({a, [cmd, a] {
+                     if (a->count("--delays") == 0 && a->count("--delay") == 0)
+                       throw UsageError("--delay is required (or --delays for a range)");
+                     return cmd->run();
+                   }});
+  }
+  {
+    auto cmd = std::make_shared<CheckConfigCmd>();
+    CLI::App* a = root.add_subcommand("check-config", "Validate a tuning file and re-check its profiles' stability");
+    a->footer("Schema errors name the JSON path (exit 3). Exit 4 when profile L is not absolutely stable from w = 0\n"
+              "with the sample time counted as extra delay (d_eff = d + T). Example:\n  teletune check-config tuning.json");
+    a->add_option("FILE", cmd->file, "Tuning file")->required();
+    a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
+    reg.push_back({a, [cmd] { return cmd->run(); }});
+  }
+}
+
 }  // namespace teletune::cli

@@ -36,6 +36,8 @@ void* counted_aligned(std::size_t n, std::align_val_t a) {
 }
 }  // namespace
 
+// The replacement operators pair malloc with free; after inlining GCC cannot see that and warns.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) { return counted_alloc(n); }
 void* operator new[](std::size_t n) { return counted_alloc(n); }
 void* operator new(std::size_t n, const std::nothrow_t&) noexcept {

@@ -31,6 +31,8 @@ static std::atomic<bool> g_counting{false};
 #include "teletune/control/tdpc.hpp"
 #include "teletune/control/variable_impedance.hpp"
 
+// The replacement operators pair malloc with free; after inlining GCC cannot see that and warns.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void* operator new(std::size_t n) {
   if (g_counting.load()) g_news.fetch_add(1);
   if (void* p = std::malloc(n ? n : 1)) return p;

@@ -227,3 +227,16 @@ TEST(Pff, ValidateNamesBadParameter) {
   p.ms = std::nan("");
   EXPECT_NE(p.validate().find("ms"), std::string::npos);
 }
+
+TEST(Pff, AtTheKsBoundTheBandIsTheLimitFromBelow) {
+  // Equality in (4.18): rounding must not create a crossing at w ~ 0 (regression).
+  PffParams p;
+  p.bs = 9.45248993977253;
+  p.ks = pff_ks_bound(p);
+  StabilityBand at = analyze_pff(p);
+  p.ks *= 1 - 1e-9;
+  StabilityBand below = analyze_pff(p);
+  EXPECT_FALSE(at.early_crossing);
+  EXPECT_NEAR(at.w2, below.w2, 1e-6 * below.w2);
+  EXPECT_GT(at.w2, 1.0);
+}

@@ -44,6 +44,10 @@ constexpr int kMaxDepth = 80;
 struct Curve {
   double bm, ms, bs, ks, kpkf, d;
   int evals = 0;
+  // At the equality of (4.18) the w^2 coefficient is zero but rounding leaves A~(0) - B~(0) at
+  // +-1e-16 relative; that residue is removed so the sign near 0 follows the w^4 term, as
+  // pff_early_crossing decides.
+  double offset0 = 0.0;
 
   double R(double w) const noexcept {
     if (w <= 0.0) return ks > 0.0 ? 0.0 : 2.0 * bm / bs;
@@ -57,7 +61,7 @@ struct Curve {
   // Hump-0 scaled terms (ks > 0).
   double At(double w) const noexcept {
     const double u = w * w;
-    return 2.0 * bs * bm / (ks * ks + u * (bs * bs - 2.0 * ks * ms) + u * u * ms * ms);
+    return 2.0 * bs * bm / (ks * ks + u * (bs * bs - 2.0 * ks * ms) + u * u * ms * ms) - offset0;
   }
   double Bt(double w) const noexcept {
     const double x = w * d;
@@ -264,6 +268,12 @@ StabilityBand analyze_pff(const PffParams& p) noexcept {
   out.early_crossing = pff_early_crossing(p);
 
   Curve c{p.bm, p.ms, p.bs, p.ks, kk, p.d};
+  bool equality = false;
+  if (p.ks > 0.0) {
+    const double t1 = p.bm * p.bs / (p.ks * p.ks), t2 = kk * p.d * p.d;
+    equality = std::fabs(t1 - t2) <= 1e-12 * std::max(t1, t2);
+    if (equality) c.offset0 = c.At(0.0) - c.Bt(0.0);
+  }
   const double period = kPi / p.d;
   const double w0 = p.ks > 0.0 ? std::sqrt(p.ks / p.ms) : 0.0;
   // Peak of A~ = R/w^2 on hump 0: u* = (2 ks ms - bs^2) / (2 ms^2).
@@ -275,6 +285,9 @@ StabilityBand analyze_pff(const PffParams& p) noexcept {
 
   int sign = out.early_crossing ? -1 : +1;
   double start = 0.0;  // search resumes here (within hump k)
+  // At the equality of (4.18) Lambda ~ c4 w^4 near 0, below rounding for tiny w: the sign there is
+  // the w^4 term's (already decided), and the search starts at 1e-3 of the curve's first scale.
+  if (equality) start = 1e-3 * wc;
   double lo = 0, hi = 0;
   bool have_w1 = !out.early_crossing;
   out.w1 = 0.0;
