@@ -1,4 +1,709 @@
+// teletune identify friction | synth friction: joint friction of thesis appendix B and 6.3.2.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include <fmt/format.h>
+
 #include "commands.hpp"
+#include "teletune/control_io/tuning_file.hpp"
+#include "teletune/core/atomic_file.hpp"
+#include "teletune/core/csv.hpp"
+#include "teletune/core/error.hpp"
+#include "teletune/core/joints.hpp"
+#include "teletune/core/json.hpp"
+#include "teletune/ident/friction_fit.hpp"
+#include "teletune/ident/lugre.hpp"
+#include "teletune/ident/synth_friction.hpp"
+#include "teletune/plot/plot.hpp"
+
 namespace teletune::cli {
-void register_friction_commands(CLI::App&, Registry&) {}
+namespace {
+
+using namespace ident;
+
+double parse_number(const std::string& s, const std::string& opt) {
+  try {
+    std::size_t pos = 0;
+    const double v = std::stod(s, &pos);
+    if (pos == s.size() && std::isfinite(v)) return v;
+  } catch (const std::exception&) {
+  }
+  throw UsageError(fmt::format("{} '{}': expected a finite number", opt, s));
+}
+
+// "0.01" or "0.01,0.02,..." (one per joint).
+std::vector<double> parse_per_joint(const std::string& s, std::size_t n, const std::string& opt) {
+  std::vector<double> v;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i <= s.size(); ++i)
+    if (i == s.size() || s[i] == ',') {
+      v.push_back(parse_number(s.substr(start, i - start), opt));
+      start = i + 1;
+    }
+  if (v.size() == 1) v.assign(n, v.front());
+  if (v.size() != n)
+    throw UsageError(fmt::format("{} '{}': expected one value or {} comma-separated values (one per joint)", opt, s, n));
+  return v;
+}
+
+Json side_json(const control::FrictionSide& s, const FrictionFitResult* r, int base) {
+  auto val = [&](double model_value, int k) -> Json {
+    if (r && r->params[static_cast<std::size_t>(base + k)].status == Identifiability::kNoData) return nullptr;
+    return json_number(model_value);
+  };
+  return Json{{"kappa", val(s.kappa, 0)}, {"tau_c", val(s.tau_c, 1)}, {"tau_s", val(s.tau_s, 2)},
+              {"alpha", val(s.alpha, 3)}, {"eta", val(s.eta, 4)}};
+}
+Json model_json(const control::FrictionModel& m) {
+  return Json{{"positive", side_json(m.positive, nullptr, 0)},
+              {"negative", side_json(m.negative, nullptr, 5)},
+              {"q_o", m.q_o},
+              {"qd_threshold", m.qd_threshold}};
+}
+Json simple_json(const control::FrictionModel& s) {
+  return Json{{"positive", {{"kappa", json_number(s.positive.kappa)}, {"tau_c", json_number(s.positive.tau_c)}}},
+              {"negative", {{"kappa", json_number(s.negative.kappa)}, {"tau_c", json_number(s.negative.tau_c)}}},
+              {"qd_threshold", s.qd_threshold}};
+}
+
+std::string fmt_val(const ParameterReport& p) {
+  if (std::isnan(p.value)) return "n/a";
+  if (std::isfinite(p.std)) return fmt::format("{:.5g} +- {:.2g}", p.value, p.std);
+  return fmt::format("{:.5g}", p.value);
+}
+
+plot::Series make_series(std::string label, bool points, bool dashed = false) {
+  plot::Series s;
+  s.label = std::move(label);
+  s.points = points;
+  s.dashed = dashed;
+  return s;
+}
+plot::Panel make_panel(std::string title, std::string xlabel, std::string ylabel) {
+  plot::Panel p;
+  p.title = std::move(title);
+  p.xlabel = std::move(xlabel);
+  p.ylabel = std::move(ylabel);
+  return p;
+}
+
+// Every k-th index so that at most `max_points` remain.
+std::vector<std::size_t> decimate(std::size_t n, std::size_t max_points) {
+  std::vector<std::size_t> idx;
+  const std::size_t step = std::max<std::size_t>(1, (n + max_points - 1) / max_points);
+  for (std::size_t i = 0; i < n; i += step) idx.push_back(i);
+  return idx;
+}
+
+// ------------------------------------------------------------------------- identify friction
+struct IdentifyFrictionCmd {
+  std::string log_file, q_col = "q", qd_col = "qd", qdd_col = "qdd", tau_col = "tau", time_col = "t";
+  std::string gravity_col, model_torque_col, inertia_spec, joints_spec, elastic_file, validate_file;
+  std::string differentiate = "levant", loss = "huber";
+  std::optional<double> sample_time;
+  DifferentiationOptions diff;
+  FrictionFitOptions opt;
+  bool no_refine = false, json = false, fit_lugre = false;
+  LugreParams lugre_start;
+  std::string curve_file, plot_file, tuning_in, out_file;
+  CLI::App* app = nullptr;
+
+  struct Log {
+    std::string file;
+    std::vector<FrictionData> data;           // per joint
+    std::vector<std::vector<double>> qdd;     // per joint
+    std::vector<bool> differentiated;
+    double dt = 0;
+  };
+  struct JointRun {
+    int joint = 0;
+    FrictionFitResult fit;
+    std::optional<FrictionValidation> validation;
+    std::optional<LugreFitResult> lugre;
+    double qdd_q_corr = 0;
+    std::string inertia_note;
+  };
+
+  // "a +10 % error in J moves eta+ by +19 %, ..." (the three largest relative shifts).
+  static std::string inertia_note(const FrictionFitResult& f, double J) {
+    std::vector<std::pair<double, int>> rel;
+    for (int k = 0; k < 2 * 5; ++k) {
+      const auto& p = f.params[static_cast<std::size_t>(k)];
+      const double d = f.dparam_dinertia[static_cast<std::size_t>(k)];
+      if (std::isfinite(d) && std::isfinite(p.value) && p.value != 0) rel.emplace_back(0.1 * J * d / std::abs(p.value), k);
+    }
+    if (rel.empty() || !(J > 0)) return {};
+    std::sort(rel.begin(), rel.end(), [](auto a, auto b) { return std::abs(a.first) > std::abs(b.first); });
+    std::string s = "a +10 % error in J moves";
+    for (std::size_t i = 0; i < std::min<std::size_t>(3, rel.size()); ++i)
+      s += fmt::format("{} {} by {:+.1f} %", i ? "," : "", param_name(rel[i].second), 100 * rel[i].first);
+    return s;
+  }
+
+  std::vector<int> joints;
+
+  std::string col(const std::string& pattern, int j) const { return j ? expand_joint(pattern, j) : pattern; }
+
+  Log read_log(const std::string& file, const std::vector<double>& inertia) const {
+    CsvReader reader(file);
+    Log L;
+    L.file = file;
+    const bool explicit_qd = app->count("--qd") > 0, explicit_qdd = app->count("--qdd") > 0;
+    for (std::size_t ji = 0; ji < joints.size(); ++ji) {
+      const int j = joints[ji];
+      const std::string cq = col(q_col, j), cqd = col(qd_col, j), cqdd = col(qdd_col, j), ctau = col(tau_col, j);
+      // A velocity/acceleration column that is absent (and not named explicitly) is estimated.
+      const bool have_qd = reader.has_column(cqd) || explicit_qd;
+      const bool have_qdd = reader.has_column(cqdd) || explicit_qdd;
+      std::vector<std::string> names = {cq, ctau};
+      if (have_qd) names.push_back(cqd);
+      if (have_qdd) names.push_back(cqdd);
+      if (!gravity_col.empty()) names.push_back(col(gravity_col, j));
+      if (!model_torque_col.empty()) names.push_back(col(model_torque_col, j));
+      const bool need_dt = !have_qd || !have_qdd;
+      if ((need_dt || fit_lugre) && !sample_time) names.push_back(col(time_col, j));
+      std::sort(names.begin(), names.end());
+      names.erase(std::unique(names.begin(), names.end()), names.end());
+      CsvTable t = reader.read(names);
+      if (t.rows() < 10) throw InputError({file}, fmt::format("{} data rows: at least 10 needed", t.rows()));
+      FrictionData d;
+      d.q = t.column(cq);
+      std::vector<double> qdd;
+      double dt = sample_time.value_or(0.0);
+      if ((need_dt || fit_lugre) && !sample_time) {
+        const auto& tc = t.column(col(time_col, j));
+        std::vector<double> steps;
+        for (std::size_t i = 1; i < tc.size(); ++i) {
+          if (!(tc[i] > tc[i - 1]))
+            throw InputError(InputLocation(file, t.line_of_row[i], 0, col(time_col, j)),
+                             "time does not increase (needed to differentiate position)");
+          steps.push_back(tc[i] - tc[i - 1]);
+        }
+        std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+        dt = steps[steps.size() / 2];
+      }
+      if (!(dt > 0)) dt = 0;
+      if (need_dt) {
+        DifferentiationOptions o = diff;
+        o.method = diff_method_from_string(differentiate);
+        o.dt = dt;
+        Derivatives der = differentiate_position(d.q, o);
+        d.qd = have_qd ? t.column(cqd) : der.qd;
+        qdd = have_qdd ? t.column(cqdd) : der.qdd;
+        std::cerr << fmt::format("teletune identify friction: {}{}: {} estimated from {} by the {} "
+                                 "differentiator (dt = {:.6g} s{})\n",
+                                 file, j ? fmt::format(" joint {}", j) : std::string(),
+                                 !have_qd && !have_qdd ? "qd and qdd" : (!have_qd ? "qd" : "qdd"), cq,
+                                 differentiate, dt,
+                                 o.method == DiffMethod::kLevant ? fmt::format(", L = {:.4g}", der.lipschitz_used) : "");
+      } else {
+        d.qd = t.column(cqd);
+        qdd = t.column(cqdd);
+      }
+      static const std::vector<double> none;
+      d.tau_f = friction_from_log(t.column(ctau), qdd, inertia[ji],
+                                  gravity_col.empty() ? none : t.column(col(gravity_col, j)),
+                                  model_torque_col.empty() ? none : t.column(col(model_torque_col, j)));
+      d.qdd = qdd;
+      L.data.push_back(std::move(d));
+      L.qdd.push_back(std::move(qdd));
+      L.differentiated.push_back(need_dt);
+      L.dt = dt;
+    }
+    return L;
+  }
+
+  int run() {
+    if (!tuning_in.empty() && out_file.empty())
+      throw UsageError("--tuning IN.json needs -o OUT.json (the input file is never overwritten)");
+    try {
+      opt.loss = robust_loss_from_string(loss);
+      diff.method = diff_method_from_string(differentiate);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--loss/--differentiate: ") + e.what());
+    }
+    if (sample_time && !(*sample_time > 0 && std::isfinite(*sample_time)))
+      throw UsageError(fmt::format("--sample-time {} must be positive", *sample_time));
+    opt.refine = !no_refine;
+    if (fit_lugre && !(lugre_start.sigma0 > 0 && lugre_start.sigma1 > 0))
+      throw UsageError("--lugre-sigma0 and --lugre-sigma1 (start values) must be > 0");
+    if (const std::string why = opt.validate(); !why.empty()) throw UsageError("invalid option: " + why);
+    joints = {0};
+    if (!joints_spec.empty()) {
+      joints = parse_joint_list(joints_spec);
+      for (const std::string* c : {&q_col, &tau_col})
+        if (c->find("{i}") == std::string::npos)
+          throw UsageError(fmt::format("--joints needs '{{i}}' in the column options (e.g. --q q_{{i}}), got '{}'", *c));
+    }
+    if (inertia_spec.empty() && model_torque_col.empty())
+      throw UsageError("give --inertia J [kg m^2] (tau_f = tau - J qdd, B.1) or --model-torque COL");
+    const std::vector<double> inertia =
+        inertia_spec.empty() ? std::vector<double>(joints.size(), 0.0)
+                             : parse_per_joint(inertia_spec, joints.size(), "--inertia");
+    for (double J : inertia)
+      if (J < 0) throw UsageError(fmt::format("--inertia {}: must be >= 0", J));
+
+    const Log log = read_log(log_file, inertia);
+    std::optional<Log> elog, vlog;
+    if (!elastic_file.empty()) elog = read_log(elastic_file, inertia);
+    if (!validate_file.empty()) vlog = read_log(validate_file, inertia);
+
+    std::vector<JointRun> runs;
+    for (std::size_t ji = 0; ji < joints.size(); ++ji) {
+      JointRun r;
+      r.joint = joints[ji];
+      const std::string who = r.joint ? fmt::format("joint {}: ", r.joint) : std::string();
+      r.fit = fit_friction(log.data[ji], elog ? &elog->data[ji] : nullptr, opt);
+      r.qdd_q_corr = qdd_q_correlation(log.data[ji].q, log.qdd[ji]);
+      r.inertia_note = inertia_note(r.fit, inertia[ji]);
+      if (r.fit.inertia_r2 > 0.9)
+        r.fit.warnings.push_back(fmt::format(
+            "qdd is almost a combination of the model's regressors (R^2 = {:.3f}; corr(qdd, q) = {:.3f}, e.g. a "
+            "pure-sine excitation): the inertia J and the friction parameters (eta first) cannot be told apart "
+            "on this log, and an error in J is absorbed without a misfit ({}); add a constant-speed sweep "
+            "(--elastic-log) or excite with several frequencies",
+            r.fit.inertia_r2, r.qdd_q_corr, r.inertia_note));
+      if (vlog) r.validation = validate_friction(r.fit.model, r.fit.simple, vlog->data[ji]);
+      if (fit_lugre) {
+        LugreFitOptions lo;
+        lo.start = lugre_start;
+        r.lugre = fit_lugre_sigmas(r.fit.model, log.data[ji], log.dt, lo);
+      }
+      for (int k = 0; k < kNumFrictionParams; ++k) {
+        const auto& p = r.fit.params[static_cast<std::size_t>(k)];
+        if (p.status != Identifiability::kIdentified && p.status != Identifiability::kFixed)
+          std::cerr << fmt::format("teletune identify friction: {}{} not identifiable from this log: {}\n", who,
+                                   param_name(k), p.reason);
+      }
+      for (const auto& w : r.fit.warnings) std::cerr << "teletune identify friction: warning: " << who << w << "\n";
+      runs.push_back(std::move(r));
+    }
+
+    if (json)
+      print_json(runs);
+    else
+      print_table(runs);
+    std::vector<std::string> inputs;
+    for (const auto& f : {log_file, elastic_file, validate_file, tuning_in})
+      if (!f.empty()) inputs.push_back(f);
+    if (!curve_file.empty()) write_curve(runs, log, inputs);
+    if (!plot_file.empty()) write_plot(runs, log, inputs);
+    if (!out_file.empty()) write_model(runs, inputs);
+    return 0;
+  }
+
+  Json joint_json(const JointRun& r) const {
+    const auto& f = r.fit;
+    Json j;
+    j["joint"] = r.joint ? Json(r.joint) : Json(nullptr);
+    j["positive"] = side_json(f.model.positive, &f, 0);
+    j["negative"] = side_json(f.model.negative, &f, 5);
+    j["q_o"] = f.model.q_o;
+    j["qd_threshold"] = f.model.qd_threshold;
+    Json sd, st;
+    for (int s = 0; s < 2; ++s) {
+      Json side, sst;
+      for (int k = 0; k < 5; ++k) {
+        static const char* const names[5] = {"kappa", "tau_c", "tau_s", "alpha", "eta"};
+        const auto& p = f.params[static_cast<std::size_t>(5 * s + k)];
+        side[names[k]] = json_number(p.std);
+        sst[names[k]] = p.reason.empty() ? Json{{"status", to_string(p.status)}}
+                                         : Json{{"status", to_string(p.status)}, {"reason", p.reason}};
+      }
+      sd[s == 0 ? "positive" : "negative"] = side;
+      st[s == 0 ? "positive" : "negative"] = sst;
+    }
+    const auto& pq = f.params[kQo];
+    sd["q_o"] = json_number(pq.std);
+    st["q_o"] = Json{{"status", to_string(pq.status)}, {"reason", pq.reason}};
+    j["std"] = sd;
+    j["identifiability"] = st;
+    j["validation_rms"] = r.validation ? json_number(r.validation->rms) : Json(nullptr);
+    j["simplified"] = simple_json(f.simple);
+    j["initial_guess"] = model_json(f.initial);
+    j["fit"] = {{"status", to_string(f.status)},
+                {"message", f.message},
+                {"iterations", f.iterations},
+                {"initial_cost", json_number(f.initial_cost)},
+                {"final_cost", json_number(f.final_cost)},
+                {"rms_residual", json_number(f.rms_residual)},
+                {"residual_sigma", json_number(f.residual_sigma)},
+                {"loss", to_string(opt.loss)},
+                {"loss_scale", json_number(f.loss_scale)},
+                {"samples_positive", f.samples_pos},
+                {"samples_negative", f.samples_neg},
+                {"samples_stuck", f.samples_stuck},
+                {"qdd_q_correlation", json_number(r.qdd_q_corr)}};
+    {
+      Json dj;
+      for (int k = 0; k < 2 * 5; ++k) dj[param_name(k)] = json_number(f.dparam_dinertia[static_cast<std::size_t>(k)]);
+      j["inertia"] = {{"r2_qdd_on_regressors", json_number(f.inertia_r2)}, {"dparam_dinertia", dj},
+                      {"note", r.inertia_note}};
+    }
+    if (r.validation) {
+      const auto& v = *r.validation;
+      Json bins = Json::array();
+      for (const auto& b : v.bins)
+        bins.push_back({{"qd_lo", json_number(b.lo)}, {"qd_hi", json_number(b.hi)}, {"count", b.count},
+                        {"rms", json_number(b.rms)}, {"mean", json_number(b.mean)}, {"max_abs", json_number(b.max_abs)}});
+      j["validation"] = {{"samples", v.samples},          {"rms", json_number(v.rms)},
+                         {"max_abs", json_number(v.max_abs)}, {"rms_moving", json_number(v.rms_moving)},
+                         {"rms_simplified", json_number(v.rms_simple)},
+                         {"max_abs_simplified", json_number(v.max_abs_simple)}, {"speed_bins", bins}};
+    }
+    if (r.lugre) {
+      const auto& l = *r.lugre;
+      j["lugre"] = {{"sigma0", json_number(l.params.sigma0)}, {"sigma1", json_number(l.params.sigma1)},
+                    {"std_sigma0", json_number(l.std_sigma0)}, {"std_sigma1", json_number(l.std_sigma1)},
+                    {"rms_static", json_number(l.rms_static)}, {"rms_lugre", json_number(l.rms)},
+                    {"converged", l.converged}, {"euler_dt_max", json_number(l.stability.dt_max_euler)},
+                    {"euler_stable_at_log_dt", l.stability.euler_stable}, {"message", l.message}};
+    }
+    j["warnings"] = f.warnings;
+    return j;
+  }
+
+  void print_json(const std::vector<JointRun>& runs) const {
+    Json j;
+    j["command"] = "identify friction";
+    j["log"] = log_file;
+    if (!elastic_file.empty()) j["elastic_log"] = elastic_file;
+    if (!validate_file.empty()) j["validation_log"] = validate_file;
+    j["model"] =
+        "(B.4) per speed sign: tau_c + (tau_s - tau_c) exp(-alpha |qd|) + kappa qd + eta (q + q_o), "
+        "negative-side tau_c, tau_s negative; smoothed by (B.7) inside +-qd_threshold; simplified (6.13)";
+    j["units"] = "kappa N m s/rad, tau_c/tau_s N m, alpha s/rad, eta N m/rad, q_o rad, qd_threshold rad/s";
+    Json arr = Json::array();
+    for (const auto& r : runs) arr.push_back(joint_json(r));
+    j["joints"] = arr;
+    std::cout << j.dump(2) << "\n";
+  }
+
+  void print_table(const std::vector<JointRun>& runs) const {
+    fmt::print("Joint friction identification (thesis appendix B) of {}\n", log_file);
+    for (const auto& r : runs) {
+      const auto& f = r.fit;
+      fmt::print("\n{}{} positive, {} negative, {} stuck samples; {} ({} iterations), RMS residual {:.4g} N m, "
+                 "{} loss scale {:.3g} N m\n",
+                 r.joint ? fmt::format("Joint {}: ", r.joint) : std::string(), f.samples_pos, f.samples_neg,
+                 f.samples_stuck, to_string(f.status), f.iterations, f.rms_residual, to_string(opt.loss), f.loss_scale);
+      fmt::print("  {:<8} {:>24} {:>24}  {}\n", "(B.4)", "positive speed", "negative speed", "unit");
+      static const char* const names[5] = {"kappa", "tau_c", "tau_s", "alpha", "eta"};
+      static const char* const units[5] = {"N m s/rad", "N m", "N m", "s/rad", "N m/rad"};
+      for (int k = 0; k < 5; ++k)
+        fmt::print("  {:<8} {:>24} {:>24}  {}\n", names[k], fmt_val(f.params[static_cast<std::size_t>(k)]),
+                   fmt_val(f.params[static_cast<std::size_t>(5 + k)]), units[k]);
+      fmt::print("  {:<8} {:>24} {:>24}  rad/s (B.7)\n", "qd_th", fmt::format("{:g}", f.model.qd_threshold),
+                 fmt::format("{:g}", -f.model.qd_threshold));
+      fmt::print("  q_o = {:g} rad ({})\n", f.model.q_o, to_string(f.params[kQo].status));
+      if (std::isfinite(f.inertia_r2))
+        fmt::print("  inertia: R^2 of qdd on the regressors {:.3f} (1 = J inseparable); {}\n", f.inertia_r2,
+                   r.inertia_note);
+      for (int k = 0; k < kNumFrictionParams; ++k) {
+        const auto& p = f.params[static_cast<std::size_t>(k)];
+        if (p.status != Identifiability::kIdentified && p.status != Identifiability::kFixed)
+          fmt::print("  ! {}: {}\n", param_name(k), p.reason);
+      }
+      if (r.validation)
+        fmt::print("  validation on {}: RMS {:.4g} N m (moving {:.4g}), max {:.4g} N m; simplified (6.13) RMS {:.4g} N m\n",
+                   validate_file, r.validation->rms, r.validation->rms_moving, r.validation->max_abs,
+                   r.validation->rms_simple);
+      if (r.validation) {
+        fmt::print("    {:>22} {:>8} {:>10} {:>10} {:>10}\n", "qd bin [rad/s]", "samples", "RMS", "mean", "max");
+        for (const auto& b : r.validation->bins)
+          fmt::print("    {:>22} {:>8} {:>10.4g} {:>10.4g} {:>10.4g}\n", fmt::format("[{:g}, {:g})", b.lo, b.hi),
+                     b.count, b.rms, b.mean, b.max_abs);
+      }
+      if (r.lugre)
+        fmt::print("  LuGre (B.3), static part fixed: sigma0 = {:.5g} +- {:.2g} N m/rad, sigma1 = {:.5g} +- {:.2g} "
+                   "N m s/rad; RMS {:.4g} N m (static {:.4g}); explicit Euler stable for dt < {:.3g} s\n",
+                   r.lugre->params.sigma0, r.lugre->std_sigma0, r.lugre->params.sigma1, r.lugre->std_sigma1,
+                   r.lugre->rms, r.lugre->rms_static, r.lugre->stability.dt_max_euler);
+    }
+    fmt::print("\nSimplified model (6.13), qd_th = {:g} rad/s (Table 6.1 layout)\n", opt.qd_threshold_simple);
+    fmt::print("  {:>8} {:>10} {:>10} {:>10} {:>10}\n", "joint", "tau_c+", "tau_c-", "kappa+", "kappa-");
+    for (const auto& r : runs) {
+      auto cell = [&](double v, bool has) { return has ? fmt::format("{:.4g}", v) : std::string("n/a"); };
+      const bool hp = r.fit.samples_pos > 0, hn = r.fit.samples_neg > 0;
+      fmt::print("  {:>8} {:>10} {:>10} {:>10} {:>10}\n", r.joint ? std::to_string(r.joint) : "-",
+                 cell(r.fit.simple.positive.tau_c, hp), cell(r.fit.simple.negative.tau_c, hn),
+                 cell(r.fit.simple.positive.kappa, hp), cell(r.fit.simple.negative.kappa, hn));
+    }
+  }
+
+  void write_curve(const std::vector<JointRun>& runs, const Log& log, const std::vector<std::string>& inputs) const {
+    AtomicOutputFile f(curve_file, inputs);
+    std::vector<std::string> head;
+    if (!joints_spec.empty()) head.push_back("joint");
+    for (const char* c : {"qd", "q", "tau_f_measured", "tau_f_model", "tau_f_simplified"}) head.push_back(c);
+    f.stream() << csv_row(head) << "\n";
+    for (std::size_t ji = 0; ji < runs.size(); ++ji) {
+      const auto& d = log.data[ji];
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        std::vector<std::string> row;
+        if (!joints_spec.empty()) row.push_back(std::to_string(runs[ji].joint));
+        row.push_back(csv_number(d.qd[i]));
+        row.push_back(csv_number(d.q[i]));
+        row.push_back(csv_number(d.tau_f[i]));
+        row.push_back(csv_number(control::friction_torque(runs[ji].fit.model, d.q[i], d.qd[i])));
+        row.push_back(csv_number(control::friction_torque_simplified(runs[ji].fit.simple, d.qd[i])));
+        f.stream() << csv_row(row) << "\n";
+      }
+    }
+    f.commit();
+  }
+
+  void write_plot(const std::vector<JointRun>& runs, const Log& log, const std::vector<std::string>& inputs) const {
+    refuse_overwrite_of_inputs(plot_file, inputs, "--plot");
+    std::vector<plot::Panel> panels;
+    for (std::size_t ji = 0; ji < runs.size(); ++ji) {
+      const auto& d = log.data[ji];
+      const auto& m = runs[ji].fit.model;
+      const std::string who = runs[ji].joint ? fmt::format("joint {}: ", runs[ji].joint) : std::string();
+      const auto idx = decimate(d.size(), 4000);
+      plot::Series meas = make_series("measured (B.1)", true), mod = make_series("model (B.7) at the logged q", true);
+      plot::Series measq = make_series("measured (B.1)", true), modq = make_series("model (B.7)", true);
+      double qmean = 0, vmax = 0;
+      for (std::size_t i = 0; i < d.size(); ++i) qmean += d.q[i], vmax = std::max(vmax, std::abs(d.qd[i]));
+      qmean /= static_cast<double>(std::max<std::size_t>(1, d.size()));
+      for (auto i : idx) {
+        const double fm = control::friction_torque(m, d.q[i], d.qd[i]);
+        meas.x.push_back(d.qd[i]), meas.y.push_back(d.tau_f[i]);
+        mod.x.push_back(d.qd[i]), mod.y.push_back(fm);
+        measq.x.push_back(d.q[i]), measq.y.push_back(d.tau_f[i]);
+        modq.x.push_back(d.q[i]), modq.y.push_back(fm);
+      }
+      plot::Series curve = make_series(fmt::format("model at q = {:.3g} rad", qmean), false);
+      plot::Series simple = make_series("simplified (6.13)", false, true);
+      for (int k = -1000; k <= 1000; ++k) {
+        const double v = vmax * k / 1000.0;
+        curve.x.push_back(v), curve.y.push_back(control::friction_torque(m, qmean, v));
+        simple.x.push_back(v), simple.y.push_back(control::friction_torque_simplified(runs[ji].fit.simple, v));
+      }
+      plot::Panel pv = make_panel(who + "friction - velocity map (Fig. B.11)", "qd [rad/s]", "tau_f [N m]");
+      pv.series = {meas, mod, curve, simple};
+      plot::Panel pq = make_panel(who + "friction - position map", "q [rad]", "tau_f [N m]");
+      pq.series = {measq, modq};
+      panels.push_back(std::move(pv));
+      panels.push_back(std::move(pq));
+    }
+    plot::save(panels, plot_file);
+  }
+
+  Json section_json(const std::vector<JointRun>& runs) const {
+    Json sec;
+    sec["model"] = "B.7";
+    sec["units"] = "kappa N m s/rad, tau_c/tau_s N m, alpha s/rad, eta N m/rad, q_o rad, qd_threshold rad/s";
+    Json arr = Json::array();
+    for (const auto& r : runs) {
+      Json j;
+      j["joint"] = r.joint ? Json(r.joint) : Json(nullptr);
+      Json m = model_json(r.fit.model);
+      for (auto& [k, v] : m.items()) j[k] = v;
+      j["simplified"] = simple_json(r.fit.simple);
+      j["validation_rms"] = r.validation ? json_number(r.validation->rms) : Json(nullptr);
+      Json notes = Json::array();
+      for (int k = 0; k < kNumFrictionParams; ++k) {
+        const auto& p = r.fit.params[static_cast<std::size_t>(k)];
+        if (p.status != Identifiability::kIdentified && p.status != Identifiability::kFixed)
+          notes.push_back(fmt::format("{}: {}", param_name(k), p.reason));
+      }
+      j["not_identified"] = notes;
+      arr.push_back(j);
+    }
+    sec["joints"] = arr;
+    return sec;
+  }
+
+  void write_model(const std::vector<JointRun>& runs, const std::vector<std::string>& inputs) const {
+    const Json sec = section_json(runs);
+    if (!tuning_in.empty()) {
+      std::vector<std::string> extra;
+      for (const auto& f : inputs)
+        if (f != tuning_in) extra.push_back(f);
+      tuning_file::add_section(tuning_in, out_file, "friction", sec, command_line(), extra);
+    } else {
+      Json doc;
+      doc["format"] = "teletune-friction-model";
+      doc["version"] = 1;
+      doc["friction"] = sec;
+      tuning_file::write_standalone(out_file, doc, command_line(), inputs);
+    }
+  }
+};
+
+// ------------------------------------------------------------------------- synth friction
+struct SynthFrictionCmd {
+  std::string out_file, experiment = "torque", joints_spec;
+  SynthFrictionOptions opt;
+  std::optional<double> inertia, amplitude, amplitude2;
+  bool pure_sine = false;
+  int digits = 0;
+  std::optional<double> lugre_sigma0, lugre_sigma1;
+
+  int run() {
+    try {
+      opt.experiment = synth_experiment_from_string(experiment);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--experiment: ") + e.what());
+    }
+    if (const std::string why = opt.validate(); !why.empty()) throw UsageError("invalid option: " + why);
+    if (digits < 0 || digits > 17) throw UsageError(fmt::format("--digits {}: expected 0 (exact) to 17", digits));
+    std::vector<int> joints = {0};
+    std::vector<SynthJoint> arm = {SynthJoint{}};
+    if (!joints_spec.empty()) {
+      joints = parse_joint_list(joints_spec);
+      const auto full = synthetic_arm();
+      arm.clear();
+      for (int j : joints) {
+        if (j > 7) throw UsageError(fmt::format("--joints: the synthetic arm has joints 1..7, got {}", j));
+        arm.push_back(full[static_cast<std::size_t>(j - 1)]);
+      }
+    }
+    for (auto& a : arm) {
+      if (inertia) a.inertia = *inertia;
+      if (amplitude) a.amplitude = *amplitude;
+      if (amplitude2) a.amplitude2 = *amplitude2;
+      if (pure_sine) a.amplitude2 = 0.0;
+    }
+    const bool lugre = lugre_sigma0 || lugre_sigma1;
+    if (lugre && opt.experiment != SynthExperiment::kTorque)
+      throw UsageError("--lugre-sigma0/--lugre-sigma1 apply to --experiment torque (forward simulation)");
+    if (pure_sine && opt.experiment == SynthExperiment::kTorque)
+      std::cerr << "teletune synth friction: warning: a pure-sine torque makes qdd nearly proportional to q: "
+                   "inertia and eta cannot be told apart from this log alone\n";
+    std::vector<SynthFrictionLog> logs;
+    for (std::size_t k = 0; k < arm.size(); ++k) {
+      if (lugre) {
+        LugreParams lp;
+        if (lugre_sigma0) lp.sigma0 = *lugre_sigma0;
+        if (lugre_sigma1) lp.sigma1 = *lugre_sigma1;
+        logs.push_back(synth_lugre_log(arm[k], lp, opt, joints[k]));
+      } else {
+        logs.push_back(synth_friction_log(arm[k], opt, joints[k]));
+      }
+    }
+    AtomicOutputFile f(out_file);
+    auto num = [&](double v) { return digits ? fmt::format("{:.{}g}", v, digits) : csv_number(v); };
+    std::vector<std::string> head = {"t"};
+    for (int j : joints)
+      for (const char* c : {"q", "qd", "qdd", "tau", "tau_f"}) head.push_back(j ? fmt::format("{}_{}", c, j) : c);
+    auto& os = f.stream();
+    os << "# teletune synth friction --experiment " << experiment << " --seed " << opt.seed
+       << ": tau_f is the true friction; qd, qdd exact; tau carries noise " << opt.noise_tau << " N m\n";
+    os << csv_row(head) << "\n";
+    for (std::size_t i = 0; i < logs.front().t.size(); ++i) {
+      std::vector<std::string> row = {num(logs.front().t[i])};
+      for (const auto& L : logs)
+        for (const auto* c : {&L.q, &L.qd, &L.qdd, &L.tau, &L.tau_f}) row.push_back(num((*c)[i]));
+      os << csv_row(row) << "\n";
+    }
+    f.commit();
+    return 0;
+  }
+};
+
+}  // namespace
+
+void register_friction_commands(CLI::App& root, Registry& reg) {
+  {
+    auto cmd = std::make_shared<IdentifyFrictionCmd>();
+    CLI::App* g = command_group(root, "identify", "Identify models from logs");
+    CLI::App* a = g->add_subcommand("friction", "Joint friction (Stribeck, viscous, Coulomb, torsional spring) from a log");
+    cmd->app = a;
+    a->footer(
+        "Model (B.4), asymmetric: for each speed sign tau_f = tau_c + (tau_s - tau_c) exp(-alpha |qd|)\n"
+        "+ kappa qd + eta (q + q_o), negative-side tau_c and tau_s negative (Table B.1). q_o is not\n"
+        "identifiable apart from tau_c (eta q_o is a constant offset): fixed by --q-o, absorbed in tau_c.\n"
+        "Friction torque (B.1): tau_f = tau - J qdd [- g] [- model torque]. Missing qd/qdd columns are\n"
+        "estimated from q (--differentiate levant|linear). Samples with |qd| < --min-speed are stuck.\n"
+        "Steps: initial guess by B.4's procedure (high-speed lines, per-cycle stiction peaks, alpha =\n"
+        "inverse Stribeck speed, eta from --elastic-log or the residual), joint Ceres refinement with a\n"
+        "robust loss and physical bounds, std from ceres::Covariance; a parameter that is rank-deficient,\n"
+        "spans zero, ends on a bound or has no data (no motion in a direction, no low-speed samples)\n"
+        "is reported with the reason. Feed-forward: (B.7) with --qd-threshold, (6.13) with\n"
+        "--qd-threshold-simple. A pure-sine torque makes qdd ~ q: J errors are absorbed into eta.\n"
+        "Examples:\n"
+        "  teletune identify friction --log data/friction/torque_j7.csv --inertia 0.01 \\\n"
+        "      --elastic-log data/friction/sweep_j7.csv --validate data/friction/spline_j7.csv\n"
+        "  teletune identify friction --log data/friction/torque_arm.csv --joints 1..7 --q q_{i} --qd qd_{i} \\\n"
+        "      --qdd qdd_{i} --tau tau_{i} --inertia 0.137,0.108,0.0289,0.0397,0.0165,0.0102,0.00745 --json");
+    a->add_option("--log", cmd->log_file, "Input CSV log (header row with column names)")->required();
+    a->add_option("--q", cmd->q_col, "Position column [rad] (default q); may contain {i}");
+    a->add_option("--qd", cmd->qd_col, "Velocity column [rad/s] (default qd; estimated from q if absent)");
+    a->add_option("--qdd", cmd->qdd_col, "Acceleration column [rad/s^2] (default qdd; estimated if absent)");
+    a->add_option("--tau", cmd->tau_col, "Applied torque column [N m] (default tau)");
+    a->add_option("--time", cmd->time_col, "Time column [s] for differentiation (default t)");
+    a->add_option("--sample-time", cmd->sample_time, "Sample time [s] for differentiation (no time column read)");
+    a->add_option("--inertia", cmd->inertia_spec, "Joint inertia J [kg m^2], one value or one per joint (B.1)");
+    a->add_option("--gravity-col", cmd->gravity_col, "Column with the gravity torque g_i [N m] to subtract (B.1)");
+    a->add_option("--model-torque", cmd->model_torque_col,
+                  "Column with a rigid-body torque from a full model [N m] to subtract (B.1)");
+    a->add_option("--joints", cmd->joints_spec, "Joints, e.g. 1..7: expands {i} in every column option");
+    a->add_option("--differentiate", cmd->differentiate, "levant (default) or linear (zero-phase), appendix A");
+    a->add_option("--lipschitz", cmd->diff.lipschitz, "Levant L >= sup|q'''| [rad/s^3] (default: from the data)");
+    a->add_option("--diff-bandwidth", cmd->diff.bandwidth, "Linear differentiator pole [rad/s] (default 0.1 pi/dt)");
+    a->add_option("--elastic-log", cmd->elastic_file, "Constant-speed sweep log (B.3) for eta; same columns");
+    a->add_option("--validate", cmd->validate_file, "Second log: RMS/max error of the model and error by speed bin");
+    a->add_option("--q-o", cmd->opt.q_o, "Spring rest position q_o [rad] (default 0), absorbed into tau_c");
+    a->add_flag("--free-q-o", cmd->opt.free_q_o, "Diagnosis: also fit q_o (reported as rank-deficient)");
+    a->add_option("--min-speed", cmd->opt.min_speed, "Speed [rad/s] below which samples are stuck (default 1e-3)");
+    a->add_option("--loss", cmd->loss, "Robust loss: huber (default), cauchy, none");
+    a->add_option("--loss-scale", cmd->opt.loss_scale, "Loss scale [N m] (default 1.345 x robust sigma of the initial residual)");
+    a->add_option("--max-iterations", cmd->opt.max_iterations, "Ceres iteration limit (default 200)");
+    a->add_flag("--no-refine", cmd->no_refine, "Stop after the initial guess (B.4's physical procedure)");
+    a->add_option("--qd-threshold", cmd->opt.qd_threshold, "Smoothing half-width of (B.7) [rad/s] (default 0.005, Table B.1)");
+    a->add_option("--qd-threshold-simple", cmd->opt.qd_threshold_simple,
+                  "Half-width of the simplified model (6.13) [rad/s] (default 0.001, 6.3.2)");
+    a->add_flag("--lugre", cmd->fit_lugre, "Also fit LuGre sigma0, sigma1 (B.3) with the static part fixed");
+    a->add_option("--lugre-sigma0", cmd->lugre_start.sigma0, "LuGre start sigma0 [N m/rad] (default 200)");
+    a->add_option("--lugre-sigma1", cmd->lugre_start.sigma1, "LuGre start sigma1 [N m s/rad] (default 1)");
+    a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
+    a->add_option("--curve", cmd->curve_file, "CSV: qd, q, measured friction, model (B.7), simplified (6.13)");
+    a->add_option("--plot", cmd->plot_file, "Friction-velocity (Fig. B.11) and friction-position maps (PNG or SVG)");
+    a->add_option("--tuning", cmd->tuning_in, "Tuning file to extend with section \"friction\" (needs -o)");
+    a->add_option("-o,--out", cmd->out_file, "Output: the extended tuning file, or (without --tuning) a model file");
+    reg.push_back({a, [cmd] { return cmd->run(); }});
+  }
+  {
+    auto cmd = std::make_shared<SynthFrictionCmd>();
+    CLI::App* g = command_group(root, "synth", "Generate seeded synthetic example logs");
+    CLI::App* a = g->add_subcommand("friction", "Seeded synthetic friction log with Table B.1's parameters");
+    a->footer(
+        "Experiments (appendix B): torque = open-loop A1 sin(2 pi f1 t) + A2 sin(2 pi f2 t) simulated\n"
+        "through J qdd = tau - tau_f with stick-slip (thesis: A1 = 0.3 N m, f1 = 0.25 Hz; A2 > 0 by\n"
+        "default because a pure sine makes qdd ~ q and J indistinguishable from eta); sweep = constant-\n"
+        "speed position-controlled sweep (B.3, for eta); spline = random position-controlled spline for\n"
+        "validation (B.5). Friction (B.4) with Table B.1 (one joint) or, with --joints, an illustrative\n"
+        "7-joint arm from Table 6.1. Columns t, q, qd, qdd, tau, tau_f (true friction), or q_<i>, ...\n"
+        "Examples:\n"
+        "  teletune synth friction --experiment torque --seed 1 --noise-tau 0.005 -o torque_j7.csv\n"
+        "  teletune synth friction --experiment sweep --seed 2 -o sweep_j7.csv");
+    a->add_option("-o,--out", cmd->out_file, "Output CSV")->required();
+    a->add_option("--experiment", cmd->experiment, "torque (default), sweep or spline");
+    a->add_option("--joints", cmd->joints_spec, "Joints of the synthetic arm, e.g. 1..7 (columns q_<i>, ...)");
+    a->add_option("--seed", cmd->opt.seed, "Random seed (default 1)");
+    a->add_option("--dt", cmd->opt.dt, "Sample time [s] (default 0.004)");
+    a->add_option("--substeps", cmd->opt.substeps, "Integration substeps per sample (default 40)");
+    a->add_option("--duration", cmd->opt.duration, "Duration [s] (default: torque 40, sweep 2 round trips, spline 60)");
+    a->add_option("--noise-tau", cmd->opt.noise_tau, "Torque noise std [N m] (default 0)");
+    a->add_option("--noise-q", cmd->opt.noise_q, "Position noise std [rad] (default 0)");
+    a->add_option("--frequency", cmd->opt.frequency, "f1 [Hz] (default 0.25)");
+    a->add_option("--frequency2", cmd->opt.frequency2, "f2 [Hz] (default 1.37)");
+    a->add_option("--amplitude", cmd->amplitude, "A1 [N m] (default 0.3 for Table B.1)");
+    a->add_option("--amplitude2", cmd->amplitude2, "A2 [N m] (default 0.1 for Table B.1)");
+    a->add_flag("--pure-sine", cmd->pure_sine, "A2 = 0: the thesis's excitation (warns: J and eta inseparable)");
+    a->add_option("--inertia", cmd->inertia, "Joint inertia [kg m^2] (default 0.01 for Table B.1)");
+    a->add_option("--sweep-speed", cmd->opt.sweep_speed, "Sweep speed [rad/s] (default 1)");
+    a->add_option("--sweep-range", cmd->opt.sweep_range, "Sweep from -range to +range [rad] (default 2)");
+    a->add_option("--lugre-sigma0", cmd->lugre_sigma0, "Simulate LuGre (B.3) friction with this sigma0 [N m/rad]");
+    a->add_option("--lugre-sigma1", cmd->lugre_sigma1, "LuGre sigma1 [N m s/rad] (default 1)");
+    a->add_option("--digits", cmd->digits, "Significant digits (default 0 = exact round trip)");
+    reg.push_back({a, [cmd] { return cmd->run(); }});
+  }
+}
+
 }  // namespace teletune::cli

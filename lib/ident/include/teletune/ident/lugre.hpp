@@ -1,0 +1,67 @@
+#pragma once
+// LuGre dynamic friction (thesis B.3, (B.3)) on top of an identified static model:
+//   g(qd)  = sgn(qd) [tau_c + (tau_s - tau_c) exp(-alpha |qd|)]   (> 0; the side of qd's sign)
+//   z'     = qd - sigma0 |qd| z / g(qd)
+//   tau_f  = sigma1 z' + sigma0 z + kappa qd + eta (q + q_o)
+// The spring term of (B.4) is kept so that in steady sliding (z' = 0, sigma0 z = sgn g) LuGre
+// reduces to the static model (B.4) that was identified; (B.3) as printed has no spring (eta = 0).
+// Sample time: the z equation has the rate lambda = sigma0 |qd| / g. Explicit Euler (as on a robot
+// controller running at the log's sample time) is stable only for dt lambda < 2, i.e.
+// dt < 2 min g / (sigma0 max |qd|): lugre_stability() reports that bound. The simulators here use an
+// exponential (exact for qd held) update of z over substeps, which is unconditionally stable.
+#include <string>
+#include <vector>
+
+#include "teletune/control/friction_ff.hpp"
+#include "teletune/ident/friction_fit.hpp"
+#include "teletune/ident/synth_friction.hpp"
+
+namespace teletune::ident {
+
+struct LugreParams {
+  double sigma0 = 200.0;  ///< bristle stiffness [N m/rad], > 0
+  double sigma1 = 1.0;    ///< bristle damping [N m s/rad], >= 0
+};
+
+struct LugreStability {
+  double lambda_max = 0;    ///< max sigma0 |qd| / g over the data [1/s]
+  double dt_max_euler = 0;  ///< explicit Euler stable for dt < this [s]
+  bool euler_stable = false;  ///< at the given dt
+};
+/// Stability of explicit Euler on z at sample time dt over the speeds `qd`.
+LugreStability lugre_stability(const control::FrictionModel& stat, const LugreParams& p,
+                               const std::vector<double>& qd, double dt);
+
+/// LuGre friction along a logged trajectory (q, qd at sample time dt; qd interpolated linearly
+/// between samples over `substeps` exponential updates of z). z starts at rest with sigma0 z equal
+/// to `tau_f0` clipped to the break-away band (0 = relaxed).
+std::vector<double> lugre_friction(const control::FrictionModel& stat, const LugreParams& p,
+                                   const std::vector<double>& q, const std::vector<double>& qd,
+                                   double dt, int substeps = 10, double tau_f0 = 0.0);
+
+/// Forward simulation of a joint J qdd = tau - tau_f with LuGre friction under the torque
+/// experiment of SynthFrictionOptions (experiment must be kTorque). RK4 with at least the substeps
+/// the stiff z equation needs. tau_f is the true LuGre friction.
+SynthFrictionLog synth_lugre_log(const SynthJoint& joint, const LugreParams& p,
+                                 const SynthFrictionOptions& options, int joint_index = 0);
+
+struct LugreFitOptions {
+  LugreParams start;        ///< initial sigma0, sigma1
+  int max_iterations = 100;
+  int substeps = 10;        ///< z updates per sample in the fit
+};
+struct LugreFitResult {
+  LugreParams params;
+  double std_sigma0 = 0, std_sigma1 = 0;  ///< NaN if the covariance is rank-deficient
+  double rms = 0;          ///< [N m] RMS of measured - LuGre
+  double rms_static = 0;   ///< [N m] RMS of measured - static (B.7) model, for comparison
+  bool converged = false;
+  std::string message;
+  LugreStability stability;  ///< explicit Euler at the log's dt with the fitted sigma0
+};
+/// Fits sigma0, sigma1 (log-parametrised, so positive) with the static part fixed (B.3).
+/// std::invalid_argument for dt <= 0 or empty data.
+LugreFitResult fit_lugre_sigmas(const control::FrictionModel& stat, const FrictionData& data, double dt,
+                                const LugreFitOptions& options = {});
+
+}  // namespace teletune::ident

@@ -1,0 +1,115 @@
+# CLI tests of `teletune identify friction` and `teletune synth friction` (thesis appendix B).
+D=$SRC/data/friction
+J=0.01
+
+# Synthesis is seeded and reproducible; the committed examples match their README commands.
+expect_exit 0 $TT synth friction --experiment sweep --seed 2 --noise-tau 0.005 --digits 7 -o sweep.csv
+cmp -s sweep.csv $D/sweep_j7.csv || { echo "FAIL: data/friction/sweep_j7.csv is not reproduced by its command"; exit 1; }
+expect_exit 2 $TT synth friction --experiment bogus -o x.csv
+expect_exit 0 $TT synth friction --pure-sine --duration 8 -o pure.csv
+expect_grep "cannot be told apart" err.txt
+
+# Identification, human table with Table B.1's layout, validation by speed bin.
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --elastic-log $D/sweep_j7.csv \
+  --validate $D/spline_j7.csv
+expect_grep "positive speed" out.txt
+expect_grep "tau_s" out.txt
+expect_grep "validation on" out.txt
+expect_grep "qd bin" out.txt
+expect_grep "Table 6.1 layout" out.txt
+
+# JSON: thesis signs, std, validation_rms; parameters close to Table B.1.
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --elastic-log $D/sweep_j7.csv \
+  --validate $D/spline_j7.csv --json
+/usr/bin/python3 - out.txt <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+j = d["joints"][0]
+truth = {"positive": dict(kappa=0.0214, tau_c=0.1386, tau_s=0.1714, alpha=4, eta=0.0183),
+         "negative": dict(kappa=0.0253, tau_c=-0.1008, tau_s=-0.1870, alpha=4, eta=0.0147)}
+for side, t in truth.items():
+    for k, v in t.items():
+        got, sd = j[side][k], j["std"][side][k]
+        assert abs(got - v) <= max(5 * sd, 0.03 * abs(v)), (side, k, got, v, sd)
+assert j["negative"]["tau_c"] < 0 and j["negative"]["tau_s"] < 0
+assert j["q_o"] == 0 and j["qd_threshold"] == 0.005
+assert 0.005 < j["validation_rms"] < 0.0439, j["validation_rms"]
+assert j["simplified"]["qd_threshold"] == 0.001
+PY
+
+# Outputs: curve, plot, standalone model, tuning-file section; inputs are never overwritten.
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --curve c.csv --plot f.svg -o model.json
+test -s c.csv && test -s f.svg && test -s model.json
+expect_grep "tau_f_model" c.csv
+expect_grep "teletune-friction-model" model.json
+cat > tun.json <<'JS'
+{"format": "teletune-tuning", "version": 1, "provenance": {"tool": "test"}, "sample_time": 0.004}
+JS
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --tuning tun.json -o tun2.json
+expect_grep '"friction"' tun2.json
+expect_grep '"sample_time"' tun2.json
+expect_exit 2 $TT identify friction --log $D/torque_j7.csv --inertia $J --tuning tun.json
+expect_exit 2 $TT identify friction --log $D/torque_j7.csv --inertia $J --tuning tun.json -o tun.json
+expect_exit 2 $TT identify friction --log $D/torque_j7.csv --inertia $J --curve $D/torque_j7.csv
+
+# Multi-joint log: every joint identified, Table 6.1 layout.
+expect_exit 0 $TT identify friction --log $D/torque_arm.csv --joints 1..7 --q 'q_{i}' --qd 'qd_{i}' \
+  --qdd 'qdd_{i}' --tau 'tau_{i}' --inertia 0.137085,0.108225,0.02886,0.0396825,0.0165152,0.010202,0.0074531 --json
+/usr/bin/python3 -c "import json,sys; d=json.load(open('out.txt')); assert [j['joint'] for j in d['joints']]==list(range(1,8))"
+expect_exit 2 $TT identify friction --log $D/torque_arm.csv --joints 1..7 --inertia 0.01,0.02
+
+# Missing velocity/acceleration columns: estimated from position (appendix A).
+cut -d, -f1,2,5 $D/torque_j7.csv > qonly.csv
+expect_exit 0 $TT identify friction --log qonly.csv --inertia $J --min-speed 0.02
+expect_grep "estimated from q by the levant" err.txt
+expect_exit 0 $TT identify friction --log qonly.csv --inertia $J --min-speed 0.02 --differentiate linear
+expect_exit 2 $TT identify friction --log qonly.csv --inertia $J --differentiate spline
+
+# q_o freed: reported as rank-deficient.
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --free-q-o
+expect_grep "q_o not identifiable" err.txt
+expect_grep "rank-deficient" err.txt
+
+# No motion in one direction: the negative-side parameters are named as not identifiable, null in JSON.
+/usr/bin/python3 - $D/torque_j7.csv <<'PY'
+import sys
+lines = [l for l in open(sys.argv[1]) if not l.startswith('#')]
+with open('posonly.csv', 'w') as f:
+    f.write(lines[0])
+    for l in lines[1:]:
+        if float(l.split(',')[2]) >= 0: f.write(l)
+PY
+expect_exit 0 $TT identify friction --log posonly.csv --inertia $J --json
+expect_grep "no motion in the negative direction" err.txt
+/usr/bin/python3 -c "
+import json; j=json.load(open('out.txt'))['joints'][0]
+assert all(v is None for v in j['negative'].values()), j['negative']
+assert j['positive']['kappa'] > 0"
+
+# Bad input: missing column, non-numeric cell, NaN -> exit 3 naming file, line and column.
+expect_exit 2 $TT identify friction --log $D/torque_j7.csv
+expect_exit 3 $TT identify friction --log $D/torque_j7.csv --inertia $J --tau torque
+expect_grep "torque" err.txt
+printf 't,q,qd,qdd,tau\n0,0,0.1,0,0.2\n0.004,0.1,abc,0,0.2\n' > bad.csv
+expect_exit 3 $TT identify friction --log bad.csv --inertia $J
+expect_grep "bad.csv" err.txt
+expect_grep "qd" err.txt
+printf 't,q,qd,qdd,tau\n0,0,0.1,0,0.2\n0.004,0.1,nan,0,0.2\n' > nan.csv
+expect_exit 3 $TT identify friction --log nan.csv --inertia $J
+expect_grep "nan.csv" err.txt
+expect_grep ":3" err.txt
+expect_exit 3 $TT identify friction --log missing.csv --inertia $J
+# A log without any motion: a computation failure, not garbage.
+/usr/bin/python3 -c "
+with open('still.csv','w') as f:
+    f.write('t,q,qd,qdd,tau\n')
+    for i in range(200): f.write(f'{i*0.004},0,0,0,0.01\n')"
+expect_exit 1 $TT identify friction --log still.csv --inertia $J
+expect_grep "no motion" err.txt
+
+# LuGre (B.3): dynamic data, sigma0/sigma1 fitted with the static part fixed, Euler bound reported.
+expect_exit 0 $TT synth friction --lugre-sigma0 200 --lugre-sigma1 1 --dt 0.001 --duration 10 -o lug.csv
+expect_exit 0 $TT identify friction --log lug.csv --inertia 0.01 --lugre
+expect_grep "LuGre (B.3)" out.txt
+expect_grep "explicit Euler stable for dt <" out.txt
+expect_exit 2 $TT identify friction --log lug.csv --inertia 0.01 --lugre --lugre-sigma0 -1
