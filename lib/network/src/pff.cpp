@@ -27,7 +27,8 @@ namespace teletune::network {
 // has the sign of Lambda at its left end is certified sign-constant; a sub-interval whose right end
 // has the other sign contains the first crossing, and when A and B move in opposite directions on
 // it Lambda is monotone there, so that crossing is unique and refined by TOMS 748. Only a tangency
-// (Lambda touching zero) narrower than 1e-12 relative can go unseen. Humps lying inside the
+// (Lambda touching zero) narrower than 1e-12 relative, or where both terms move the same way two
+// crossings closer than 1e-7 relative (a near-tangency), can go unseen. Humps lying inside the
 // envelope's positive region (A > 2 kp kf >= B) are certified without evaluation, and the first
 // hump whose midpoint lies beyond the envelope's upper root has Lambda(mid) < 0, so the search
 // ends there: the work is a few humps whatever the delay (grid derived from the curve's scales d,
@@ -39,6 +40,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMinRelWidth = 1e-12;
+constexpr double kBracketRelWidth = 1e-7;
 constexpr int kMaxDepth = 80;
 
 struct Curve {
@@ -105,7 +107,9 @@ struct Searcher {
   bool run(const Pt& p, const Pt& q, int depth) noexcept {
     if (changed(q)) {
       const bool monotone = (q.a - p.a) * (q.b - p.b) <= 0.0;
-      if (monotone || depth >= kMaxDepth || q.w - p.w <= min_width) {
+      // Where both terms move the same way a sign change is accepted once bracketed to
+      // kBracketRelWidth: only two crossings closer than that (a near-tangency) could hide.
+      if (monotone || depth >= kMaxDepth || q.w - p.w <= kBracketRelWidth * q.w) {
         lo = p.w;
         hi = q.w;
         found = true;

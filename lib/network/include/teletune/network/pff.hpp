@@ -67,7 +67,8 @@ bool pff_early_crossing(const PffParams& p) noexcept;
 
 /// Full analysis: w1, w2 of the actual curve, envelope, ks bound, early crossing, band.
 /// Guarantee (see pff.cpp): no sign change of Lambda is missed, whatever the delay, except a
-/// tangency narrower than 1e-12 relative in w; crossings are refined to 1e-10 relative.
+/// tangency narrower than 1e-12 relative in w (or two crossings closer than 1e-7 relative where
+/// both terms move the same way); crossings are refined to 1e-10 relative.
 /// Does not validate `p` (call validate() first); allocation-free.
 StabilityBand analyze_pff(const PffParams& p) noexcept;
 
