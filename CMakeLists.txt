@@ -50,6 +50,7 @@ endif()
 
 add_subdirectory(lib)
 add_subdirectory(apps)
+add_subdirectory(examples)
 
 if(TELETUNE_BUILD_TESTS)
   find_package(GTest REQUIRED)

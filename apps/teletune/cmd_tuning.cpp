@@ -12,6 +12,7 @@
 
 #include "commands.hpp"
 #include "system_options.hpp"
+#include "teletune/control_io/smc_section.hpp"
 #include "teletune/control_io/tuning.hpp"
 #include "teletune/control_io/tuning_file.hpp"
 #include "teletune/core/atomic_file.hpp"
@@ -253,6 +254,8 @@ struct CheckConfigCmd {
 
   int run() {
     tuning_file::Tuning t = tuning_file::load_tuning(file);
+    const tuning_file::SmcSection smc = tuning_file::smc_section(t, file);  // schema errors: exit 3
+    const std::vector<tuning_file::SmcGainCheck> checks = tuning_file::check_smc_gains(smc);
     // Sampled-data model: each one-way path gains the zero-order hold's T/2 at the sender plus up
     // to T/2 of sampling latency at the receiver, so the analysis uses d_eff = d + T.
     const double d_eff = t.design_delay + t.sample_time;
@@ -282,6 +285,13 @@ struct CheckConfigCmd {
       j["H"] = band_json(H);
       j["H"]["absolutely_stable_from_zero"] = stable0(H);
       j["sections"] = {{"actuator", !t.actuator.empty()}, {"friction", !t.friction.empty()}, {"smc", !t.smc.is_null()}};
+      Json sc = Json::array();
+      for (const auto& c : checks)
+        sc.push_back({{"device", c.device}, {"id", c.id}, {"condition", c.form}, {"gain", c.gain},
+                      {"value", c.value}, {"bound", json_number(c.bound)}, {"margin", json_number(c.margin)},
+                      {"holds", c.holds}, {"note", c.note}});
+      j["smc_checks"] = sc;
+      j["smc_checks_note"] = "sufficient conditions: a failed one is a warning and does not change the exit code";
       std::cout << j.dump(2) << "\n";
     } else {
       fmt::print("{}: schema ok (format {} version {})\n", file, tuning_file::kFormatName, tuning_file::kFormatVersion);
@@ -296,6 +306,14 @@ struct CheckConfigCmd {
       line("H", H);
       fmt::print("  sections         actuator: {}, friction: {}, smc: {}\n", t.actuator.empty() ? "no" : "yes",
                  t.friction.empty() ? "no" : "yes", t.smc.is_null() ? "no" : "yes");
+      if (!checks.empty())
+        fmt::print("  smc gain checks  sufficient conditions (a failed one is a warning, not exit 4):\n");
+      for (const auto& c : checks) {
+        fmt::print("    {:<6} {:<16} {} = {:.6g}, bound {}, margin {}: {}\n", c.device, c.id, c.gain, c.value,
+                   num(c.bound), num(c.margin), c.holds ? "holds" : "WARNING: does not hold");
+        fmt::print("           {}\n", c.form);
+        if (!c.note.empty()) fmt::print("           note: {}\n", c.note);
+      }
     }
     return stable0(L) ? 0 : static_cast<int>(ExitCode::kNegativeVerdict);
   }
@@ -356,7 +374,10 @@ void register_tuning_commands(CLI::App& root, Registry& reg) {
     auto cmd = std::make_shared<CheckConfigCmd>();
     CLI::App* a = root.add_subcommand("check-config", "Validate a tuning file and re-check its profiles' stability");
     a->footer("Schema errors name the JSON path (exit 3). Exit 4 when profile L is not absolutely stable from w = 0\n"
-              "with the sample time counted as extra delay (d_eff = d + T). Example:\n  teletune check-config tuning.json");
+              "with the sample time counted as extra delay (d_eff = d + T). The \"smc\" section's gains are checked\n"
+              "against their sufficient conditions ((3.48), super-twisting, (3.58)): a failed condition is a warning\n"
+              "only and never changes the exit code (Observation 3.1: not necessary for stability). Example:\n"
+              "  teletune check-config tuning.json");
     a->add_option("FILE", cmd->file, "Tuning file")->required();
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     reg.push_back({a, [cmd] { return cmd->run(); }});

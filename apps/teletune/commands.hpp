@@ -23,6 +23,7 @@ CLI::App* command_group(CLI::App& root, const std::string& name, const std::stri
 
 void register_network_commands(CLI::App& root, Registry& reg);  // stability transparency passivity sweep
 void register_tuning_commands(CLI::App& root, Registry& reg);   // tune check-config
+void register_smc_commands(CLI::App& root, Registry& reg);      // smc-gains
 void register_actuator_commands(CLI::App& root, Registry& reg); // identify actuator, synth actuator
 void register_friction_commands(CLI::App& root, Registry& reg); // identify friction, synth friction
 

@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   cli::Registry reg;
   cli::register_network_commands(app, reg);
   cli::register_tuning_commands(app, reg);
+  cli::register_smc_commands(app, reg);
   cli::register_actuator_commands(app, reg);
   cli::register_friction_commands(app, reg);
   try {

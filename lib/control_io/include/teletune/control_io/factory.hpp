@@ -1,0 +1,154 @@
+#pragma once
+// Runtime controllers built from a tuning file: load the file, construct, call step().
+//
+//   tuning_file::Tuning t = tuning_file::load_tuning("tuning.json");
+//   tuning_file::Controllers c = tuning_file::build_controllers(t, "tuning.json");
+//   loop: c.master->step(master_signals); f_m = c.master->force(); ...
+//
+// Ownership: every controller is held by value. A device's sliding controller is a
+// std::variant over the six concrete controllers of lib/control (first-order SMC, super-twisting,
+// suboptimal, each plain or predictive) rather than a unique_ptr to an interface: no heap object,
+// no virtual call, the controller lives inside the struct, and typed access to law-specific state
+// stays possible with std::get_if on controller(). Optional parts (a device without an "smc"
+// entry, the velocity differentiators) are std::optional. Construction validates and may
+// allocate; step() of every member is noexcept and allocation-free (tested by counting
+// operator new).
+//
+// What comes from where:
+//   master SMC    target {mm, bm, km} of "master", kf, estimate/law/gains of smc.master
+//   slave SMC     target of profile L or H (FactoryOptions::slave_profile), master target, kp, kf,
+//                 estimate/law/gains of smc.slave; predictive when smc.<device>.predictive is set
+//   surfaces      dt = sample_time, ISMC and integral_limit per device
+//   passivity     PassivityObserver (4.32) and NonConservativePassivityObserver (4.33)-(4.37)
+//                 (mbar/kbar of the master and of the chosen slave profile), T = sample_time,
+//                 trend threshold = switching.energy_threshold, trend tau from FactoryOptions
+//   two_state     TwoStateImpedance (Fig. 4.21) from profiles L, H and "switching"
+//   adaptation    ContinuousImpedanceAdaptation from profiles L, H and "adaptation"
+//   friction      one feed-forward per joint of "friction" (full (B.4)+(B.7) and simplified (6.13))
+// The slave controller's target is fixed at construction: lib/control's SlidingController has
+// no way to change its target at run time, so two_state/adaptation report the profile to use but
+// do not retarget the slave controller (build a second Controllers with the other profile, or
+// switch between two slave controllers, if the loop needs that).
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "teletune/control/friction_ff.hpp"
+#include "teletune/control/levant.hpp"
+#include "teletune/control/passivity_observer.hpp"
+#include "teletune/control/predictive_smc.hpp"
+#include "teletune/control/smc.hpp"
+#include "teletune/control/suboptimal.hpp"
+#include "teletune/control/super_twisting.hpp"
+#include "teletune/control/variable_impedance.hpp"
+#include "teletune/control_io/smc_section.hpp"
+#include "teletune/control_io/tuning.hpp"
+
+namespace teletune::tuning_file {
+
+enum class SlaveProfileChoice : int { kL = 0, kH = 1 };
+
+struct FactoryOptions {
+  SlaveProfileChoice slave_profile = SlaveProfileChoice::kL;  ///< target of the slave SMC
+  double energy_trend_tau = 1.0;  ///< forgetting time constant of the observers' trend [s], > 0
+};
+
+/// One device's configured sliding controller (law and predictive choice from the file).
+template <class Device>
+class DeviceSmc {
+ public:
+  using Signals = typename Device::Signals;
+  template <class Law>
+  using Plain = control::SlidingController<Device, Law>;
+  template <class Law>
+  using Predictive = control::PredictiveSlidingController<Device, Law, kMaxPredictiveDelay>;
+  using Variant = std::variant<Plain<control::FirstOrderSwitching>, Plain<control::SuperTwisting>,
+                               Plain<control::Suboptimal>, Predictive<control::FirstOrderSwitching>,
+                               Predictive<control::SuperTwisting>, Predictive<control::Suboptimal>>;
+
+  /// Throws std::invalid_argument (from lib/control) if the parameters are out of range.
+  DeviceSmc(const SmcDevice& cfg, const typename Device::Params& device, double dt);
+
+  control::StepStatus step(const Signals& s) noexcept {
+    return std::visit([&s](auto& c) noexcept { return c.step(s); }, c_);
+  }
+  void reset() noexcept {
+    std::visit([](auto& c) noexcept { c.reset(); }, c_);
+  }
+  double force() const noexcept {  ///< f_m or f_s [N]
+    return std::visit([](const auto& c) noexcept { return c.force(); }, c_);
+  }
+  double v() const noexcept {
+    return std::visit([](const auto& c) noexcept { return c.v(); }, c_);
+  }
+  double v_eq() const noexcept {
+    return std::visit([](const auto& c) noexcept { return c.v_eq(); }, c_);
+  }
+  /// Sigma = sigma - sigma(t_0) (ISMC) or sigma, measured at this sample.
+  double Sigma() const noexcept {
+    return std::visit([](const auto& c) noexcept { return c.surface().Sigma(); }, c_);
+  }
+  /// The variable the switching law acted on: Sigma, or Sigma_hat(k+D|k) when predictive.
+  double law_input() const noexcept {
+    return std::visit(
+        [](const auto& c) noexcept {
+          if constexpr (requires { c.sigma_hat(); }) return c.sigma_hat();
+          else return c.surface().Sigma();
+        },
+        c_);
+  }
+  SmcLaw law() const noexcept { return law_; }
+  bool predictive() const noexcept { return c_.index() >= 3; }
+  const Variant& controller() const noexcept { return c_; }
+  Variant& controller() noexcept { return c_; }
+
+ private:
+  static Variant make(const SmcDevice& cfg, const typename Device::Params& device, double dt);
+  SmcLaw law_;
+  Variant c_;
+};
+
+using MasterSmcController = DeviceSmc<control::MasterDevice>;
+using SlaveSmcController = DeviceSmc<control::SlaveDevice>;
+
+/// Friction feed-forward of one joint (section "friction").
+struct FrictionFeedForward {
+  int joint = 1;
+  control::FrictionModel model;       ///< (B.4) with smoothing (B.7)
+  control::FrictionModel simplified;  ///< (6.13)
+  double torque(double q, double qd) const noexcept { return control::friction_torque(model, q, qd); }
+  double torque_simplified(double qd) const noexcept {
+    return control::friction_torque_simplified(simplified, qd);
+  }
+};
+
+/// Everything a tuning file configures, ready to step.
+struct Controllers {
+  SmcSection smc;                                  ///< the parsed "smc" section
+  SlaveProfileChoice slave_profile = SlaveProfileChoice::kL;
+  std::optional<MasterSmcController> master;       ///< if smc.master
+  std::optional<SlaveSmcController> slave;         ///< if smc.slave
+  std::optional<control::LevantDifferentiator> master_velocity;  ///< if smc.master.differentiator
+  std::optional<control::LevantDifferentiator> slave_velocity;   ///< if smc.slave.differentiator
+  control::PassivityObserver passivity;            ///< total energy (4.32)
+  control::NonConservativePassivityObserver passivity_nc;  ///< (4.33)-(4.37)
+  control::TwoStateImpedance two_state;            ///< Fig. 4.21
+  control::ContinuousImpedanceAdaptation adaptation;  ///< 4.5.1
+  std::vector<FrictionFeedForward> friction;       ///< one per joint of "friction"
+};
+
+/// Builds every configured controller. `file` names the tuning file in errors: InputError (exit
+/// 3) for a bad "smc" section or a parameter lib/control rejects.
+Controllers build_controllers(const Tuning& t, const std::string& file, const FactoryOptions& opt = {});
+/// load_tuning(path) then build_controllers.
+Controllers load_controllers(const std::string& path, const FactoryOptions& opt = {});
+
+/// The device parameters the factory gives the master / slave sliding controller.
+control::MasterImpedanceConfig master_device_params(const Tuning& t, const SmcDevice& d);
+control::SlaveImpedanceConfig slave_device_params(const Tuning& t, const SmcDevice& d, SlaveProfileChoice p);
+
+extern template class DeviceSmc<control::MasterDevice>;
+extern template class DeviceSmc<control::SlaveDevice>;
+
+}  // namespace teletune::tuning_file
