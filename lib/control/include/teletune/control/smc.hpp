@@ -58,6 +58,7 @@ class SlidingSurface {
   }
   void reset() noexcept {
     iota_ = sigma_ = Sigma_ = sigma0_ = prev_ = 0.0;
+    last_e_ = last_ed_ = last_u_ = 0.0;
     started_ = false;
   }
   /// Advances iota (trapezoidal rule) and returns true if it was clipped. Inputs must be finite.
@@ -73,6 +74,9 @@ class SlidingSurface {
       clipped = true;
     }
     prev_ = g;
+    last_e_ = e;
+    last_ed_ = ed;
+    last_u_ = u_ext;
     sigma_ = ed + t_.bbar / t_.mbar * e + iota_;
     if (!started_) {
       sigma0_ = o_.integral_sliding ? sigma_ : 0.0;
@@ -80,6 +84,25 @@ class SlidingSurface {
     }
     Sigma_ = sigma_ - sigma0_;
     return clipped;
+  }
+  /// Online change of the desired impedance (variable impedance, 4.5): iota keeps its value and,
+  /// with ISMC, the offset is re-based so that Sigma is continuous at the switch (bumpless); the
+  /// next update() integrates with the new kbar/mbar. Returns false (target unchanged) for a
+  /// non-finite or non-positive target. Allocation-free.
+  bool set_target(const ImpedanceTarget& t) noexcept {
+    if (!(t.mbar > 0.0) || !std::isfinite(t.mbar) || !(t.bbar >= 0.0) || !std::isfinite(t.bbar) ||
+        !(t.kbar >= 0.0) || !std::isfinite(t.kbar))
+      return false;
+    if (started_) {
+      // sigma = ed + (bbar/mbar) e + iota at the last sample, with the new target.
+      const double sigma_new = last_ed_ + t.bbar / t.mbar * last_e_ + iota_;
+      if (o_.integral_sliding) sigma0_ += sigma_new - sigma_;
+      sigma_ = sigma_new;
+      Sigma_ = sigma_ - sigma0_;
+      prev_ = (t.kbar * last_e_ + last_u_) / t.mbar;
+    }
+    t_ = t;
+    return true;
   }
   double sigma() const noexcept { return sigma_; }    ///< raw sigma (3.29)/(3.37)
   double Sigma() const noexcept { return Sigma_; }    ///< sigma - sigma(t_0) with ISMC, else sigma
@@ -92,6 +115,7 @@ class SlidingSurface {
   ImpedanceTarget t_;
   SurfaceOptions o_;
   double iota_ = 0.0, sigma_ = 0.0, Sigma_ = 0.0, sigma0_ = 0.0, prev_ = 0.0;
+  double last_e_ = 0.0, last_ed_ = 0.0, last_u_ = 0.0;
   bool started_ = false;
 };
 
@@ -205,6 +229,14 @@ class SlidingController {
     v_ = veq_ + law_.step(surface_.Sigma());
     f_ = Device::force(c_.device, s, v_);
     return clipped ? StepStatus::kSaturated : StepStatus::kOk;
+  }
+  /// Switches the desired impedance online (e.g. slave profile H <-> L, 4.5): the device target
+  /// used by v_eq and the sliding surface change together, bumplessly (SlidingSurface::set_target).
+  /// Returns false and keeps the old target for an invalid one. noexcept, allocation-free.
+  bool set_target(const ImpedanceTarget& t) noexcept {
+    if (!surface_.set_target(t)) return false;
+    c_.device.target = t;
+    return true;
   }
   double force() const noexcept { return f_; }   ///< actuator force f_m / f_s [N]
   double v() const noexcept { return v_; }       ///< v of (3.40) [m/s^2]
