@@ -26,5 +26,6 @@ void register_tuning_commands(CLI::App& root, Registry& reg);   // tune check-co
 void register_smc_commands(CLI::App& root, Registry& reg);      // smc-gains
 void register_actuator_commands(CLI::App& root, Registry& reg); // identify actuator, synth actuator
 void register_friction_commands(CLI::App& root, Registry& reg); // identify friction, synth friction
+void register_simulate_commands(CLI::App& root, Registry& reg); // simulate
 
 }  // namespace teletune::cli

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   cli::register_smc_commands(app, reg);
   cli::register_actuator_commands(app, reg);
   cli::register_friction_commands(app, reg);
+  cli::register_simulate_commands(app, reg);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

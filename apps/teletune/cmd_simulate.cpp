@@ -1,0 +1,143 @@
+// teletune simulate: closed-loop simulation of a teleoperation scenario (lib/sim).
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "teletune/control_io/tuning.hpp"
+#include "teletune/core/atomic_file.hpp"
+#include "teletune/core/error.hpp"
+#include "teletune/core/json.hpp"
+#include "teletune/plot/plot.hpp"
+#include "teletune/sim/experiments.hpp"
+#include "teletune/sim/scenario.hpp"
+
+namespace teletune::cli {
+namespace {
+
+struct SimulateCmd {
+  std::string scenario, tuning_file, trace_file, plot_file, profile = "L", dump_file;
+  std::string markdown_figure;
+  bool list = false, json = false, markdown = false;
+  double duration_scale = 1.0;
+  int substeps = 10;
+
+  int run() {
+    if (list) {
+      for (const auto& b : sim::builtin_experiments()) fmt::print("{:<20} {:<22} {}\n", b.name, b.reference, b.summary);
+      return 0;
+    }
+    if (scenario.empty()) throw UsageError("give a scenario file or a built-in name (see --list)");
+    if (profile != "H" && profile != "L") throw UsageError("--profile: expected H or L, got '" + profile + "'");
+    std::vector<std::string> inputs;
+    sim::ExperimentResult r;
+    if (sim::is_builtin(scenario) && !std::ifstream(scenario).good()) {
+      if (!tuning_file.empty())
+        throw UsageError("--tuning applies to a scenario file (a built-in reproduces the thesis's own gains)");
+      if (!dump_file.empty()) throw UsageError("--dump-scenario applies to a scenario file");
+      sim::ExperimentOptions o;
+      o.duration_scale = duration_scale;
+      o.substeps = substeps;
+      r = sim::run_builtin(scenario, o);
+    } else {
+      if (!std::ifstream(scenario).good())
+        throw UsageError("'" + scenario + "' is neither a readable scenario file nor a built-in (see --list)");
+      inputs.push_back(scenario);
+      sim::TeleopScenario s = sim::load_scenario(scenario);
+      if (!tuning_file.empty()) {
+        inputs.push_back(tuning_file);
+        sim::apply_tuning(s, tuning_file::load_tuning(tuning_file), profile[0]);
+      }
+      s.duration *= duration_scale;
+      s.substeps = substeps;
+      try {
+        sim::validate(s);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(InputLocation(scenario), std::string("invalid scenario: ") + e.what());
+      }
+      if (!dump_file.empty()) write_file_atomically(dump_file, sim::scenario_to_json(s).dump(2) + "\n", inputs);
+      r = sim::run_scenario(s);
+    }
+    if (!trace_file.empty()) {
+      std::vector<std::pair<std::string, const sim::Trace*>> traces;
+      for (const auto& run : r.runs) traces.emplace_back(run.name, &run.trace);
+      write_file_atomically(trace_file, sim::trace_csv(traces), inputs);
+    }
+    if (!plot_file.empty()) {
+      refuse_overwrite_of_inputs(plot_file, inputs, "--plot");
+      std::vector<plot::Panel> panels;
+      for (const auto& p : r.plots) {
+        plot::Panel panel;
+        panel.title = p.title;
+        panel.xlabel = p.xlabel;
+        panel.ylabel = p.ylabel;
+        panel.hlines = p.hlines;
+        for (const auto& s : p.series) {
+          const auto& tr = r.runs.at(s.run).trace;
+          if (!tr.has(s.x) || !tr.has(s.y)) continue;
+          plot::Series ser;
+          ser.label = s.label;
+          ser.x = tr[s.x];
+          ser.y = tr[s.y];
+          ser.dashed = s.dashed;
+          panel.series.push_back(std::move(ser));
+        }
+        panels.push_back(std::move(panel));
+      }
+      plot::save(panels, plot_file, 1000, 350);
+    }
+    if (json) {
+      std::cout << sim::experiment_json(r).dump(2) << "\n";
+    } else if (markdown) {
+      std::cout << sim::experiment_markdown(r, markdown_figure);
+    } else {
+      fmt::print("{} ({})\n", r.title, r.reference);
+      for (const auto& run : r.runs)
+        fmt::print("  run {:<24} {:<9} {}\n", run.name, sim::to_string(run.verdict), run.verdict_reason);
+      if (!r.table.empty()) fmt::print("  {:<58} {:<34} {}\n", "quantity", "thesis", "ours");
+      for (const auto& c : r.table) fmt::print("  {:<58} {:<34} {}\n", c.quantity, c.thesis, c.ours);
+      for (const auto& c : r.claims)
+        fmt::print("  claim {}: {} ({})\n", c.holds ? "reproduced" : "NOT reproduced", c.text, c.evidence);
+      fmt::print("verdict: {} ({})\n", sim::to_string(r.verdict), r.verdict_reason);
+    }
+    return r.verdict == sim::Verdict::kUnstable ? static_cast<int>(ExitCode::kNegativeVerdict) : 0;
+  }
+};
+
+}  // namespace
+
+void register_simulate_commands(CLI::App& root, Registry& reg) {
+  auto cmd = std::make_shared<SimulateCmd>();
+  CLI::App* a = root.add_subcommand("simulate", "Closed-loop simulation of a teleoperation scenario or a thesis reproduction");
+  a->footer(
+      "SCENARIO is a JSON file (schema: docs/scenarios.md, examples in data/scenarios/) or a built-in name\n"
+      "(--list). The plants are integrated by RK4 at sample_time/substeps; the runtime controllers of\n"
+      "lib/control run every sample_time with zero-order hold. The verdict is 'unstable' when a state\n"
+      "leaves its bound (default 10 m, 100 m/s, 1e6 N) or keeps oscillating over the last window (detrended\n"
+      "peak-to-peak > 2 mm, >= 6 velocity reversals in 4 s, not decaying); exit 4 then. A built-in's verdict\n"
+      "covers the runs the thesis expects to be stable.\n"
+      "Examples:\n"
+      "  teletune simulate --list\n"
+      "  teletune simulate wall-contact --json -o trace.csv --plot wall.png\n"
+      "  teletune simulate data/scenarios/delay_contact.json --tuning tuning.json --profile L");
+  a->add_option("scenario", cmd->scenario, "Scenario JSON file or built-in name");
+  a->add_flag("--list", cmd->list, "List the built-in scenarios and exit");
+  a->add_option("--tuning", cmd->tuning_file,
+                "Tuning file (teletune tune): sample time, kp, kf, master impedance, profiles H/L, switching");
+  a->add_option("--profile", cmd->profile, "With --tuning and adaptation 'fixed': slave profile H or L (default L)");
+  a->add_option("-o,--output", cmd->trace_file, "Write the trace CSV (one block of columns per run)");
+  a->add_option("--plot", cmd->plot_file, "Plot the main traces (PNG or SVG)");
+  a->add_flag("--json", cmd->json, "Write metrics, comparison and verdict as JSON on stdout");
+  a->add_flag("--markdown", cmd->markdown, "Write the comparison as a Markdown section on stdout (report)");
+  a->add_option("--markdown-figure", cmd->markdown_figure, "With --markdown: figure path to link in the section");
+  a->add_option("--duration-scale", cmd->duration_scale, "Shorten every run by this factor in (0, 1] (quick checks)")
+      ->check(CLI::Range(1e-3, 1.0));
+  a->add_option("--substeps", cmd->substeps, "RK4 steps per controller sample (default 10)")->check(CLI::Range(1, 1000));
+  a->add_option("--dump-scenario", cmd->dump_file, "Write the scenario as resolved (defaults filled in, tuning applied)");
+  reg.push_back({a, [cmd] { return cmd->run(); }});
+}
+
+}  // namespace teletune::cli

@@ -1,0 +1,95 @@
+#pragma once
+// Built-in reproduction scenarios: each reproduces one simulation of the thesis with the runtime
+// controllers, and reports our figures beside the thesis's (or beside its figure's claim).
+//   chattering          3.6, Tables 3.2-3.3 (+ plain sign SMC at T = 4 ms)
+//   ismc                3.7, Fig. 3.20-3.21
+//   smpc                3.8, Fig. 3.23-3.24
+//   wall-contact        4.2.1, Fig. 4.3
+//   variable-impedance  4.5, Fig. 4.20-4.23
+//   predictive-smc      5.6, Fig. 5.11, 5.13
+//   arm-2dof            5.4, Fig. 5.5-5.7
+//   differentiators     App. A.4, Table A.2
+// A teleoperation scenario file runs as a one-run experiment (run_scenario()).
+#include <string>
+#include <vector>
+
+#include "teletune/core/json.hpp"
+#include "teletune/sim/teleop.hpp"
+#include "teletune/sim/trace.hpp"
+
+namespace teletune::sim {
+
+/// One simulated run of an experiment.
+struct Run {
+  std::string name;
+  Trace trace;
+  Json metrics = Json::object();
+  Verdict verdict = Verdict::kStable;
+  std::string verdict_reason;
+  bool must_be_stable = true;  ///< counts in the experiment's verdict (false: shown to fail)
+};
+
+/// One row of the thesis-versus-ours table.
+struct Comparison {
+  std::string quantity;
+  std::string thesis;  ///< the thesis's number, or its figure's claim
+  std::string ours;
+  std::string note;
+};
+
+/// A qualitative claim of the thesis and whether our runs reproduce it.
+struct Claim {
+  std::string text;
+  bool holds = false;
+  std::string evidence;
+};
+
+struct SeriesSpec {
+  std::size_t run = 0;
+  std::string y, label;
+  std::string x = "t";
+  bool dashed = false;
+};
+struct PlotSpec {
+  std::string title, xlabel = "t [s]", ylabel;
+  std::vector<SeriesSpec> series;
+  std::vector<double> hlines;
+};
+
+struct ExperimentResult {
+  std::string name, title, reference;
+  std::string setup;  ///< parameters chosen (gains the thesis does not give), one paragraph
+  std::string deviations;  ///< where and why ours differs from the thesis, one paragraph
+  std::vector<Run> runs;
+  std::vector<Comparison> table;
+  std::vector<Claim> claims;
+  std::vector<PlotSpec> plots;
+  Verdict verdict = Verdict::kStable;  ///< unstable if a run with must_be_stable is unstable
+  std::string verdict_reason;
+};
+
+struct ExperimentOptions {
+  double duration_scale = 1.0;  ///< multiplies each run's duration (short test runs), in (0, 1]
+  int substeps = 10;            ///< RK4 steps per controller sample
+};
+
+struct BuiltinInfo {
+  std::string name, reference, summary;
+};
+const std::vector<BuiltinInfo>& builtin_experiments();
+bool is_builtin(const std::string& name);
+/// Runs a built-in experiment; std::invalid_argument if the name is unknown.
+ExperimentResult run_builtin(const std::string& name, const ExperimentOptions& opt = {});
+
+/// A scenario as a one-run experiment (default plots of positions, forces, energy, profile).
+ExperimentResult run_scenario(const TeleopScenario& s);
+
+/// Metrics of a teleoperation run as JSON (SI units, inf as null).
+Json metrics_json(const TeleopMetrics& m);
+/// The whole result as JSON (runs' metrics and verdicts, table, claims; no traces).
+Json experiment_json(const ExperimentResult& r);
+/// The result as a Markdown section (for reports/reproduction.md); `figure` is a relative path
+/// to the plot, empty for none.
+std::string experiment_markdown(const ExperimentResult& r, const std::string& figure);
+
+}  // namespace teletune::sim

@@ -1,0 +1,184 @@
+#include "controllers.hpp"
+
+#include <stdexcept>
+
+namespace teletune::sim::detail {
+namespace {
+
+namespace tc = teletune::control;
+
+tc::SurfaceOptions surface_options(const ControllerSpec& s, double T) {
+  tc::SurfaceOptions o;
+  o.dt = T;
+  o.integral_sliding = s.integral_sliding;
+  o.integral_limit = s.integral_limit;
+  return o;
+}
+
+template <class Law>
+typename Law::Config law_config(const LawParams& p);
+template <>
+tc::FirstOrderSwitchingConfig law_config<tc::FirstOrderSwitching>(const LawParams& p) {
+  return {p.K, p.switching, p.phi};
+}
+template <>
+tc::SuperTwistingConfig law_config<tc::SuperTwisting>(const LawParams& p) {
+  return {p.k1, p.k2};
+}
+template <>
+tc::SuboptimalConfig law_config<tc::Suboptimal>(const LawParams& p) {
+  return {p.u_max, p.alpha_star, p.diff_order, p.diff_lipschitz};
+}
+
+template <class Device>
+void set_target(typename Device::Params& p, const tc::ImpedanceTarget& t) {
+  p.target = t;
+}
+
+// Sliding controllers (plain and predictive) of smc.hpp / predictive_smc.hpp.
+template <class Device, class Ctl>
+class SlidingAdapter final : public DeviceController<Device> {
+ public:
+  using Config = typename Ctl::Config;
+  explicit SlidingAdapter(const Config& c) : cfg_(c) { ctl_.emplace(cfg_); }
+  void step(const typename Device::Signals& s) noexcept override {
+    ctl_->step(s);
+    this->f = ctl_->force();
+    this->v = ctl_->v();
+    this->sigma = ctl_->surface().Sigma();
+  }
+  void retarget(const tc::ImpedanceTarget& t) override {
+    if constexpr (requires { cfg_.base; }) set_target<Device>(cfg_.base.device, t);
+    else set_target<Device>(cfg_.device, t);
+    ctl_.emplace(cfg_);
+  }
+
+ private:
+  Config cfg_;
+  std::optional<Ctl> ctl_;
+};
+
+// Inverse dynamics + impedance (impedance.hpp); sigma of a diagnostic surface (no ISMC).
+template <class Device>
+class ImpedanceAdapter final : public DeviceController<Device> {
+ public:
+  using Ctl = std::conditional_t<std::is_same_v<Device, tc::MasterDevice>, tc::MasterImpedanceController,
+                                 tc::SlaveImpedanceController>;
+  ImpedanceAdapter(const typename Device::Params& p, double T) : p_(p), T_(T) { build(); }
+  void step(const typename Device::Signals& s) noexcept override {
+    ctl_->step(s);
+    this->f = ctl_->force();
+    const tc::ErrorSample m = Device::map(p_, s);
+    surface_->update(m.e, m.ed, m.u_ext);
+    this->v = m.veq;
+    this->sigma = surface_->sigma();
+  }
+  void retarget(const tc::ImpedanceTarget& t) override {
+    if (t.mbar == p_.target.mbar && t.bbar == p_.target.bbar && t.kbar == p_.target.kbar) return;
+    p_.target = t;
+    ctl_.emplace(p_);  // stateless controller: nothing is lost
+  }
+
+ private:
+  void build() {
+    ctl_.emplace(p_);
+    tc::SurfaceOptions o;
+    o.dt = T_;
+    o.integral_sliding = false;
+    surface_.emplace(p_.target, o, "impedance");
+  }
+  typename Device::Params p_;
+  double T_;
+  std::optional<Ctl> ctl_;
+  std::optional<tc::SlidingSurface> surface_;
+};
+
+// Sliding-mode MPC (smpc.hpp) with the device's inverse dynamics.
+template <class Device>
+class SmpcAdapter final : public DeviceController<Device> {
+ public:
+  SmpcAdapter(const typename Device::Params& p, const ControllerSpec& s, double T) : p_(p), s_(s), T_(T) {
+    build();
+  }
+  void step(const typename Device::Signals& sig) noexcept override {
+    const tc::ErrorSample m = Device::map(p_, sig);
+    tc::SmpcOutput out;
+    smpc_->step({m.e, m.ed, m.a_ref, -m.u_ext}, out);
+    this->v = out.v;
+    this->sigma = out.Sigma;
+    this->f = Device::force(p_, sig, out.v);
+  }
+  void retarget(const tc::ImpedanceTarget& t) override {
+    p_.target = t;
+    build();
+  }
+
+ private:
+  void build() {
+    tc::SmpcConfig c;
+    c.mbar = p_.target.mbar;
+    c.bbar = p_.target.bbar;
+    c.kbar = p_.target.kbar;
+    c.K = s_.law.K;
+    c.switching = s_.law.switching;
+    c.phi = s_.law.phi;
+    c.T = T_;
+    c.v_low = s_.law.v_low;
+    c.v_high = s_.law.v_high;
+    c.adaptive_reaching = s_.law.adaptive_reaching;
+    c.box_includes_smc = s_.law.box_includes_smc;
+    smpc_.emplace(c);
+  }
+  typename Device::Params p_;
+  ControllerSpec s_;
+  double T_;
+  std::optional<tc::Smpc> smpc_;
+};
+
+constexpr int kPredictiveCapacity = 16;
+
+template <class Device, class Law>
+ControllerPtr<Device> make_sliding(const ControllerSpec& spec, const typename Device::Params& params, double T) {
+  tc::SlidingConfig<Device, Law> c;
+  c.device = params;
+  c.surface = surface_options(spec, T);
+  c.law = law_config<Law>(spec.law);
+  return std::make_unique<SlidingAdapter<Device, tc::SlidingController<Device, Law>>>(c);
+}
+
+}  // namespace
+
+template <class Device>
+ControllerPtr<Device> make_controller(const ControllerSpec& spec, const typename Device::Params& params,
+                                      double T) {
+  using Params = typename Device::Params;
+  switch (spec.kind) {
+    case ControllerKind::kImpedance:
+      return std::make_unique<ImpedanceAdapter<Device>>(Params(params), T);
+    case ControllerKind::kSmc:
+      return make_sliding<Device, tc::FirstOrderSwitching>(spec, params, T);
+    case ControllerKind::kSta:
+      return make_sliding<Device, tc::SuperTwisting>(spec, params, T);
+    case ControllerKind::kSuboptimal:
+      return make_sliding<Device, tc::Suboptimal>(spec, params, T);
+    case ControllerKind::kPredictiveSmc: {
+      tc::PredictiveSlidingConfig<Device, tc::FirstOrderSwitching> c;
+      c.base.device = params;
+      c.base.surface = surface_options(spec, T);
+      c.base.law = law_config<tc::FirstOrderSwitching>(spec.law);
+      c.delay_steps = spec.law.delay_steps;
+      return std::make_unique<
+          SlidingAdapter<Device, tc::PredictiveSlidingController<Device, tc::FirstOrderSwitching, kPredictiveCapacity>>>(c);
+    }
+    case ControllerKind::kSmpc:
+      return std::make_unique<SmpcAdapter<Device>>(params, spec, T);
+  }
+  throw std::invalid_argument("unknown controller kind");
+}
+
+template ControllerPtr<tc::MasterDevice> make_controller<tc::MasterDevice>(const ControllerSpec&,
+                                                                            const tc::MasterDevice::Params&, double);
+template ControllerPtr<tc::SlaveDevice> make_controller<tc::SlaveDevice>(const ControllerSpec&,
+                                                                          const tc::SlaveDevice::Params&, double);
+
+}  // namespace teletune::sim::detail

@@ -1,0 +1,40 @@
+#pragma once
+// Adapters giving the runtime controllers of teletune::control one interface for the loop.
+// Private to lib/sim.
+#include <memory>
+#include <optional>
+
+#include "teletune/control/impedance.hpp"
+#include "teletune/control/predictive_smc.hpp"
+#include "teletune/control/smc.hpp"
+#include "teletune/control/smpc.hpp"
+#include "teletune/control/suboptimal.hpp"
+#include "teletune/control/super_twisting.hpp"
+#include "teletune/sim/teleop.hpp"
+
+namespace teletune::sim::detail {
+
+/// One device's controller: step() sets f (force command), v (commanded acceleration) and sigma.
+template <class Device>
+class DeviceController {
+ public:
+  using Params = typename Device::Params;
+  using Signals = typename Device::Signals;
+  virtual ~DeviceController() = default;
+  virtual void step(const Signals& s) noexcept = 0;
+  /// New desired impedance (variable slave impedance). The sliding controllers are rebuilt, so
+  /// their ISMC offset is taken again at the next sample (bumpless: Sigma restarts at 0).
+  virtual void retarget(const control::ImpedanceTarget& t) = 0;
+  double f = 0.0, v = 0.0, sigma = 0.0;
+};
+
+template <class Device>
+using ControllerPtr = std::unique_ptr<DeviceController<Device>>;
+
+/// Builds the controller of `spec` for a device whose parameters (estimate, target, scalings)
+/// are in `params`. T is the sample time.
+template <class Device>
+ControllerPtr<Device> make_controller(const ControllerSpec& spec, const typename Device::Params& params,
+                                      double T);
+
+}  // namespace teletune::sim::detail

@@ -1,0 +1,357 @@
+#include "teletune/sim/scenario.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "teletune/core/error.hpp"
+
+namespace teletune::sim {
+namespace {
+
+namespace tc = teletune::control;
+
+// number that may be null (= inf)
+double num_or_inf(const JsonView& v, const std::string& key, double def) {
+  if (!v.has(key)) return def;
+  const Json& j = v.json()[key];
+  if (j.is_null()) return kInf;
+  return v.number(key);
+}
+double num(const JsonView& v, const std::string& key, double def) {
+  return v.has(key) ? v.number(key) : def;
+}
+bool flag(const JsonView& v, const std::string& key, bool def) { return v.has(key) ? v.boolean(key) : def; }
+int integer(const JsonView& v, const std::string& key, int def) { return v.has(key) ? v.integer(key) : def; }
+
+void read_controller(const JsonView& v, ControllerSpec& c) {
+  v.expect_object();
+  v.only_keys({"kind", "estimate", "impedance", "ismc", "integral_limit", "switching", "K", "phi", "k1", "k2", "u_max",
+               "alpha_star", "diff_order", "diff_lipschitz", "delay_steps", "v_low", "v_high", "adaptive_reaching",
+               "box_includes_smc"});
+  if (v.has("kind")) {
+    const std::string k = v.string("kind");
+    if (!controller_kind_from_string(k, c.kind))
+      v.fail("unknown controller kind '" + k + "' (expected impedance, smc, sta, suboptimal, predictive_smc or smpc)",
+             "kind");
+  }
+  if (v.has("estimate")) {
+    JsonView e = v.at("estimate");
+    e.expect_object();
+    e.only_keys({"m", "b"});
+    c.estimate.m_hat = num(e, "m", c.estimate.m_hat);
+    c.estimate.b_hat = num(e, "b", c.estimate.b_hat);
+  }
+  if (v.has("impedance")) {
+    JsonView e = v.at("impedance");
+    e.expect_object();
+    e.only_keys({"m", "b", "k"});
+    c.target.mbar = num(e, "m", c.target.mbar);
+    c.target.bbar = num(e, "b", c.target.bbar);
+    c.target.kbar = num(e, "k", c.target.kbar);
+  }
+  c.integral_sliding = flag(v, "ismc", c.integral_sliding);
+  c.integral_limit = num_or_inf(v, "integral_limit", c.integral_limit);
+  LawParams& l = c.law;
+  if (v.has("switching")) {
+    const std::string k = v.string("switching");
+    if (!switching_from_string(k, l.switching)) v.fail("unknown switching '" + k + "' (sign, saturation, sigmoid)", "switching");
+  }
+  l.K = num(v, "K", l.K);
+  l.phi = num(v, "phi", l.phi);
+  l.k1 = num(v, "k1", l.k1);
+  l.k2 = num(v, "k2", l.k2);
+  l.u_max = num(v, "u_max", l.u_max);
+  l.alpha_star = num(v, "alpha_star", l.alpha_star);
+  l.diff_order = integer(v, "diff_order", l.diff_order);
+  l.diff_lipschitz = num(v, "diff_lipschitz", l.diff_lipschitz);
+  l.delay_steps = integer(v, "delay_steps", l.delay_steps);
+  if (v.has("v_low")) l.v_low = v.json()["v_low"].is_null() ? -kInf : v.number("v_low");
+  l.v_high = num_or_inf(v, "v_high", l.v_high);
+  l.adaptive_reaching = flag(v, "adaptive_reaching", l.adaptive_reaching);
+  l.box_includes_smc = flag(v, "box_includes_smc", l.box_includes_smc);
+}
+
+void read_device(const JsonView& v, DeviceSpec& d, bool slave) {
+  v.expect_object();
+  if (slave)
+    v.only_keys({"plant", "x0", "v0", "controller", "actuator", "force_sensor_bandwidth"});
+  else
+    v.only_keys({"plant", "x0", "v0", "controller", "actuator"});
+  if (v.has("plant")) {
+    JsonView p = v.at("plant");
+    p.expect_object();
+    p.only_keys({"m", "b"});
+    d.m = num(p, "m", d.m);
+    d.b = num(p, "b", d.b);
+  }
+  d.x0 = num(v, "x0", d.x0);
+  d.v0 = num(v, "v0", d.v0);
+  if (v.has("controller")) read_controller(v.at("controller"), d.controller);
+  if (v.has("actuator")) {
+    JsonView a = v.at("actuator");
+    a.expect_object();
+    a.only_keys({"delay", "bandwidth", "gain", "force_limit"});
+    d.actuator.delay = num(a, "delay", d.actuator.delay);
+    d.actuator.bandwidth = num_or_inf(a, "bandwidth", d.actuator.bandwidth);
+    d.actuator.gain = num(a, "gain", d.actuator.gain);
+    d.actuator.force_limit = num_or_inf(a, "force_limit", d.actuator.force_limit);
+  }
+  if (slave) d.force_sensor_bandwidth = num_or_inf(v, "force_sensor_bandwidth", d.force_sensor_bandwidth);
+}
+
+tc::ImpedanceProfile read_profile(const JsonView& v, tc::ImpedanceProfile p) {
+  v.expect_object();
+  v.only_keys({"ms", "bs", "ks"});
+  p.ms = num(v, "ms", p.ms);
+  p.bs = num(v, "bs", p.bs);
+  p.ks = num(v, "ks", p.ks);
+  return p;
+}
+
+Json controller_json(const ControllerSpec& c) {
+  Json j;
+  j["kind"] = to_string(c.kind);
+  j["estimate"] = {{"m", c.estimate.m_hat}, {"b", c.estimate.b_hat}};
+  j["impedance"] = {{"m", c.target.mbar}, {"b", c.target.bbar}, {"k", c.target.kbar}};
+  j["ismc"] = c.integral_sliding;
+  j["integral_limit"] = json_number(c.integral_limit);
+  const LawParams& l = c.law;
+  switch (c.kind) {
+    case ControllerKind::kImpedance: break;
+    case ControllerKind::kSmc:
+    case ControllerKind::kPredictiveSmc:
+    case ControllerKind::kSmpc:
+      j["switching"] = to_string(l.switching);
+      j["K"] = l.K;
+      j["phi"] = l.phi;
+      if (c.kind == ControllerKind::kPredictiveSmc) j["delay_steps"] = l.delay_steps;
+      if (c.kind == ControllerKind::kSmpc) {
+        j["v_low"] = json_number(l.v_low);
+        j["v_high"] = json_number(l.v_high);
+        j["adaptive_reaching"] = l.adaptive_reaching;
+        j["box_includes_smc"] = l.box_includes_smc;
+      }
+      break;
+    case ControllerKind::kSta:
+      j["k1"] = l.k1;
+      j["k2"] = l.k2;
+      break;
+    case ControllerKind::kSuboptimal:
+      j["u_max"] = l.u_max;
+      j["alpha_star"] = l.alpha_star;
+      j["diff_order"] = l.diff_order;
+      j["diff_lipschitz"] = l.diff_lipschitz;
+      break;
+  }
+  return j;
+}
+
+Json device_json(const DeviceSpec& d, bool slave) {
+  Json j;
+  j["plant"] = {{"m", d.m}, {"b", d.b}};
+  j["x0"] = d.x0;
+  j["v0"] = d.v0;
+  j["controller"] = controller_json(d.controller);
+  j["actuator"] = {{"delay", d.actuator.delay},
+                   {"bandwidth", json_number(d.actuator.bandwidth)},
+                   {"gain", d.actuator.gain},
+                   {"force_limit", json_number(d.actuator.force_limit)}};
+  if (slave) j["force_sensor_bandwidth"] = json_number(d.force_sensor_bandwidth);
+  return j;
+}
+Json profile_json(const tc::ImpedanceProfile& p) { return {{"ms", p.ms}, {"bs", p.bs}, {"ks", p.ks}}; }
+
+}  // namespace
+
+TeleopScenario scenario_from_json(const Json& doc, const std::string& file) {
+  JsonView v(doc, file);
+  v.expect_object();
+  v.only_keys({"format", "version", "name", "description", "duration", "sample_time", "substeps", "metrics_window",
+               "master", "slave", "channel", "wall", "operator", "adaptation", "verdict"});
+  if (v.has("format") && v.string("format") != "teletune-scenario")
+    v.fail("expected \"teletune-scenario\"", "format");
+  if (v.has("version") && v.integer("version") != 1) v.fail("unsupported version (this build reads 1)", "version");
+  TeleopScenario s;
+  if (v.has("name")) s.name = v.string("name");
+  if (v.has("description")) s.description = v.string("description");
+  s.duration = num(v, "duration", s.duration);
+  s.T = num(v, "sample_time", s.T);
+  s.substeps = integer(v, "substeps", s.substeps);
+  if (v.has("metrics_window")) {
+    JsonView w = v.at("metrics_window");
+    if (w.size() != 2) w.fail("expected [start, end]");
+    s.metrics_start = w.json()[0].is_number() ? w.json()[0].get<double>() : 0.0;
+    s.metrics_end = json_number_or_inf(w.json()[1]);
+  }
+  if (v.has("master")) read_device(v.at("master"), s.master, false);
+  if (v.has("slave")) {
+    if (v.json()["slave"].is_null())
+      s.slave_enabled = false;
+    else
+      read_device(v.at("slave"), s.slave, true);
+  }
+  if (v.has("channel")) {
+    JsonView c = v.at("channel");
+    c.expect_object();
+    c.only_keys({"delay", "delay_amplitude", "delay_frequency", "kp", "kf"});
+    s.channel.delay = num(c, "delay", s.channel.delay);
+    s.channel.delay_amplitude = num(c, "delay_amplitude", s.channel.delay_amplitude);
+    s.channel.delay_frequency = num(c, "delay_frequency", s.channel.delay_frequency);
+    s.channel.kp = num(c, "kp", s.channel.kp);
+    s.channel.kf = num(c, "kf", s.channel.kf);
+  }
+  if (v.has("wall") && !v.json()["wall"].is_null()) {
+    JsonView w = v.at("wall");
+    w.expect_object();
+    w.only_keys({"position", "stiffness", "damping", "unilateral", "bounce_gap", "bounce_time"});
+    s.wall.enabled = true;
+    s.wall.position = num(w, "position", s.wall.position);
+    s.wall.stiffness = num(w, "stiffness", s.wall.stiffness);
+    s.wall.damping = num(w, "damping", s.wall.damping);
+    s.wall.unilateral = flag(w, "unilateral", s.wall.unilateral);
+    s.wall.bounce_gap = num(w, "bounce_gap", s.wall.bounce_gap);
+    s.wall.bounce_time = num(w, "bounce_time", s.wall.bounce_time);
+  }
+  if (v.has("operator")) {
+    JsonView o = v.at("operator");
+    o.expect_object();
+    o.only_keys({"shape", "amplitude", "offset", "frequency", "start", "impedance"});
+    if (o.has("shape")) {
+      const std::string k = o.string("shape");
+      if (!force_shape_from_string(k, s.op.shape)) o.fail("unknown shape '" + k + "' (constant, step, sine, square)", "shape");
+    }
+    s.op.amplitude = num(o, "amplitude", s.op.amplitude);
+    s.op.offset = num(o, "offset", s.op.offset);
+    s.op.frequency = num(o, "frequency", s.op.frequency);
+    s.op.start = num(o, "start", s.op.start);
+    if (o.has("impedance")) {
+      JsonView z = o.at("impedance");
+      z.expect_object();
+      z.only_keys({"m", "b", "k"});
+      s.op.mh = num(z, "m", s.op.mh);
+      s.op.bh = num(z, "b", s.op.bh);
+      s.op.kh = num(z, "k", s.op.kh);
+    }
+  }
+  if (v.has("adaptation")) {
+    JsonView a = v.at("adaptation");
+    a.expect_object();
+    a.only_keys({"mode", "H", "L", "energy_threshold", "recover_fraction", "dwell", "require_contact",
+                 "restore_requires_no_contact", "e_dead", "e_span", "tau_to_l", "tau_to_h", "trend_tau",
+                 "contact_force", "contact_release_time"});
+    auto& va = s.adaptation;
+    if (a.has("mode")) {
+      const std::string k = a.string("mode");
+      if (!adaptation_mode_from_string(k, va.mode)) a.fail("unknown mode '" + k + "' (fixed, two_state, continuous)", "mode");
+    }
+    if (a.has("H")) va.two_state.H = va.continuous.H = read_profile(a.at("H"), va.two_state.H);
+    if (a.has("L")) va.two_state.L = va.continuous.L = read_profile(a.at("L"), va.two_state.L);
+    va.two_state.E_bar = num(a, "energy_threshold", va.two_state.E_bar);
+    va.two_state.recover_fraction = num(a, "recover_fraction", va.two_state.recover_fraction);
+    va.two_state.dwell = num(a, "dwell", va.two_state.dwell);
+    va.two_state.require_contact = flag(a, "require_contact", va.two_state.require_contact);
+    va.two_state.restore_requires_no_contact =
+        flag(a, "restore_requires_no_contact", va.two_state.restore_requires_no_contact);
+    va.continuous.E_dead = num(a, "e_dead", va.continuous.E_dead);
+    va.continuous.E_span = num(a, "e_span", va.continuous.E_span);
+    va.continuous.tau_to_L = num(a, "tau_to_l", va.continuous.tau_to_L);
+    va.continuous.tau_to_H = num(a, "tau_to_h", va.continuous.tau_to_H);
+    va.trend_tau = num(a, "trend_tau", va.trend_tau);
+    va.contact_force = num(a, "contact_force", va.contact_force);
+    va.contact_release_time = num(a, "contact_release_time", va.contact_release_time);
+  }
+  if (v.has("verdict")) {
+    JsonView r = v.at("verdict");
+    r.expect_object();
+    r.only_keys({"position_bound", "velocity_bound", "force_bound", "window", "oscillation_amplitude", "min_reversals"});
+    s.verdict.position_bound = num(r, "position_bound", s.verdict.position_bound);
+    s.verdict.velocity_bound = num(r, "velocity_bound", s.verdict.velocity_bound);
+    s.verdict.force_bound = num(r, "force_bound", s.verdict.force_bound);
+    s.verdict.window = num(r, "window", s.verdict.window);
+    s.verdict.oscillation_amplitude = num(r, "oscillation_amplitude", s.verdict.oscillation_amplitude);
+    s.verdict.min_reversals = integer(r, "min_reversals", s.verdict.min_reversals);
+  }
+  try {
+    validate(s);
+    // the runtime controllers validate their own configuration too: build them once
+  } catch (const std::invalid_argument& e) {
+    InputLocation where(file);
+    throw InputError(where, std::string("invalid scenario: ") + e.what());
+  }
+  return s;
+}
+
+TeleopScenario load_scenario(const std::string& path) { return scenario_from_json(parse_json_file(path), path); }
+
+Json scenario_to_json(const TeleopScenario& s) {
+  Json j;
+  j["format"] = "teletune-scenario";
+  j["version"] = 1;
+  j["name"] = s.name;
+  j["description"] = s.description;
+  j["duration"] = s.duration;
+  j["sample_time"] = s.T;
+  j["substeps"] = s.substeps;
+  j["metrics_window"] = Json::array({s.metrics_start, json_number(s.metrics_end)});
+  j["master"] = device_json(s.master, false);
+  j["slave"] = s.slave_enabled ? device_json(s.slave, true) : Json(nullptr);
+  j["channel"] = {{"delay", s.channel.delay},
+                  {"delay_amplitude", s.channel.delay_amplitude},
+                  {"delay_frequency", s.channel.delay_frequency},
+                  {"kp", s.channel.kp},
+                  {"kf", s.channel.kf}};
+  if (s.wall.enabled)
+    j["wall"] = {{"position", s.wall.position},     {"stiffness", s.wall.stiffness},
+                 {"damping", s.wall.damping},       {"unilateral", s.wall.unilateral},
+                 {"bounce_gap", s.wall.bounce_gap}, {"bounce_time", s.wall.bounce_time}};
+  j["operator"] = {{"shape", to_string(s.op.shape)},
+                   {"amplitude", s.op.amplitude},
+                   {"offset", s.op.offset},
+                   {"frequency", s.op.frequency},
+                   {"start", s.op.start},
+                   {"impedance", {{"m", s.op.mh}, {"b", s.op.bh}, {"k", s.op.kh}}}};
+  const auto& va = s.adaptation;
+  j["adaptation"] = {{"mode", to_string(va.mode)},
+                     {"H", profile_json(va.two_state.H)},
+                     {"L", profile_json(va.two_state.L)},
+                     {"energy_threshold", va.two_state.E_bar},
+                     {"recover_fraction", va.two_state.recover_fraction},
+                     {"dwell", va.two_state.dwell},
+                     {"require_contact", va.two_state.require_contact},
+                     {"restore_requires_no_contact", va.two_state.restore_requires_no_contact},
+                     {"e_dead", va.continuous.E_dead},
+                     {"e_span", va.continuous.E_span},
+                     {"tau_to_l", va.continuous.tau_to_L},
+                     {"tau_to_h", va.continuous.tau_to_H},
+                     {"trend_tau", va.trend_tau},
+                     {"contact_force", va.contact_force},
+                     {"contact_release_time", va.contact_release_time}};
+  j["verdict"] = {{"position_bound", s.verdict.position_bound},
+                  {"velocity_bound", s.verdict.velocity_bound},
+                  {"force_bound", s.verdict.force_bound},
+                  {"window", s.verdict.window},
+                  {"oscillation_amplitude", s.verdict.oscillation_amplitude},
+                  {"min_reversals", s.verdict.min_reversals}};
+  return j;
+}
+
+void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_profile) {
+  s.T = t.sample_time;
+  s.channel.kp = t.kp;
+  s.channel.kf = t.kf;
+  s.master.controller.target = {t.master.mm, t.master.bm, t.master.km};
+  auto& va = s.adaptation;
+  va.two_state.H = va.continuous.H = t.H.profile();
+  va.two_state.L = va.continuous.L = t.L.profile();
+  va.two_state.E_bar = t.switching.energy_threshold;
+  va.two_state.recover_fraction = t.switching.recover_fraction;
+  va.two_state.dwell = t.switching.dwell;
+  va.continuous.E_dead = t.adaptation.e_dead;
+  va.continuous.E_span = t.adaptation.e_span;
+  va.continuous.tau_to_L = t.adaptation.tau_to_l;
+  va.continuous.tau_to_H = t.adaptation.tau_to_h;
+  const auto& p = fixed_profile == 'H' ? t.H : t.L;
+  s.slave.controller.target = {p.ms, p.bs, p.ks};
+}
+
+}  // namespace teletune::sim

@@ -1,0 +1,622 @@
+#include "teletune/sim/teleop.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+
+#include "controllers.hpp"
+#include "teletune/control/passivity_observer.hpp"
+
+namespace teletune::sim {
+
+namespace tc = teletune::control;
+
+const char* to_string(ControllerKind k) noexcept {
+  switch (k) {
+    case ControllerKind::kImpedance: return "impedance";
+    case ControllerKind::kSmc: return "smc";
+    case ControllerKind::kSta: return "sta";
+    case ControllerKind::kSuboptimal: return "suboptimal";
+    case ControllerKind::kPredictiveSmc: return "predictive_smc";
+    case ControllerKind::kSmpc: return "smpc";
+  }
+  return "?";
+}
+bool controller_kind_from_string(const std::string& s, ControllerKind& k) noexcept {
+  for (int i = 0; i <= 5; ++i)
+    if (s == to_string(static_cast<ControllerKind>(i))) {
+      k = static_cast<ControllerKind>(i);
+      return true;
+    }
+  return false;
+}
+const char* to_string(tc::Switching s) noexcept {
+  switch (s) {
+    case tc::Switching::kSign: return "sign";
+    case tc::Switching::kSaturation: return "saturation";
+    case tc::Switching::kSigmoid: return "sigmoid";
+  }
+  return "?";
+}
+bool switching_from_string(const std::string& s, tc::Switching& k) noexcept {
+  for (int i = 0; i <= 2; ++i)
+    if (s == to_string(static_cast<tc::Switching>(i))) {
+      k = static_cast<tc::Switching>(i);
+      return true;
+    }
+  return false;
+}
+const char* to_string(ForceShape s) noexcept {
+  switch (s) {
+    case ForceShape::kConstant: return "constant";
+    case ForceShape::kStep: return "step";
+    case ForceShape::kSine: return "sine";
+    case ForceShape::kSquare: return "square";
+  }
+  return "?";
+}
+bool force_shape_from_string(const std::string& s, ForceShape& k) noexcept {
+  for (int i = 0; i <= 3; ++i)
+    if (s == to_string(static_cast<ForceShape>(i))) {
+      k = static_cast<ForceShape>(i);
+      return true;
+    }
+  return false;
+}
+const char* to_string(AdaptationMode m) noexcept {
+  switch (m) {
+    case AdaptationMode::kFixed: return "fixed";
+    case AdaptationMode::kTwoState: return "two_state";
+    case AdaptationMode::kContinuous: return "continuous";
+  }
+  return "?";
+}
+bool adaptation_mode_from_string(const std::string& s, AdaptationMode& m) noexcept {
+  for (int i = 0; i <= 2; ++i)
+    if (s == to_string(static_cast<AdaptationMode>(i))) {
+      m = static_cast<AdaptationMode>(i);
+      return true;
+    }
+  return false;
+}
+const char* to_string(Verdict v) noexcept { return v == Verdict::kStable ? "stable" : "unstable"; }
+
+double wall_force(const WallSpec& w, double x, double xd) noexcept {
+  if (!w.enabled || x < w.position) return 0.0;
+  const double f = w.stiffness * (x - w.position) + w.damping * xd;  // (2.10)
+  return w.unilateral ? std::max(f, 0.0) : f;
+}
+
+double operator_force(const OperatorSpec& o, double t) noexcept {
+  double f = o.offset;
+  switch (o.shape) {
+    case ForceShape::kConstant: f += o.amplitude; break;
+    case ForceShape::kStep: f += t >= o.start ? o.amplitude : 0.0; break;
+    case ForceShape::kSine: f += t >= o.start ? o.amplitude * std::sin(o.frequency * (t - o.start)) : 0.0; break;
+    case ForceShape::kSquare:
+      if (t >= o.start) f += std::sin(o.frequency * (t - o.start)) >= 0.0 ? o.amplitude : -o.amplitude;
+      break;
+  }
+  return f;
+}
+
+namespace {
+
+void require(bool ok, const std::string& field, const char* what) {
+  if (!ok) throw std::invalid_argument(field + " must be " + what);
+}
+bool fin(double x) { return std::isfinite(x); }
+
+void validate_device(const DeviceSpec& d, const std::string& who, double T, int substeps) {
+  require(fin(d.m) && d.m > 0, who + ".m", "finite and > 0");
+  require(fin(d.b) && d.b >= 0, who + ".b", "finite and >= 0");
+  require(fin(d.x0) && fin(d.v0), who + ".x0/v0", "finite");
+  const auto& c = d.controller;
+  require(fin(c.estimate.m_hat) && c.estimate.m_hat > 0, who + ".controller.estimate.m", "finite and > 0");
+  require(fin(c.estimate.b_hat) && c.estimate.b_hat >= 0, who + ".controller.estimate.b", "finite and >= 0");
+  require(fin(c.target.mbar) && c.target.mbar > 0, who + ".controller.target.m", "finite and > 0");
+  require(fin(c.target.bbar) && c.target.bbar >= 0, who + ".controller.target.b", "finite and >= 0");
+  require(fin(c.target.kbar) && c.target.kbar >= 0, who + ".controller.target.k", "finite and >= 0");
+  require(c.integral_limit >= 0, who + ".controller.integral_limit", ">= 0");
+  require(c.law.delay_steps >= 0 && c.law.delay_steps <= 16, who + ".controller.delay_steps", "in 0..16");
+  require(fin(d.actuator.delay) && d.actuator.delay >= 0, who + ".actuator.delay", "finite and >= 0");
+  require(d.actuator.bandwidth > 0, who + ".actuator.bandwidth", "> 0");
+  require(fin(d.actuator.gain), who + ".actuator.gain", "finite");
+  require(d.actuator.force_limit > 0, who + ".actuator.force_limit", "> 0");
+  require(d.force_sensor_bandwidth > 0, who + ".force_sensor_bandwidth", "> 0");
+  for (double wc : {d.actuator.bandwidth, d.force_sensor_bandwidth})
+    require(!std::isfinite(wc) || wc * T / substeps <= 2.0, who + " filter bandwidth",
+            "at most 2 substeps/sample_time (RK4 stability of the filter state); use inf for no filter");
+}
+
+}  // namespace
+
+void validate(const TeleopScenario& s) {
+  require(fin(s.duration) && s.duration > 0, "duration", "finite and > 0");
+  require(fin(s.T) && s.T > 0 && s.T <= s.duration, "sample_time", "finite, > 0 and <= duration");
+  require(s.substeps >= 1 && s.substeps <= 1000, "substeps", "in 1..1000");
+  require(s.duration / s.T <= 5e7, "duration/sample_time", "at most 5e7 samples");
+  validate_device(s.master, "master", s.T, s.substeps);
+  if (s.slave_enabled) validate_device(s.slave, "slave", s.T, s.substeps);
+  require(fin(s.channel.delay) && s.channel.delay >= 0, "channel.delay", "finite and >= 0");
+  require(fin(s.channel.delay_amplitude) && s.channel.delay_amplitude >= 0, "channel.delay_amplitude",
+          "finite and >= 0");
+  require(fin(s.channel.delay_frequency) && s.channel.delay_frequency >= 0, "channel.delay_frequency",
+          "finite and >= 0");
+  require(fin(s.channel.kp) && fin(s.channel.kf), "channel.kp/kf", "finite");
+  if (s.wall.enabled)
+    require(fin(s.wall.position) && fin(s.wall.stiffness) && s.wall.stiffness >= 0 && fin(s.wall.damping) &&
+                s.wall.damping >= 0,
+            "wall", "finite with stiffness, damping >= 0");
+  require(fin(s.op.amplitude) && fin(s.op.offset) && fin(s.op.frequency) && fin(s.op.start), "operator",
+          "finite");
+  require(s.op.mh >= 0 && s.op.bh >= 0 && s.op.kh >= 0 && fin(s.op.mh + s.op.bh + s.op.kh), "operator.impedance",
+          "finite and >= 0");
+  if (s.adaptation.mode != AdaptationMode::kFixed) {
+    require(s.slave_enabled, "adaptation", "used with the slave enabled");
+    require(fin(s.adaptation.trend_tau) && s.adaptation.trend_tau > 0, "adaptation.trend_tau", "finite and > 0");
+    require(fin(s.adaptation.contact_release_time) && s.adaptation.contact_release_time >= 0,
+            "adaptation.contact_release_time", "finite and >= 0");
+    if (s.adaptation.mode == AdaptationMode::kContinuous)
+      require(s.slave.controller.kind == ControllerKind::kImpedance, "adaptation.mode continuous",
+              "used with the slave controller 'impedance' (a sliding controller would restart its surface at "
+              "every sample)");
+  }
+  require(s.verdict.position_bound > 0 && s.verdict.velocity_bound > 0 && s.verdict.force_bound > 0, "verdict bounds",
+          "> 0");
+  // the runtime controllers check their own gains (K >= 0, phi > 0, alpha* in (0, 1), ...): build them once
+  tc::MasterImpedanceConfig mp;
+  mp.estimate = s.master.controller.estimate;
+  mp.target = s.master.controller.target;
+  mp.kf = s.channel.kf;
+  detail::make_controller<tc::MasterDevice>(s.master.controller, mp, s.T);
+  if (s.slave_enabled) {
+    tc::SlaveImpedanceConfig sp;
+    sp.estimate = s.slave.controller.estimate;
+    sp.target = s.slave.controller.target;
+    sp.master_target = s.master.controller.target;
+    sp.kp = s.channel.kp;
+    sp.kf = s.channel.kf;
+    detail::make_controller<tc::SlaveDevice>(s.slave.controller, sp, s.T);
+    if (s.adaptation.mode == AdaptationMode::kTwoState) {
+      tc::TwoStateImpedanceConfig c = s.adaptation.two_state;
+      c.T = s.T;
+      tc::TwoStateImpedance check(c);
+    } else if (s.adaptation.mode == AdaptationMode::kContinuous) {
+      tc::ContinuousAdaptationConfig c = s.adaptation.continuous;
+      c.T = s.T;
+      tc::ContinuousImpedanceAdaptation check(c);
+    }
+  }
+  require(fin(s.verdict.window) && s.verdict.window > 0, "verdict.window", "finite and > 0");
+  require(s.verdict.oscillation_amplitude > 0, "verdict.oscillation_amplitude", "> 0");
+  require(s.verdict.min_reversals >= 1, "verdict.min_reversals", ">= 1");
+}
+
+namespace {
+
+// Continuous state of the world.
+enum : int { XM, VM, XS, VS, UM, US, EH, EE, XI, VI, FE, kStates };
+using State = std::array<double, kStates>;
+
+struct Inputs {  // held over one integrator substep
+  double cmd_m = 0, cmd_s = 0;  // actuator commands after delay and clipping
+  double fe_d = 0;              // held f_e^d of the master (drives the ideal model)
+};
+
+struct World {
+  const TeleopScenario& s;
+  double wc_m, wc_s;  // filter poles (inf = none)
+  double wf;          // force sensor pole (inf = none)
+  double acc_master(const State& x, double t, double& fh) const {
+    const double um = std::isfinite(wc_m) ? x[UM] : 0.0;
+    return acc_master_u(x, t, fh, um);
+  }
+  double acc_master_u(const State& x, double t, double& fh, double um) const {
+    const OperatorSpec& o = s.op;
+    const double Fd = operator_force(o, t);
+    const double spring = o.kh * (x[XM] - s.master.x0);
+    const double a = (um + Fd - (s.master.b + o.bh) * x[VM] - spring) / (s.master.m + o.mh);
+    fh = Fd - o.mh * a - o.bh * x[VM] - spring;  // (2.12)
+    return a;
+  }
+  void deriv(const State& x, double t, const Inputs& in, State& dx) const {
+    const double um = std::isfinite(wc_m) ? x[UM] : s.master.actuator.gain * in.cmd_m;
+    const double us = std::isfinite(wc_s) ? x[US] : s.slave.actuator.gain * in.cmd_s;
+    double fh = 0;
+    const double am = acc_master_u(x, t, fh, um);
+    dx[XM] = x[VM];
+    dx[VM] = am;
+    dx[EH] = fh * x[VM];
+    dx[UM] = std::isfinite(wc_m) ? wc_m * (s.master.actuator.gain * in.cmd_m - x[UM]) : 0.0;
+    if (s.slave_enabled) {
+      const double fe = wall_force(s.wall, x[XS], x[VS]);
+      dx[XS] = x[VS];
+      dx[VS] = (us - fe - s.slave.b * x[VS]) / s.slave.m;
+      dx[EE] = fe * x[VS];
+      dx[US] = std::isfinite(wc_s) ? wc_s * (s.slave.actuator.gain * in.cmd_s - x[US]) : 0.0;
+      dx[FE] = std::isfinite(wf) ? wf * (fe - x[FE]) : 0.0;
+    } else {
+      dx[XS] = dx[VS] = dx[EE] = dx[US] = dx[FE] = 0.0;
+    }
+    // ideal master impedance driven by the same operator force and held f_e^d
+    const auto& tm = s.master.controller.target;
+    dx[XI] = x[VI];
+    dx[VI] = (fh - s.channel.kf * in.fe_d - tm.bbar * x[VI] - tm.kbar * x[XI]) / tm.mbar;
+  }
+  void rk4(State& x, double t, double h, const Inputs& in) const {
+    State k1, k2, k3, k4, y;
+    deriv(x, t, in, k1);
+    for (int i = 0; i < kStates; ++i) y[i] = x[i] + 0.5 * h * k1[i];
+    deriv(y, t + 0.5 * h, in, k2);
+    for (int i = 0; i < kStates; ++i) y[i] = x[i] + 0.5 * h * k2[i];
+    deriv(y, t + 0.5 * h, in, k3);
+    for (int i = 0; i < kStates; ++i) y[i] = x[i] + h * k3[i];
+    deriv(y, t + h, in, k4);
+    for (int i = 0; i < kStates; ++i) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  }
+};
+
+struct ForwardPacket {
+  double xm, vm, fh, fe_d;
+};
+
+double channel_delay(const ChannelSpec& c, double t) {
+  const double d = c.delay + c.delay_amplitude * std::sin(2.0 * std::numbers::pi * c.delay_frequency * t);
+  return std::max(d, 0.0);
+}
+// Index of the last packet sent at or before t - d (sent at k T); -1 before the first.
+long packet_index(double t, double d, double T, long k) {
+  const double r = (t - d) / T;
+  long j = static_cast<long>(std::floor(r + 1e-9));
+  return std::min(j, k);
+}
+
+double rms(const std::vector<double>& a, std::size_t i0, std::size_t i1) {
+  if (i1 <= i0) return 0.0;
+  double s = 0;
+  for (std::size_t i = i0; i < i1; ++i) s += a[i] * a[i];
+  return std::sqrt(s / static_cast<double>(i1 - i0));
+}
+double stddev(const std::vector<double>& a, std::size_t i0, std::size_t i1) {
+  if (i1 <= i0 + 1) return 0.0;
+  double m = 0;
+  for (std::size_t i = i0; i < i1; ++i) m += a[i];
+  m /= static_cast<double>(i1 - i0);
+  double s = 0;
+  for (std::size_t i = i0; i < i1; ++i) s += (a[i] - m) * (a[i] - m);
+  return std::sqrt(s / static_cast<double>(i1 - i0 - 1));
+}
+double peak_to_peak(const std::vector<double>& a, std::size_t i0, std::size_t i1) {
+  if (i1 <= i0) return 0.0;
+  const auto [lo, hi] = std::minmax_element(a.begin() + static_cast<long>(i0), a.begin() + static_cast<long>(i1));
+  return *hi - *lo;
+}
+
+}  // namespace
+
+void apply_verdict(const VerdictSpec& v, const Trace& tr, bool slave, double duration, Verdict& out,
+                   std::string& reason, double& when) {
+  const auto& t = tr["t"];
+  const std::size_t n = t.size();
+  if (n < 8) return;
+  const double window = std::min(v.window, 0.25 * duration);
+  std::size_t i0 = n;
+  while (i0 > 0 && t[i0 - 1] >= t[n - 1] - window) --i0;
+  const std::size_t im = (i0 + n) / 2;
+  for (const char* name : {"xm", "xs"}) {
+    if (std::string(name) == "xs" && !slave) continue;
+    const auto& x = tr[name];
+    const auto& vel = tr[std::string(name) == "xm" ? "vm" : "vs"];
+    // least-squares line over the window
+    double st = 0, sx = 0, stt = 0, stx = 0;
+    const double cnt = static_cast<double>(n - i0);
+    for (std::size_t i = i0; i < n; ++i) {
+      st += t[i];
+      sx += x[i];
+      stt += t[i] * t[i];
+      stx += t[i] * x[i];
+    }
+    const double den = cnt * stt - st * st;
+    const double slope = den != 0 ? (cnt * stx - st * sx) / den : 0.0;
+    const double icpt = (sx - slope * st) / cnt;
+    std::vector<double> r(n - i0);
+    for (std::size_t i = i0; i < n; ++i) r[i - i0] = x[i] - (icpt + slope * t[i]);
+    const double pp = peak_to_peak(r, 0, r.size());
+    const double pp1 = peak_to_peak(r, 0, im - i0), pp2 = peak_to_peak(r, im - i0, r.size());
+    int reversals = 0;
+    double last = 0;
+    const double vtol = 1e-9 + 1e-3 * peak_to_peak(vel, i0, n);
+    for (std::size_t i = i0; i < n; ++i) {
+      if (std::fabs(vel[i]) <= vtol) continue;
+      const double sg = vel[i] > 0 ? 1.0 : -1.0;
+      if (last != 0 && sg != last) ++reversals;
+      last = sg;
+    }
+    if (pp > v.oscillation_amplitude && reversals >= v.min_reversals && pp2 >= 0.5 * pp1) {
+      out = Verdict::kUnstable;
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "%s keeps oscillating over the last %.3g s: detrended peak-to-peak %.3g m > %.3g m, %d velocity "
+                    "reversals, not decaying",
+                    name, window, pp, v.oscillation_amplitude, reversals);
+      reason = buf;
+      when = t[i0];
+      return;
+    }
+  }
+}
+
+TeleopResult simulate_teleop(const TeleopScenario& s) {
+  validate(s);
+  TeleopResult res;
+  const double T = s.T;
+  const long N = static_cast<long>(std::floor(s.duration / T + 1e-9));
+  const int sub = s.substeps;
+  const double h = T / sub;
+  const ChannelSpec& ch = s.channel;
+
+  // controllers
+  tc::MasterImpedanceConfig mp;
+  mp.estimate = s.master.controller.estimate;
+  mp.target = s.master.controller.target;
+  mp.kf = ch.kf;
+  auto master = detail::make_controller<tc::MasterDevice>(s.master.controller, mp, T);
+  tc::SlaveImpedanceConfig sp;
+  sp.estimate = s.slave.controller.estimate;
+  sp.target = s.slave.controller.target;
+  sp.master_target = s.master.controller.target;
+  sp.kp = ch.kp;
+  sp.kf = ch.kf;
+  const VariableImpedanceSpec& va = s.adaptation;
+  tc::TwoStateImpedanceConfig tsc = va.two_state;
+  tsc.T = T;
+  tc::ContinuousAdaptationConfig cac = va.continuous;
+  cac.T = T;
+  std::optional<tc::TwoStateImpedance> two_state;
+  std::optional<tc::ContinuousImpedanceAdaptation> continuous;
+  auto target_of = [](const tc::ImpedanceProfile& p) { return tc::ImpedanceTarget{p.ms, p.bs, p.ks}; };
+  if (va.mode == AdaptationMode::kTwoState) {
+    two_state.emplace(tsc);
+    sp.target = target_of(two_state->profile());
+  } else if (va.mode == AdaptationMode::kContinuous) {
+    continuous.emplace(cac);
+    sp.target = target_of(continuous->profile());
+  }
+  detail::ControllerPtr<tc::SlaveDevice> slave;
+  if (s.slave_enabled) slave = detail::make_controller<tc::SlaveDevice>(s.slave.controller, sp, T);
+  tc::PassivityObserverConfig poc;
+  poc.T = T;
+  poc.trend.tau = va.trend_tau;
+  poc.trend.threshold = tsc.E_bar;
+  tc::PassivityObserver po(poc);
+
+  World w{s, s.master.actuator.bandwidth, s.slave.actuator.bandwidth, s.slave.force_sensor_bandwidth};
+  State x{};
+  x[XM] = s.master.x0;
+  x[VM] = s.master.v0;
+  x[XS] = s.slave.x0;
+  x[VS] = s.slave.v0;
+  x[XI] = s.master.x0;
+  x[VI] = s.master.v0;
+
+  std::vector<ForwardPacket> fwd(static_cast<std::size_t>(N));
+  std::vector<double> back(static_cast<std::size_t>(N)), cmd_m(static_cast<std::size_t>(N)),
+      cmd_s(static_cast<std::size_t>(N));
+  const ForwardPacket fwd0{s.master.x0, s.master.v0, 0.0, 0.0};
+
+  Trace& tr = res.trace;
+  const char* cols[] = {"t",  "xm",      "vm",      "xs",      "vs",    "xm_d",  "fh",    "fe",    "fm",     "fs",
+                        "v_m", "sigma_m", "sigma_s", "x_ideal", "E_h",   "E_e",   "E_net", "E_obs", "trend", "profile",
+                        "am"};
+  for (const char* c : cols) tr.add(c);
+  for (auto& c : tr.columns) c.reserve(static_cast<std::size_t>(N));
+  auto col = [&](int i) -> std::vector<double>& { return tr.columns[static_cast<std::size_t>(i)]; };
+
+  TeleopMetrics& m = res.metrics;
+  bool in_contact = false, impacted = false, diverged = false;
+  double contact_since = 0.0, lost_at = 0.0, max_gap = 0.0;
+  std::vector<std::pair<double, double>> contacts;  // intervals
+  const VerdictSpec& vb = s.verdict;
+  double held_fe_d = 0.0;
+  double profile_val = 0.0;
+  double last_contact = -1.0;
+
+  for (long k = 0; k < N; ++k) {
+    const double t = static_cast<double>(k) * T;
+    // --- measurements at t_k
+    double fh = 0.0;
+    w.acc_master(x, t, fh);  // f_h is algebraic in the state (hand mass)
+    const double fe_true = s.slave_enabled ? wall_force(s.wall, x[XS], x[VS]) : 0.0;
+    const double fe = std::isfinite(w.wf) ? x[FE] : fe_true;  // as measured
+    const double d = channel_delay(ch, t);
+    const long jb = packet_index(t, d, T, k);
+    // slave -> master
+    back[static_cast<std::size_t>(k)] = fe;
+    const double fe_d = jb >= 0 ? back[static_cast<std::size_t>(jb)] : 0.0;
+    held_fe_d = fe_d;
+    master->step({x[XM], x[VM], fh, fe_d});
+    fwd[static_cast<std::size_t>(k)] = {x[XM], x[VM], fh, fe_d};
+    // master -> slave
+    const ForwardPacket& pk = jb >= 0 ? fwd[static_cast<std::size_t>(jb)] : fwd0;
+    double fs = 0.0, sig_s = 0.0;
+    if (s.slave_enabled) {
+      po.step(pk.fh, pk.vm, fe, x[VS]);
+      if (two_state) {
+        const auto before = two_state->state();
+        if (fe > va.contact_force) last_contact = t;
+        const bool contact = last_contact >= 0.0 && t - last_contact < va.contact_release_time;
+        two_state->step(po.trend(), contact);
+        if (two_state->state() != before) slave->retarget(target_of(two_state->profile()));
+        profile_val = two_state->state() == tc::ImpedanceState::kL ? 1.0 : 0.0;
+      } else if (continuous) {
+        continuous->step(std::max(0.0, -po.trend()));
+        slave->retarget(target_of(continuous->profile()));
+        profile_val = continuous->rho();
+      }
+      slave->step({x[XS], x[VS], pk.xm, pk.vm, pk.fh, fe, pk.fe_d});
+      fs = slave->f;
+      sig_s = slave->sigma;
+    }
+    const double lim_m = s.master.actuator.force_limit, lim_s = s.slave.actuator.force_limit;
+    cmd_m[static_cast<std::size_t>(k)] = std::clamp(master->f, -lim_m, lim_m);
+    cmd_s[static_cast<std::size_t>(k)] = std::clamp(fs, -lim_s, lim_s);
+
+    // --- trace
+    col(0).push_back(t);
+    col(1).push_back(x[XM]);
+    col(2).push_back(x[VM]);
+    col(3).push_back(x[XS]);
+    col(4).push_back(x[VS]);
+    col(5).push_back(pk.xm);
+    col(6).push_back(fh);
+    col(7).push_back(fe);
+    col(8).push_back(master->f);
+    col(9).push_back(fs);
+    col(10).push_back(master->v);
+    col(11).push_back(master->sigma);
+    col(12).push_back(sig_s);
+    col(13).push_back(x[XI]);
+    col(14).push_back(x[EH]);
+    col(15).push_back(x[EE]);
+    col(16).push_back(x[EH] - x[EE]);
+    col(17).push_back(po.energy());
+    col(18).push_back(po.trend());
+    col(19).push_back(profile_val);
+    {  // plant acceleration right after the new command is applied
+      Inputs in0;
+      in0.cmd_m = s.master.actuator.delay > 0 ? 0.0 : cmd_m[static_cast<std::size_t>(k)];
+      in0.cmd_s = cmd_s[static_cast<std::size_t>(k)];
+      if (s.master.actuator.delay > 0) {
+        const long j = static_cast<long>(std::floor((t - s.master.actuator.delay) / T + 1e-9));
+        in0.cmd_m = j >= 0 ? cmd_m[static_cast<std::size_t>(j)] : 0.0;
+      }
+      in0.fe_d = held_fe_d;
+      State dx0;
+      w.deriv(x, t, in0, dx0);
+      col(20).push_back(dx0[VM]);
+    }
+    if (two_state && profile_val > 0.5) m.time_in_L += T;
+    if (continuous) m.time_in_L += T * profile_val;
+
+    // --- bounds
+    if (!diverged) {
+      const double states[] = {x[XM], x[VM], x[XS], x[VS], master->f, fs, fh, fe};
+      bool bad = false;
+      for (double v : states) bad = bad || !std::isfinite(v);
+      bad = bad || std::fabs(x[XM]) > vb.position_bound || std::fabs(x[XS]) > vb.position_bound ||
+            std::fabs(x[VM]) > vb.velocity_bound || std::fabs(x[VS]) > vb.velocity_bound ||
+            std::fabs(master->f) > vb.force_bound || std::fabs(fs) > vb.force_bound || std::fabs(fe) > vb.force_bound;
+      if (bad) {
+        diverged = true;
+        res.verdict = Verdict::kUnstable;
+        res.verdict_time = t;
+        char buf[240];
+        std::snprintf(buf, sizeof buf,
+                      "a state left its bound at t = %.4g s (xm %.3g, xs %.3g m, vm %.3g, vs %.3g m/s, fm %.3g, fs %.3g, "
+                      "fe %.3g N; bounds %g m, %g m/s, %g N)",
+                      t, x[XM], x[XS], x[VM], x[VS], master->f, fs, fe, vb.position_bound, vb.velocity_bound,
+                      vb.force_bound);
+        res.verdict_reason = buf;
+        break;  // nothing meaningful after divergence
+      }
+    }
+
+    // --- integrate to t_{k+1}, commands held (ZOH); actuator delay on the integrator grid
+    Inputs in;
+    in.fe_d = held_fe_d;
+    for (int i = 0; i < sub; ++i) {
+      const double ts = t + i * h;
+      auto delayed = [&](const std::vector<double>& cmd, double delay) {
+        if (delay <= 0.0) return cmd[static_cast<std::size_t>(k)];
+        const long j = static_cast<long>(std::floor((ts - delay) / T + 1e-9));
+        return j >= 0 ? cmd[static_cast<std::size_t>(std::min(j, k))] : 0.0;
+      };
+      in.cmd_m = delayed(cmd_m, s.master.actuator.delay);
+      in.cmd_s = delayed(cmd_s, s.slave.actuator.delay);
+      w.rk4(x, ts, h, in);
+      if (s.slave_enabled && s.wall.enabled) {
+        const double fe_now = wall_force(s.wall, x[XS], x[VS]);
+        const bool c = x[XS] >= s.wall.position && fe_now > 0.0;
+        m.max_penetration = std::max(m.max_penetration, x[XS] - s.wall.position);
+        m.peak_contact_force = std::max(m.peak_contact_force, fe_now);
+        if (c && !in_contact) {
+          if (!impacted) m.first_impact = ts + h;
+          if (impacted && max_gap > s.wall.bounce_gap && ts + h - lost_at <= s.wall.bounce_time) ++m.bounces;
+          impacted = true;
+          contact_since = ts + h;
+        } else if (!c && in_contact) {
+          ++m.contact_losses;
+          contacts.emplace_back(contact_since, ts + h);
+          lost_at = ts + h;
+          max_gap = 0.0;
+        }
+        if (!c) max_gap = std::max(max_gap, s.wall.position - x[XS]);
+        in_contact = c;
+      }
+    }
+  }
+  if (in_contact) contacts.emplace_back(contact_since, s.duration);
+
+  // --- metrics over the window
+  const auto& tt = tr["t"];
+  const std::size_t n = tt.size();
+  std::size_t i0 = 0, i1 = n;
+  while (i0 < n && tt[i0] < s.metrics_start) ++i0;
+  while (i1 > i0 && tt[i1 - 1] > s.metrics_end) --i1;
+  std::vector<double> e(n), ei(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    e[i] = tr["xs"][i] - ch.kp * tr["xm_d"][i];
+    ei[i] = tr["xm"][i] - tr["x_ideal"][i];
+  }
+  if (s.slave_enabled) m.tracking_rms = rms(e, i0, i1);
+  m.ideal_rms_master = rms(ei, i0, i1);
+  for (std::size_t i = i0; i < i1; ++i) {
+    m.ideal_max_master = std::max(m.ideal_max_master, std::fabs(ei[i]));
+    m.max_abs_v_master = std::max(m.max_abs_v_master, std::fabs(tr["v_m"][i]));
+    m.max_abs_accel_master = std::max(m.max_abs_accel_master, std::fabs(tr["am"][i]));
+  }
+  m.control_std_master = stddev(tr["fm"], i0, i1);
+  if (s.slave_enabled) m.control_std_slave = stddev(tr["fs"], i0, i1);
+  if (n > 0) {
+    const double window = std::min(vb.window, 0.25 * s.duration);
+    std::size_t w0 = n;
+    while (w0 > 0 && tt[w0 - 1] >= tt[n - 1] - window) --w0;
+    m.sigma_pp_master = peak_to_peak(tr["sigma_m"], w0, n);
+    m.error_pp_master = peak_to_peak(ei, w0, n);
+  }
+  if (!contacts.empty()) {
+    // last contact episode: contacts merged across gaps shorter than bounce_time
+    double c0 = contacts.back().first, c1 = contacts.back().second;
+    for (std::size_t i = contacts.size() - 1; i > 0; --i) {
+      if (c0 - contacts[i - 1].second > s.wall.bounce_time) break;
+      c0 = contacts[i - 1].first;
+    }
+    double sum = 0;
+    int cnt = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (tt[i] >= std::max(c0, c1 - 0.5) && tt[i] <= c1) {
+        sum += tr["fe"][i];
+        ++cnt;
+      }
+    m.settled_contact_force = cnt ? sum / cnt : 0.0;
+    m.contact_force_overshoot =
+        m.settled_contact_force > 0 ? m.peak_contact_force / m.settled_contact_force - 1.0 : kInf;
+  }
+  m.energy_operator = x[EH];
+  m.energy_environment = x[EE];
+  m.energy_network = x[EH] - x[EE];
+  m.energy_network_min = n ? *std::min_element(tr["E_net"].begin(), tr["E_net"].end()) : 0.0;
+  if (two_state) m.profile_switches = two_state->switches();
+
+  if (res.verdict == Verdict::kStable)
+    apply_verdict(vb, tr, s.slave_enabled, s.duration, res.verdict, res.verdict_reason, res.verdict_time);
+  if (res.verdict == Verdict::kStable) res.verdict_reason = "bounded and not oscillating (rule of VerdictSpec)";
+  return res;
+}
+
+}  // namespace teletune::sim

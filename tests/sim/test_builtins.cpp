@@ -1,0 +1,124 @@
+// Integration tests: each built-in reproduction runs (full length: each takes well under a second
+// in Release) and its qualitative thesis claim holds.
+#include <gtest/gtest.h>
+
+#include "teletune/sim/experiments.hpp"
+
+namespace ts = teletune::sim;
+
+namespace {
+const ts::Run& run(const ts::ExperimentResult& e, const std::string& name) {
+  for (const auto& r : e.runs)
+    if (r.name == name) return r;
+  throw std::runtime_error("no run " + name);
+}
+double metric(const ts::ExperimentResult& e, const std::string& runname, const std::string& key) {
+  return run(e, runname).metrics.at(key).get<double>();
+}
+void expect_claims(const ts::ExperimentResult& e, std::size_t n_expected_to_hold) {
+  std::size_t held = 0;
+  for (const auto& c : e.claims) {
+    held += c.holds;
+    std::printf("[%s] %s: %s (%s)\n", e.name.c_str(), c.holds ? "reproduced" : "NOT reproduced", c.text.c_str(),
+                c.evidence.c_str());
+  }
+  EXPECT_GE(held, n_expected_to_hold);
+}
+}  // namespace
+
+TEST(SimBuiltins, ListedAndRunnable) {
+  EXPECT_EQ(ts::builtin_experiments().size(), 8u);
+  EXPECT_TRUE(ts::is_builtin("chattering"));
+  EXPECT_FALSE(ts::is_builtin("nope"));
+  EXPECT_THROW(ts::run_builtin("nope"), std::invalid_argument);
+}
+
+// 3.6: STA's RMS below sigmoid's, sigmoid's below suboptimal's; control std sigmoid < STA <
+// suboptimal; sign SMC chatters.
+TEST(SimBuiltins, Chattering) {
+  const auto e = ts::run_builtin("chattering");
+  EXPECT_LT(metric(e, "sta", "rms_error_step"), metric(e, "sigmoid_smc", "rms_error_step"));
+  EXPECT_LT(metric(e, "sigmoid_smc", "rms_error_step"), metric(e, "suboptimal", "rms_error_step"));
+  EXPECT_LT(metric(e, "sigmoid_smc", "control_std_after_transient"), metric(e, "sta", "control_std_after_transient"));
+  EXPECT_GT(metric(e, "sign_smc", "control_std_after_transient"), 10 * metric(e, "sta", "control_std_after_transient"));
+  expect_claims(e, 3);
+  EXPECT_EQ(e.verdict, ts::Verdict::kStable);
+}
+
+TEST(SimBuiltins, Ismc) {
+  const auto e = ts::run_builtin("ismc");
+  EXPECT_NEAR(metric(e, "ismc", "sigma_at_t0"), 0.0, 1e-12);
+  EXPECT_GT(metric(e, "standard_smc", "reaching_time"), 0.5);
+  EXPECT_LT(metric(e, "ismc", "max_error_to_ideal"), 0.1 * metric(e, "standard_smc", "max_error_to_ideal"));
+  expect_claims(e, 1);
+}
+
+// 3.8: the adaptive SMPC never exceeds its limit; the fixed one does.
+TEST(SimBuiltins, Smpc) {
+  const auto e = ts::run_builtin("smpc");
+  EXPECT_LE(metric(e, "adaptive", "max_abs_v"), 1.0 + 0.02);
+  EXPECT_GT(metric(e, "fixed", "max_abs_v"), 1.5);
+  expect_claims(e, 1);
+}
+
+TEST(SimBuiltins, WallContact) {
+  const auto e = ts::run_builtin("wall-contact");
+  EXPECT_EQ(run(e, "filtered_force_sensor").verdict, ts::Verdict::kStable);
+  EXPECT_LT(metric(e, "filtered_force_sensor", "free_motion_tracking_rms"), 1e-3);
+  EXPECT_GT(metric(e, "filtered_force_sensor", "peak_contact_force"), 0.0);
+  expect_claims(e, 1);
+}
+
+// 4.5: two-state renders the impact (peak above fixed L) and stays stable where fixed H does not.
+TEST(SimBuiltins, VariableImpedance) {
+  const auto e = ts::run_builtin("variable-impedance");
+  EXPECT_EQ(run(e, "two_state").verdict, ts::Verdict::kStable);
+  EXPECT_EQ(run(e, "fixed_L").verdict, ts::Verdict::kStable);
+  EXPECT_EQ(run(e, "fixed_H").verdict, ts::Verdict::kUnstable);
+  EXPECT_GT(metric(e, "two_state", "peak_contact_force"), metric(e, "fixed_L", "peak_contact_force"));
+  EXPECT_GE(run(e, "two_state").metrics.at("profile_switches").get<int>(), 1);
+  expect_claims(e, 3);
+}
+
+TEST(SimBuiltins, PredictiveSmc) {
+  const auto e = ts::run_builtin("predictive-smc");
+  const double plain = metric(e, "delay_plain_smc", "sigma_pp_master");
+  EXPECT_GT(plain, 2 * metric(e, "no_delay", "sigma_pp_master"));
+  EXPECT_LT(metric(e, "delay_predictive_smc", "sigma_pp_master"), 0.5 * plain);
+  expect_claims(e, 1);
+}
+
+TEST(SimBuiltins, Arm2Dof) {
+  const auto e = ts::run_builtin("arm-2dof");
+  // without SMC a static error of the order of the thesis's [1.608, -0.977]
+  EXPECT_NEAR(metric(e, "no_smc", "final_x"), 1.608, 0.2);
+  EXPECT_NEAR(metric(e, "no_smc", "final_y"), -0.977, 0.2);
+  EXPECT_NEAR(metric(e, "sta_ismc", "final_x"), 2.0, 1e-3);
+  EXPECT_NEAR(metric(e, "sta_ismc", "final_y"), -2.0, 1e-3);
+  EXPECT_LT(metric(e, "y_trapezoid_sigma0", "rms_y_violation"), 0.1 * metric(e, "y_trapezoid_no_sigma0", "rms_y_violation"));
+  EXPECT_LT(metric(e, "y_zero_sigma0", "rms_y_violation"), 0.1 * metric(e, "y_zero_no_sigma0", "rms_y_violation"));
+  expect_claims(e, 2);
+}
+
+// Table A.2 within a factor of the thesis's values where they are reproducible.
+TEST(SimBuiltins, Differentiators) {
+  const auto e = ts::run_builtin("differentiators");
+  EXPECT_NEAR(metric(e, "no_noise", "rms_low_bandwidth"), 0.4975, 0.02);
+  EXPECT_NEAR(metric(e, "no_noise", "rms_high_bandwidth"), 0.0100, 0.001);
+  EXPECT_NEAR(metric(e, "noise", "rms_high_bandwidth"), 4.5472, 0.5);
+  EXPECT_LT(metric(e, "no_noise", "rms_levant_2"), metric(e, "no_noise", "rms_levant_1"));
+  EXPECT_LT(metric(e, "noise", "rms_levant_2"), 0.2);
+  expect_claims(e, 2);
+}
+
+// Short runs (duration_scale) still run end to end.
+TEST(SimBuiltins, ShortRuns) {
+  ts::ExperimentOptions o;
+  o.duration_scale = 0.2;
+  o.substeps = 4;
+  for (const auto& b : ts::builtin_experiments()) {
+    const auto e = ts::run_builtin(b.name, o);
+    EXPECT_FALSE(e.runs.empty()) << b.name;
+    EXPECT_GT(e.runs[0].trace.rows(), 10u) << b.name;
+  }
+}
