@@ -349,7 +349,7 @@ void register_tuning_commands(CLI::App& root, Registry& reg) {
     a->add_option("--be", cmd->po.env.be, "Environment damping [N s/m] (default 100)")->group("Profiles");
     a->add_option("--ke", cmd->po.env.ke, "Environment stiffness [N/m] (default 6e5)")->group("Profiles");
     a->add_option("--scale", cmd->scale, "Use this factor for profile H instead of searching")->group("Profiles");
-    a->add_option("--scale-max", cmd->po.scale_max, "Largest factor searched (default 1e6)")->group("Profiles");
+    a->add_option("--scale-max", cmd->po.scale_max, "Largest factor searched (default 1e9)")->group("Profiles");
     a->add_option("--switch-energy", cmd->sw.energy_threshold, "Two-state threshold Ebar [J] (default 0.05)")->group("Switching");
     a->add_option("--switch-recover", cmd->sw.recover_fraction, "L -> H when trend >= -f Ebar (default 0.5)")->group("Switching");
     a->add_option("--switch-dwell", cmd->sw.dwell, "Minimum time between switches [s] (default 0.2)")->group("Switching");

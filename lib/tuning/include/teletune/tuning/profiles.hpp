@@ -16,7 +16,7 @@ namespace teletune::tuning {
 struct ProfileOptions {
   double wlo = 0.1, whi = 10.0;  ///< transparency band [rad/s]
   double tolerance_db = 1.0;     ///< allowed |Zt / (kp kf Ze)| deviation [dB]
-  double scale_max = 1e6;        ///< largest factor tried [-]
+  double scale_max = 1e9;        ///< largest factor tried [-]
   std::optional<double> scale;   ///< user factor (skips the search)
   network::Environment env;      ///< be = 100 N s/m, ke = 6e5 N/m
   int points = 400;              ///< band grid (log spaced)
