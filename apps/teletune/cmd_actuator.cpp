@@ -1,5 +1,7 @@
 // teletune identify actuator | synth actuator: the actuator input filter of thesis 6.3.1.
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -21,6 +23,16 @@
 
 namespace teletune::cli {
 namespace {
+
+// An unknown --plot extension is refused before any output is written, so that a failed run
+// leaves no --curve or -o file behind (plot::save would only refuse it after them).
+void check_plot_extension(const std::string& path) {
+  if (path.empty()) return;
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".png" && ext != ".svg")
+    throw UsageError(fmt::format("--plot {}: unknown plot format '{}' (expected .png or .svg)", path, ext));
+}
 
 using namespace ident;
 constexpr double kPi = std::numbers::pi;
@@ -142,6 +154,18 @@ struct IdentifyActuatorCmd {
   };
 
   int run() {
+    // Progress on stderr while reading a large log (>= 256 MiB), every 10 %.
+    set_csv_progress_hook([last = std::string(), step = -1](const std::string& file, std::size_t done,
+                                                            std::size_t total) mutable {
+      if (total < (256u << 20)) return;
+      if (file != last) last = file, step = -1;
+      const int s = static_cast<int>(10.0 * static_cast<double>(done) / static_cast<double>(total));
+      if (s <= step) return;
+      step = s;
+      std::cerr << fmt::format("teletune identify actuator: reading {}: {} % ({:.0f} of {:.0f} MB)\n", file,
+                               10 * s, static_cast<double>(done) * 1e-6, static_cast<double>(total) * 1e-6);
+    });
+    check_plot_extension(plot_file);
     opt.welch.window = parse_window(window);
     opt.welch.segment_length = segment;
     opt.validate();
@@ -492,7 +516,8 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
     a->add_option("--validate", cmd->validate_file, "Second log: report each model's fit on it");
     a->add_option("--fir-taps", cmd->opt.fir_taps, "FIR length (default 4, as (6.10))");
     a->add_option("--max-delay", cmd->opt.max_delay, "Largest dead time tried, samples (default 10)");
-    a->add_option("--delay", cmd->opt.fixed_delay, "Use this dead time (samples) instead of searching");
+    a->add_option("--delay", cmd->opt.fixed_delay, "Use this dead time (samples) instead of searching")
+        ->check(CLI::NonNegativeNumber);
     a->add_option("--window", cmd->window, "Welch window: hann (default), hamming, boxcar");
     a->add_option("--segment", cmd->segment, "Welch segment length in samples (default 256)");
     a->add_option("--overlap", cmd->opt.welch.overlap, "Welch segment overlap fraction in [0, 1) (default 0.5)");

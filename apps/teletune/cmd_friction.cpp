@@ -1,6 +1,8 @@
 // teletune identify friction | synth friction: joint friction of thesis appendix B and 6.3.2.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -21,6 +23,16 @@
 
 namespace teletune::cli {
 namespace {
+
+// An unknown --plot extension is refused before any output is written, so that a failed run
+// leaves no --curve or -o file behind (plot::save would only refuse it after them).
+void check_plot_extension(const std::string& path) {
+  if (path.empty()) return;
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".png" && ext != ".svg")
+    throw UsageError(fmt::format("--plot {}: unknown plot format '{}' (expected .png or .svg)", path, ext));
+}
 
 using namespace ident;
 
@@ -217,6 +229,7 @@ struct IdentifyFrictionCmd {
   }
 
   int run() {
+    check_plot_extension(plot_file);
     if (!tuning_in.empty() && out_file.empty())
       throw UsageError("--tuning IN.json needs -o OUT.json (the input file is never overwritten)");
     try {
@@ -563,6 +576,11 @@ struct SynthFrictionCmd {
         arm.push_back(full[static_cast<std::size_t>(j - 1)]);
       }
     }
+    // (SynthJoint's own check would surface as an internal error, exit 1)
+    if (inertia && !(std::isfinite(*inertia) && *inertia > 0))
+      throw UsageError(fmt::format("--inertia {}: must be a finite number > 0 [kg m^2]", *inertia));
+    for (const auto& [v, name] : {std::pair{amplitude, "--amplitude"}, std::pair{amplitude2, "--amplitude2"}})
+      if (v && !std::isfinite(*v)) throw UsageError(fmt::format("{} {}: must be a finite number [N m]", name, *v));
     for (auto& a : arm) {
       if (inertia) a.inertia = *inertia;
       if (amplitude) a.amplitude = *amplitude;

@@ -2,8 +2,10 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <numbers>
@@ -28,6 +30,16 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string fmt_w(double w) { return std::isfinite(w) ? fmt::format("{:.6g}", w) : std::string("none"); }
 
+// An unknown --plot extension is refused before any output is written, so that a failed run
+// leaves no --curve or -o file behind (plot::save would only refuse it after them).
+void check_plot_extension(const std::string& path) {
+  if (path.empty()) return;
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".png" && ext != ".svg")
+    throw UsageError(fmt::format("--plot {}: unknown plot format '{}' (expected .png or .svg)", path, ext));
+}
+
 // ------------------------------------------------------------------------------------- stability
 struct StabilityCmd {
   SystemOptions sys;
@@ -36,6 +48,11 @@ struct StabilityCmd {
   bool json = false;
 
   int run() {
+    check_plot_extension(plot_file);
+    // The PF-F band is found analytically; the grid only shapes --curve/--plot, but a reversed
+    // range is refused here as in the other commands, with or without them.
+    if (grid.wmin > 0 && grid.wmax > 0 && !(grid.wmax > grid.wmin))
+      throw UsageError(fmt::format("--wmax ({}) must be greater than --wmin ({})", grid.wmax, grid.wmin));
     if (!hybrid_file.empty()) return run_hybrid();
     PffParams p = sys.resolve();
     StabilityBand b = analyze_pff(p);
@@ -189,6 +206,7 @@ struct TransparencyCmd {
   bool json = false;
 
   int run() {
+    check_plot_extension(plot_file);
     HybridMatrix h;
     double kp = 1, kf = 1;
     std::vector<std::string> inputs;

@@ -1,12 +1,21 @@
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <random>
+
+#include <fmt/format.h>
 
 #include "teletune/core/atomic_file.hpp"
 #include "teletune/core/csv.hpp"
 #include "teletune/core/error.hpp"
 #include "teletune/core/grid.hpp"
+#include "teletune/core/json.hpp"
 
 using namespace teletune;
 namespace fs = std::filesystem;
@@ -95,4 +104,202 @@ TEST(Grid, ParseRange) {
   EXPECT_THROW(parse_range("0:2:3:log", "x"), UsageError);
   EXPECT_THROW(parse_range("1:2:3.5", "x"), UsageError);
   EXPECT_THROW(parse_range("a:2:3", "x"), UsageError);
+}
+
+// ---------------------------------------------------------------- fast reader (chunked, SWAR)
+namespace {
+std::string read_error(const std::string& path, const std::vector<std::string>& names,
+                       CsvReadOptions o = {}) {
+  try {
+    read_csv_columns(path, names, std::move(o));
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+}  // namespace
+
+TEST(CsvFast, NumbersMatchFromCharsBitForBit) {
+  // Seeded random decimals of every shape the fast path handles (and some it hands to
+  // std::from_chars: > 19 digits, > 2^53, exponents beyond 1e+-22): each value must be the
+  // bit pattern std::from_chars gives for the same text.
+  std::mt19937_64 rng(12345);
+  std::string s = "x\n";
+  std::vector<std::string> texts;
+  for (int i = 0; i < 100000; ++i) {
+    std::string t;
+    if (rng() % 2) t += '-';
+    const int ni = 1 + static_cast<int>(rng() % 12);
+    const int nf = static_cast<int>(rng() % 14);
+    if (rng() % 8 == 0) t += "000";
+    for (int k = 0; k < ni; ++k) t += static_cast<char>('0' + rng() % 10);
+    if (nf > 0) {
+      t += '.';
+      if (rng() % 4 == 0) t += "0000";
+      for (int k = 0; k < nf; ++k) t += static_cast<char>('0' + rng() % 10);
+    }
+    if (rng() % 3 == 0) {
+      t += (rng() % 2) ? 'e' : 'E';
+      const int x = static_cast<int>(rng() % 61) - 30;
+      t.append(x < 0 ? "-" : (rng() % 2 ? "+" : "")).append(std::to_string(std::abs(x)));
+    }
+    texts.push_back(t);
+    s += t + "\n";
+  }
+  for (const char* t : {"0", "-0", "0.0", "-0.0", "9007199254740992", "9007199254740993", "1e22",
+                        "1e23", "1e-22", "1e-23", "123456789012345678901234567890", "0.1", "1.5E+3",
+                        "4.9406564584124654e-324", "1.7976931348623157e308", "00000000000000000000001"}) {
+    texts.push_back(t);
+    s += std::string(t) + "\n";
+  }
+  CsvTable tab = read_csv_columns(write_tmp("fast_num.csv", s), {"x"});
+  ASSERT_EQ(tab.rows(), texts.size());
+  for (std::size_t i = 0; i < texts.size(); ++i) {
+    double want = 0;
+    auto r = std::from_chars(texts[i].data(), texts[i].data() + texts[i].size(), want);
+    ASSERT_EQ(r.ec, std::errc()) << texts[i];
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(tab.column("x")[i]), std::bit_cast<std::uint64_t>(want))
+        << texts[i];
+  }
+}
+
+TEST(CsvFast, RowsAndCrAcrossEveryChunkBoundaryPosition) {
+  // Rows of 16 bytes "iiiiii,-jjjjjj\r\n"; a leading comment of `shift` + 2 bytes moves the read
+  // boundaries (every 4 MiB of data) through every byte of a row: on the '\n', between '\r' and
+  // '\n', inside a number, right after the delimiter.
+  const int rows = 270000;  // 4.3 MB: crosses the first boundary
+  for (int shift = 0; shift < 16; ++shift) {
+    std::string s = "a,b\r\n#" + std::string(static_cast<std::size_t>(shift), 'c') + "\n";
+    char line[32];
+    for (int i = 0; i < rows; ++i) {
+      std::snprintf(line, sizeof line, "%06d,-%06d\r\n", i % 1000000, (3 * i) % 1000000);
+      s += line;
+    }
+    CsvTable t = read_csv_columns(write_tmp("bound.csv", s), {"b", "a"});
+    ASSERT_EQ(t.rows(), static_cast<std::size_t>(rows)) << shift;
+    for (int i = 0; i < rows; ++i) {
+      ASSERT_EQ(t.column("a")[static_cast<std::size_t>(i)], i % 1000000) << shift << " " << i;
+      ASSERT_EQ(t.column("b")[static_cast<std::size_t>(i)], -((3 * i) % 1000000)) << shift << " " << i;
+    }
+    EXPECT_EQ(t.line_of_row.back(), static_cast<std::size_t>(rows + 2));
+  }
+}
+
+TEST(CsvFast, VeryLongLines) {
+  // A cell padded to ~1 MiB is read; a longer line is refused with its line number, wherever
+  // it falls relative to the read chunks, and so is a long last line without '\n'.
+  const std::string pad(1000000, ' ');
+  auto ok = write_tmp("long1.csv", "a,b\n1,2\n3," + pad + "4" + pad.substr(0, 40000) + "\n5,6\n");
+  CsvTable t = read_csv_columns(ok, {"b"});
+  ASSERT_EQ(t.rows(), 3u);
+  EXPECT_EQ(t.column("b")[1], 4.0);
+  for (std::size_t lead : {0u, 3000000u, 4190000u}) {
+    std::string s = "a,b\n";
+    while (s.size() < lead) s += "1,2\n";
+    const std::size_t line = 2 + (s.size() - 4) / 4;
+    s += "3," + std::string(1100000, ' ') + "4\n7,8\n";
+    const std::string e = read_error(write_tmp("long2.csv", s), {"a"});
+    EXPECT_NE(e.find(fmt::format(":{}: line longer than 1 MiB", line)), std::string::npos) << e;
+  }
+  const std::string e = read_error(write_tmp("long3.csv", "a,b\n1,2\n3," + std::string(2100000, '9')), {"a"});
+  EXPECT_NE(e.find(":3: line longer than 1 MiB"), std::string::npos) << e;
+}
+
+TEST(CsvFast, CellSyntaxAndMessagesAsBefore) {
+  auto p = write_tmp("cells.csv",
+                     "a,b,c\n"
+                     " 1 ,\"2.5\",+3\r\n"
+                     "\t\r\n"
+                     "   # indented comment\n"
+                     "-0,1e5 ,  -4E-1\n"
+                     "7,8,9");  // no final newline
+  CsvTable t = read_csv_columns(p, {"c", "a", "b", "a"});
+  ASSERT_EQ(t.rows(), 3u);
+  EXPECT_EQ(t.column("a")[0], 1.0);
+  EXPECT_EQ(t.columns[1][1], 0.0);
+  EXPECT_TRUE(std::signbit(t.columns[1][1]));
+  EXPECT_EQ(t.columns[3], t.columns[1]);  // a name asked twice
+  EXPECT_EQ(t.column("b")[0], 2.5);
+  EXPECT_EQ(t.column("b")[1], 1e5);
+  EXPECT_EQ(t.column("c")[0], 3.0);
+  EXPECT_EQ(t.column("c")[1], -0.4);
+  EXPECT_EQ(t.column("c")[2], 9.0);
+  EXPECT_EQ((std::vector<std::size_t>{2, 5, 6}), t.line_of_row);
+
+  auto bad = [](const std::string& name, const std::string& content, const std::vector<std::string>& cols) {
+    return read_error(write_tmp(name, content), cols);
+  };
+  const std::string f = (fs::temp_directory_path() / "teletune_test_").string();
+  EXPECT_EQ(bad("m1.csv", "a,b,c\n1,2,3\n1,2,3,4\n", {"a"}),
+            f + "m1.csv:3:4: too many fields: expected 3 (as in the header), wrong delimiter?");
+  EXPECT_EQ(bad("m2.csv", "a,b,c\n1,2,3\n1,2\n", {"a"}),
+            f + "m2.csv:3:2: 2 fields where the header has 3 (truncated row or wrong delimiter?)");
+  EXPECT_EQ(bad("m3.csv", "a,b,c\n1,2,3\n1,2\n", {"c"}),
+            f + "m3.csv:3:2: 2 fields where the header has 3 (truncated row or wrong delimiter?)");
+  EXPECT_EQ(bad("m4.csv", "a;b;c\n1;2;3\n1,5;2;3\n", {"a"}),
+            f + "m4.csv:3:1 (column 'a'): expected a number, got '1,5'");
+  EXPECT_EQ(bad("m5.csv", "a,b\n1,  \n", {"b"}), f + "m5.csv:2:2 (column 'b'): empty cell: expected a number");
+  EXPECT_EQ(bad("m6.csv", "a,b\n1,-inf\n", {"b"}), f + "m6.csv:2:2 (column 'b'): non-finite value '-inf'");
+  EXPECT_EQ(bad("m7.csv", "a,b\n1,1e400\n", {"b"}), f + "m7.csv:2:2 (column 'b'): expected a number, got '1e400'");
+  EXPECT_EQ(bad("m8.csv", "a,b\n1,1.5e\n", {"b"}), f + "m8.csv:2:2 (column 'b'): expected a number, got '1.5e'");
+  EXPECT_EQ(bad("m9.csv", "a,b\n1,0x10\n", {"b"}), f + "m9.csv:2:2 (column 'b'): expected a number, got '0x10'");
+  EXPECT_EQ(bad("m10.csv", "a,b\n1,\"1,5\"\n", {"b"}),
+            f + "m10.csv:2:2 (column 'b'): expected a number, got '\"1'");
+  EXPECT_EQ(bad("m11.csv", "a,b\n1,2\n\n3,4,\n", {"a", "b"}),
+            f + "m11.csv:4:3: too many fields: expected 2 (as in the header), wrong delimiter?");
+  EXPECT_EQ(bad("m12.csv", "\xEF\xBB\xBF\n# only comments\n\n", {"a"}),
+            f + "m12.csv: empty file: expected a header line of column names");
+  EXPECT_EQ(bad("m13.csv", "a,b,a\n1,2,3\n", {"a"}),
+            f + "m13.csv:1:3 (column 'a'): duplicated column name in the header");
+
+  CsvReadOptions o;
+  o.allow_nonfinite = true;
+  CsvTable n = read_csv_columns(write_tmp("nf.csv", "a,b\n1,nan\n2,-inf\n3,inf\n"), {"b"}, o);
+  EXPECT_TRUE(std::isnan(n.column("b")[0]));
+  EXPECT_EQ(n.column("b")[1], -HUGE_VAL);
+}
+
+TEST(CsvFast, ProgressAndReserve) {
+  std::string s = "t,v,w\n";
+  for (int i = 0; i < 1500000; ++i) s += std::to_string(i) + ",1.25,-3\n";  // ~20 MB
+  std::vector<std::pair<std::size_t, std::size_t>> calls;
+  CsvReadOptions o;
+  o.progress = [&](std::size_t done, std::size_t total) { calls.emplace_back(done, total); };
+  CsvTable t = read_csv_columns(write_tmp("prog.csv", s), {"t", "w"}, o);
+  ASSERT_EQ(t.rows(), 1500000u);
+  EXPECT_EQ(t.column("t").back(), 1499999.0);
+  ASSERT_GE(calls.size(), 2u);
+  EXPECT_EQ(calls.back().first, s.size());
+  EXPECT_EQ(calls.back().second, s.size());
+  for (std::size_t k = 1; k < calls.size(); ++k) EXPECT_GE(calls[k].first, calls[k - 1].first);
+  // The row-count estimate (bytes per row of the first chunk, whose rows are shorter here)
+  // reserves at most ~10 % more than needed.
+  EXPECT_LE(t.column("t").capacity(), t.rows() * 110 / 100);
+}
+
+// JSON hardening (lib/core/src/json.cpp) lives beside the CSV tests: one core test program.
+TEST(JsonHardening, DuplicateKeysOverflowAndDirectories) {
+  auto msg = [](const std::string& text) {
+    try {
+      parse_json_text(text, "t.json");
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.code(), ExitCode::kBadInput);
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(msg(R"({"a": 1, "b": {"c": [1, {"x": 1, "y": 2, "x": 3}]}})"),
+            "t.json at /b/c/1/x: duplicated key 'x' (each key may appear once in an object)");
+  EXPECT_EQ(msg(R"({"a": 1, "a": 1})"), "t.json at /a: duplicated key 'a' (each key may appear once in an object)");
+  EXPECT_EQ(msg(R"([{"a": 1}, {"a": 2}, {"k/~": 0, "k/~": 1}])"),
+            "t.json at /2/k~1~0: duplicated key 'k/~' (each key may appear once in an object)");
+  EXPECT_EQ(msg("{\"a\": 1,\n \"b\": -1e400}"),
+            "t.json:2:7: invalid JSON: number overflow parsing '-1e400' (beyond the double range)");
+  EXPECT_EQ(parse_json_text(R"({"a": [{"a": 1}, {"a": 2}], "b": {"a": 3}})", "ok.json")["b"]["a"], 3);
+  try {
+    read_text_file(fs::temp_directory_path().string());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
+  }
 }

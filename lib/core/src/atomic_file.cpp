@@ -65,6 +65,8 @@ void write_file_atomically(const std::string& path, const std::string& content,
 }
 
 std::string read_text_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError({path}, "cannot read file: it is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError({path}, fmt::format("cannot open file: {}", std::strerror(errno)));
   std::ostringstream ss;

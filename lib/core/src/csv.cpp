@@ -1,12 +1,19 @@
 #include "teletune/core/csv.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <memory>
 #include <unordered_set>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <fmt/format.h>
 
@@ -72,6 +79,84 @@ bool parse_number(std::string_view cell, double& v) {
   if (*b == '+') ++b;
   auto [p, ec] = std::from_chars(b, e, v);
   return ec == std::errc() && p == e;
+}
+
+/// True if the 8 bytes at p are all ASCII digits (SWAR, as in fast_float).
+inline bool eight_digits(const char* p) {
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  return ((v & 0xF0F0F0F0F0F0F0F0u) | (((v + 0x0606060606060606u) & 0xF0F0F0F0F0F0F0F0u) >> 4)) ==
+         0x3333333333333333u;
+}
+/// The value of 8 ASCII digits at p (little-endian SWAR).
+inline std::uint64_t parse_eight_digits(const char* p) {
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  v -= 0x3030303030303030u;
+  v = (v * 10) + (v >> 8);
+  v = (((v & 0x000000FF000000FFu) * 0x000F424000000064u) +
+       (((v >> 16) & 0x000000FF000000FFu) * 0x0000271000000001u)) >> 32;
+  return v & 0xFFFFFFFFu;
+}
+/// Appends the digits at p to m; returns the end of the digits.
+inline const char* scan_digits(const char* p, const char* e, std::uint64_t& m) {
+  while (std::endian::native == std::endian::little && e - p >= 8 && eight_digits(p)) {
+    m = m * 100000000u + parse_eight_digits(p);
+    p += 8;
+  }
+  for (unsigned d; p != e && (d = static_cast<unsigned>(*p - '0')) <= 9; ++p) m = m * 10 + d;
+  return p;
+}
+
+/// Clinger's fast path: a plain decimal "[-]digits[.digits][(e|E)[+-]digits]" with at most 2^53
+/// as significand and a power of ten within 1e+-22 is one correctly rounded IEEE operation, so
+/// the result equals std::from_chars's. Returns the end of the number, or null for anything else
+/// (the caller then uses std::from_chars).
+const char* scan_decimal(const char* p, const char* e, double& v) {
+  static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                      1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                      1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  const bool neg = p != e && *p == '-';
+  if (neg) ++p;
+  const char* const int_begin = p;
+  while (p != e && *p == '0') ++p;  // leading zeros are not significant
+  std::uint64_t m = 0;             // wraps if more than 19 digits: rejected below
+  const char* sig_begin = p;
+  p = scan_digits(p, e, m);
+  if (p == int_begin) return nullptr;
+  std::ptrdiff_t sig = p - sig_begin;
+  int e10 = 0;
+  if (p != e && *p == '.') {
+    const char* const frac_begin = ++p;
+    if (sig == 0)
+      while (p != e && *p == '0') ++p;
+    sig_begin = p;
+    p = scan_digits(p, e, m);
+    if (p == frac_begin) return nullptr;
+    sig += p - sig_begin;
+    e10 = -static_cast<int>(std::min<std::ptrdiff_t>(p - frac_begin, 100000));
+  }
+  if (sig > 19) return nullptr;
+  if (p != e && (*p == 'e' || *p == 'E')) {
+    ++p;
+    const bool eneg = p != e && *p == '-';
+    if (p != e && (*p == '-' || *p == '+')) ++p;
+    int x = 0, nx = 0;
+    for (; p != e && static_cast<unsigned>(*p - '0') <= 9; ++p) {
+      if (++nx > 4) return nullptr;
+      x = x * 10 + (*p - '0');
+    }
+    if (nx == 0) return nullptr;
+    e10 += eneg ? -x : x;
+  }
+  if (m > (std::uint64_t{1} << 53)) return nullptr;
+  double r = static_cast<double>(m);
+  if (m != 0) {
+    if (e10 < -22 || e10 > 22) return nullptr;
+    r = e10 < 0 ? r / kPow10[-e10] : r * kPow10[e10];
+  }
+  v = neg ? -r : r;
+  return p;
 }
 
 }  // namespace
@@ -159,6 +244,148 @@ std::size_t CsvReader::column_index(std::string_view name) const {
   return static_cast<std::size_t>(it - header_.begin());
 }
 
+namespace {
+
+CsvProgressHook& progress_hook() {
+  static CsvProgressHook hook;
+  return hook;
+}
+
+constexpr std::size_t kChunk = 4u << 20;     // bytes per read(2)
+constexpr std::size_t kMaxLine = 1u << 20;   // longest data line accepted
+constexpr std::size_t kProgressStep = 16u << 20;
+
+/// Cells of one data line, split at the delimiter; parses the selected ones with from_chars and
+/// skips the others with memchr. Errors are built out of line (cold path).
+class RowParser {
+ public:
+  RowParser(const std::string& path, const std::vector<std::string>& header, char delim,
+            bool allow_nonfinite, const std::vector<int>& slot, CsvTable& t)
+      : path_(path), header_(header), delim_(delim), allow_nonfinite_(allow_nonfinite), t_(t),
+        ncols_(header.size()) {
+    dest_.assign(ncols_, nullptr);
+    for (std::size_t c = 0; c < ncols_; ++c)
+      if (slot[c] >= 0) {
+        dest_[c] = &t.columns[static_cast<std::size_t>(slot[c])];
+        last_selected_ = c + 1;
+      }
+  }
+
+  std::size_t lineno = 0;
+
+  /// One line without its '\n' (a trailing '\r' is removed here).
+  void parse(const char* b, const char* e) {
+    ++lineno;
+    if (static_cast<std::size_t>(e - b) > kMaxLine)
+      throw InputError({path_, lineno}, "line longer than 1 MiB");
+    if (e > b && e[-1] == '\r') --e;
+    const char* p = b;
+    while (p < e && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+    if (p == e || *p == '#') return;  // blank line or comment
+    std::size_t col = 0;
+    const char* f = b;
+    for (;;) {
+      if (col >= last_selected_) {
+        // No selected column left: only count the remaining fields.
+        std::size_t n = col + 1 + static_cast<std::size_t>(std::count(f, e, delim_));
+        if (n > ncols_) too_many_fields();
+        if (n < ncols_) wrong_count(n);
+        break;
+      }
+      const char* fe;
+      if (std::vector<double>* out = dest_[col]) {
+        double v;
+        fe = cell(f, e, col, v);
+        out->push_back(v);
+      } else {
+        fe = static_cast<const char*>(std::memchr(f, delim_, static_cast<std::size_t>(e - f)));
+        if (!fe) fe = e;
+      }
+      ++col;
+      if (fe == e) {
+        if (col != ncols_) wrong_count(col);
+        break;
+      }
+      f = fe + 1;
+    }
+    t_.line_of_row.push_back(lineno);
+  }
+
+ private:
+  /// Parses the cell starting at `b` (the line ends at `e`); returns the end of the cell.
+  const char* cell(const char* b, const char* e, std::size_t col, double& v) const {
+    if (b != e && *b != ' ' && *b != '\t' && *b != '"' && *b != '+') {
+      const char* p = scan_decimal(b, e, v);
+      if (!p) {  // the delimiter is never part of a number: parsing up to the line end is safe
+        const auto r = std::from_chars(b, e, v);
+        p = r.ec == std::errc() ? r.ptr : b;
+      }
+      if (p != b && (p == e || *p == delim_) && (allow_nonfinite_ || std::isfinite(v))) return p;
+    }
+    const char* d = static_cast<const char*>(std::memchr(b, delim_, static_cast<std::size_t>(e - b)));
+    const char* fe = d ? d : e;
+    v = slow_cell(std::string_view(b, static_cast<std::size_t>(fe - b)), col);
+    return fe;
+  }
+
+  [[gnu::noinline]] double slow_cell(std::string_view cell, std::size_t col) const {
+    double v;
+    if (!parse_number(cell, v)) {
+      std::string_view shown = trim(cell);
+      throw InputError({path_, lineno, col + 1, header_[col]},
+                       shown.empty() ? std::string("empty cell: expected a number")
+                                     : fmt::format("expected a number, got '{}'", shown.substr(0, 40)));
+    }
+    if (!std::isfinite(v) && !allow_nonfinite_)
+      throw InputError({path_, lineno, col + 1, header_[col]},
+                       fmt::format("non-finite value '{}'", trim(cell)));
+    return v;
+  }
+
+  [[noreturn, gnu::noinline]] void too_many_fields() const {
+    throw InputError({path_, lineno, ncols_ + 1},
+                     fmt::format("too many fields: expected {} (as in the header), wrong delimiter?", ncols_));
+  }
+  [[noreturn, gnu::noinline]] void wrong_count(std::size_t n) const {
+    throw InputError({path_, lineno, n},
+                     fmt::format("{} fields where the header has {} (truncated row or wrong delimiter?)", n, ncols_));
+  }
+
+  const std::string& path_;
+  const std::vector<std::string>& header_;
+  const char delim_;
+  const bool allow_nonfinite_;
+  CsvTable& t_;
+  const std::size_t ncols_;
+  std::size_t last_selected_ = 0;  // 1 + index of the last selected file column (0: none)
+  std::vector<std::vector<double>*> dest_;  // per file column: output column or null
+};
+
+/// Asks for transparent huge pages on a large column buffer: ~500 times fewer page faults while
+/// it fills (the kernel may ignore it).
+void advise_huge_pages(void* p, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t kHuge = 2u << 20;
+  if (bytes < 2 * kHuge) return;
+  const auto a = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t b = (a + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t e = (a + bytes) & ~(kHuge - 1);
+  if (e > b) (void)::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
+struct FdCloser {
+  int fd;
+  ~FdCloser() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+}  // namespace
+
 CsvTable CsvReader::read(const std::vector<std::string>& names) {
   CsvTable t;
   t.file = path_;
@@ -177,86 +404,95 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
     if (s != static_cast<int>(k)) dup.emplace_back(k, static_cast<std::size_t>(s));
   }
 
-  FilePtr f = open_or_throw(path_);
-  std::fseek(f.get(), 0, SEEK_END);
-  const long total_l = std::ftell(f.get());
-  const std::size_t total = total_l > 0 ? static_cast<std::size_t>(total_l) : 0;
-  std::fseek(f.get(), static_cast<long>(data_offset_), SEEK_SET);
-
-  constexpr std::size_t kChunk = 1u << 20;
-  std::vector<char> buf(kChunk * 2);
-  std::size_t have = 0;       // bytes of a pending partial line at buf start
-  std::size_t lineno = header_line_;
-  std::size_t bytes = data_offset_;
-  std::size_t next_progress = bytes + (16u << 20);
-  bool eof = false;
-
-  auto parse_line = [&](std::string_view line) {
-    ++lineno;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    std::string_view tl = trim(line);
-    if (tl.empty() || tl.front() == '#') return;
-    std::size_t col = 0;
-    std::size_t start = 0;
-    for (std::size_t i = 0; i <= line.size(); ++i) {
-      if (i == line.size() || line[i] == delim_) {
-        if (col >= ncols)
-          throw InputError({path_, lineno, col + 1},
-                           fmt::format("too many fields: expected {} (as in the header), wrong delimiter?", ncols));
-        if (slot[col] >= 0) {
-          std::string_view cell = line.substr(start, i - start);
-          double v;
-          if (!parse_number(cell, v)) {
-            std::string_view shown = trim(cell);
-            throw InputError({path_, lineno, col + 1, header_[col]},
-                             shown.empty() ? std::string("empty cell: expected a number")
-                                           : fmt::format("expected a number, got '{}'",
-                                                         shown.substr(0, 40)));
-          }
-          if (!std::isfinite(v) && !opt_.allow_nonfinite)
-            throw InputError({path_, lineno, col + 1, header_[col]},
-                             fmt::format("non-finite value '{}'", trim(cell)));
-          t.columns[static_cast<std::size_t>(slot[col])].push_back(v);
-        }
-        ++col;
-        start = i + 1;
-      }
-    }
-    if (col != ncols)
-      throw InputError({path_, lineno, col},
-                       fmt::format("{} fields where the header has {} (truncated row or wrong delimiter?)", col, ncols));
-    t.line_of_row.push_back(lineno);
-  };
-
-  while (!eof) {
-    std::size_t got = std::fread(buf.data() + have, 1, kChunk, f.get());
-    if (got == 0) eof = true;
-    bytes += got;
-    std::size_t end = have + got;
-    std::size_t pos = 0;
-    for (;;) {
-      const void* nl = std::memchr(buf.data() + pos, '\n', end - pos);
-      if (!nl) break;
-      std::size_t e = static_cast<std::size_t>(static_cast<const char*>(nl) - buf.data());
-      parse_line(std::string_view(buf.data() + pos, e - pos));
-      pos = e + 1;
-    }
-    have = end - pos;
-    if (have > 0) std::memmove(buf.data(), buf.data() + pos, have);
-    if (eof && have > 0) {
-      parse_line(std::string_view(buf.data(), have));
-      have = 0;
-    }
-    if (have > kChunk) throw InputError({path_, lineno + 1}, "line longer than 1 MiB");
-    if (opt_.progress && bytes >= next_progress) {
-      opt_.progress(bytes, total);
-      next_progress = bytes + (16u << 20);
+  // Large sequential read(2)s into one buffer (chunk + the carried partial line): memory is
+  // bounded by the buffer and the selected columns, whatever the file size.
+  FdCloser fd{::open(path_.c_str(), O_RDONLY | O_CLOEXEC)};
+  if (fd.fd < 0) throw InputError({path_}, fmt::format("cannot open file: {}", std::strerror(errno)));
+  struct stat st {};
+  const std::size_t total =
+      ::fstat(fd.fd, &st) == 0 && S_ISREG(st.st_mode) ? static_cast<std::size_t>(st.st_size) : 0;
+#ifdef POSIX_FADV_SEQUENTIAL
+  (void)::posix_fadvise(fd.fd, 0, 0, POSIX_FADV_SEQUENTIAL);
+#endif
+  if (::lseek(fd.fd, static_cast<off_t>(data_offset_), SEEK_SET) < 0) {
+    // Not seekable (a pipe): skip the header bytes by reading them.
+    std::vector<char> skip(data_offset_);
+    std::size_t done = 0;
+    while (done < data_offset_) {
+      ssize_t g = ::read(fd.fd, skip.data() + done, data_offset_ - done);
+      if (g <= 0) break;
+      done += static_cast<std::size_t>(g);
     }
   }
-  if (opt_.progress) opt_.progress(bytes, total);
+
+  std::function<void(std::size_t, std::size_t)> progress = opt_.progress;
+  if (!progress && progress_hook())
+    progress = [this](std::size_t done, std::size_t all) { progress_hook()(path_, done, all); };
+
+  RowParser rp(path_, header_, delim_, opt_.allow_nonfinite, slot, t);
+  rp.lineno = header_line_;
+  // Read size: 4 MiB, or the whole rest of a smaller file (small logs need no 5 MiB buffer).
+  const std::size_t chunk =
+      total > data_offset_ ? std::min(kChunk, total - data_offset_ + 1) : std::min<std::size_t>(kChunk, 64u << 10);
+  std::vector<char> buf(2 * chunk);
+  std::size_t have = 0;  // bytes of a pending partial line at buf start
+  std::size_t bytes = data_offset_;
+  std::size_t next_progress = bytes + kProgressStep;
+  bool reserved = false;
+  for (;;) {
+    check_interrupted();  // SIGINT/SIGTERM while reading a large log: exit 128 + signal
+    if (buf.size() < have + chunk) buf.resize(have + chunk);  // a line longer than one read
+    ssize_t got;
+    do {
+      got = ::read(fd.fd, buf.data() + have, chunk);
+    } while (got < 0 && errno == EINTR);
+    if (got < 0)
+      throw InputError({path_, rp.lineno + 1}, fmt::format("cannot read file: {}", std::strerror(errno)));
+    const bool eof = got == 0;
+    bytes += static_cast<std::size_t>(got);
+    const char* const b = buf.data();
+    const char* const end = b + have + static_cast<std::size_t>(got);
+    const char* pos = b;
+    for (;;) {
+      const char* nl = static_cast<const char*>(std::memchr(pos, '\n', static_cast<std::size_t>(end - pos)));
+      if (!nl) break;
+      rp.parse(pos, nl);
+      pos = nl + 1;
+    }
+    have = static_cast<std::size_t>(end - pos);
+    if (eof) {
+      if (have > 0) rp.parse(pos, end);
+      break;
+    }
+    if (have > kMaxLine) throw InputError({path_, rp.lineno + 1}, "line longer than 1 MiB");
+    if (!reserved && total > bytes && !t.line_of_row.empty()) {
+      // Reserve from the bytes per row of the first chunk (+2 %), bounded by the rows the rest
+      // of the file could hold at all (one byte per field).
+      reserved = true;
+      const double per_row = static_cast<double>(pos - b) / static_cast<double>(t.line_of_row.size());
+      const double rest = static_cast<double>(total - bytes + have);
+      double est = static_cast<double>(t.line_of_row.size()) + 1.02 * rest / per_row + 16;
+      est = std::min(est, static_cast<double>(t.line_of_row.size()) + rest / static_cast<double>(ncols) + 16);
+      const auto n = static_cast<std::size_t>(est);
+      for (auto& c : t.columns) {
+        c.reserve(n);
+        advise_huge_pages(c.data(), c.capacity() * sizeof(double));
+      }
+      t.line_of_row.reserve(n);
+      advise_huge_pages(t.line_of_row.data(), t.line_of_row.capacity() * sizeof(std::size_t));
+    }
+    if (have > 0) std::memmove(buf.data(), pos, have);
+    if (progress && bytes >= next_progress) {
+      progress(bytes, total);
+      next_progress = bytes + kProgressStep;
+    }
+  }
+  if (progress) progress(bytes, total);
   for (auto [dst, src] : dup) t.columns[dst] = t.columns[src];
   return t;
 }
+
+void set_csv_progress_hook(CsvProgressHook hook) { progress_hook() = std::move(hook); }
 
 CsvTable read_csv_columns(const std::string& path, const std::vector<std::string>& names,
                           CsvReadOptions options) {

@@ -1,6 +1,11 @@
 #include "teletune/core/json.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -9,25 +14,103 @@
 
 namespace teletune {
 
+namespace {
+
+/// 1-based line and column of byte offset `upto` in `text`.
+std::pair<std::size_t, std::size_t> line_col(const std::string& text, std::size_t upto) {
+  std::size_t line = 1, col = 1;
+  upto = std::min(upto, text.size());
+  for (std::size_t i = 0; i < upto; ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  return {line, col};
+}
+
+/// Tracks the JSON path during parsing to reject a key repeated in one object (nlohmann keeps
+/// the last one silently: a repeated gain in a tuning file would go unnoticed).
+class DuplicateKeyCheck {
+ public:
+  explicit DuplicateKeyCheck(const std::string& source) : source_(source) {}
+  bool operator()(int /*depth*/, nlohmann::json::parse_event_t ev, Json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    switch (ev) {
+      case E::object_start: frames_.push_back({true, {}, 0, {}}); break;
+      case E::array_start: frames_.push_back({false, {}, 0, {}}); break;
+      case E::key: {
+        Frame& f = frames_.back();
+        f.key = parsed.get<std::string>();
+        if (std::find(f.keys.begin(), f.keys.end(), f.key) != f.keys.end()) {
+          InputLocation loc(source_);
+          loc.json_path = path();
+          throw InputError(loc, fmt::format("duplicated key '{}' (each key may appear once in an object)", f.key));
+        }
+        f.keys.push_back(f.key);
+        break;
+      }
+      case E::object_end:
+      case E::array_end:
+        frames_.pop_back();
+        [[fallthrough]];
+      case E::value:
+        if (!frames_.empty() && !frames_.back().object) ++frames_.back().index;
+        break;
+    }
+    return true;
+  }
+
+ private:
+  struct Frame {
+    bool object;
+    std::string key;          // current key (objects)
+    std::size_t index;        // current element (arrays)
+    std::vector<std::string> keys;
+  };
+  std::string path() const {
+    std::string p;
+    for (const Frame& f : frames_) {
+      p += '/';
+      if (!f.object) {
+        p += std::to_string(f.index);
+        continue;
+      }
+      for (char c : f.key) p += c == '~' ? std::string("~0") : c == '/' ? std::string("~1") : std::string(1, c);
+    }
+    return p;
+  }
+  const std::string& source_;
+  std::vector<Frame> frames_;
+};
+
+}  // namespace
+
 Json parse_json_text(const std::string& text, const std::string& source) {
   try {
-    return Json::parse(text);
+    return Json::parse(text, DuplicateKeyCheck(source));
   } catch (const nlohmann::json::parse_error& e) {
     // e.byte is 1-based offset of the error; turn it into line/column.
-    std::size_t line = 1, col = 1;
-    std::size_t upto = e.byte > 0 ? std::min<std::size_t>(e.byte - 1, text.size()) : 0;
-    for (std::size_t i = 0; i < upto; ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
+    auto [line, col] = line_col(text, e.byte > 0 ? e.byte - 1 : 0);
     std::string msg = e.what();
     auto p = msg.find("parse error");
     if (p != std::string::npos) msg = msg.substr(p);
     throw InputError({source, line, col}, fmt::format("invalid JSON: {}", msg));
+  } catch (const nlohmann::json::out_of_range& e) {
+    // "number overflow parsing '1e400'": no position in the exception; locate the literal.
+    std::string msg = e.what();
+    std::size_t line = 0, col = 0;
+    const auto q = msg.find('\'');
+    const auto q2 = q == std::string::npos ? q : msg.find('\'', q + 1);
+    if (q2 != std::string::npos) {
+      const auto at = text.find(msg.substr(q + 1, q2 - q - 1));
+      if (at != std::string::npos) std::tie(line, col) = line_col(text, at);
+    }
+    auto p = msg.find(']');
+    if (p != std::string::npos) msg = msg.substr(p + 2);
+    throw InputError({source, line, col}, fmt::format("invalid JSON: {} (beyond the double range)", msg));
   }
 }
 

@@ -53,6 +53,13 @@ class CsvReader {
   std::size_t data_offset_ = 0;  // byte offset of the first data line
 };
 
+/// Progress reporter for readers whose CsvReadOptions::progress is empty, called with (file,
+/// bytes read, total bytes; 0 if unknown) every ~16 MiB and at the end. Library code never
+/// prints: the CLI installs one that writes to stderr. Empty by default; not thread-safe to set
+/// while files are being read.
+using CsvProgressHook = std::function<void(const std::string&, std::size_t, std::size_t)>;
+void set_csv_progress_hook(CsvProgressHook hook);
+
 /// Convenience: read the named columns of a file.
 CsvTable read_csv_columns(const std::string& path, const std::vector<std::string>& names,
                           CsvReadOptions options = {});

@@ -1,0 +1,19 @@
+# libFuzzer targets (fuzz_csv, fuzz_tuning), built only with Clang (-fsanitize=fuzzer,address,
+# undefined); with any other compiler this file does nothing, so tests/CMakeLists.txt can list
+# "fuzz" among its subdirectories unconditionally. For coverage-guided fuzzing of the libraries
+# too, configure with -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined".
+# Run, e.g. (libFuzzer adds new inputs to the corpus directory: use a copy):
+#   cp -r <src>/tests/fuzz/corpus/csv /tmp/corpus-csv
+#   bin/fuzz_csv -max_total_time=60 -max_len=4096 /tmp/corpus-csv
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  return()
+endif()
+foreach(_f csv tuning)
+  add_executable(fuzz_${_f} fuzz_${_f}.cpp)
+  target_compile_features(fuzz_${_f} PRIVATE cxx_std_20)
+  target_compile_options(fuzz_${_f} PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
+  target_link_options(fuzz_${_f} PRIVATE -fsanitize=fuzzer,address,undefined)
+  teletune_warnings(fuzz_${_f})
+endforeach()
+target_link_libraries(fuzz_csv PRIVATE teletune::core)
+target_link_libraries(fuzz_tuning PRIVATE teletune::control_io teletune::core)
