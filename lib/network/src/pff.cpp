@@ -89,7 +89,8 @@ struct Searcher {
   Part part;
   int sign;         // sign Lambda has at the left end; we look for where it stops having it
   double min_width;
-  double lo = 0, hi = 0;  // resulting bracket
+  double lo = 0, hi = 0;    // resulting bracket
+  double flo = 0, fhi = 0;  // Lambda (in this part's scaling) at lo and hi, reused by refine()
   bool found = false;
 
   Pt eval(double w) noexcept {
@@ -112,6 +113,8 @@ struct Searcher {
       if (monotone || depth >= kMaxDepth || q.w - p.w <= kBracketRelWidth * q.w) {
         lo = p.w;
         hi = q.w;
+        flo = p.f();
+        fhi = q.f();
         found = true;
         return true;
       }
@@ -128,7 +131,7 @@ struct Searcher {
 // Searches [a, b] cut at the given sorted break points; returns true with a bracket if Lambda
 // leaves sign `sign` somewhere in (a, b].
 bool search_hump(Curve& c, Part part, int sign, double a, double b, const double* breaks, int nbreaks,
-                 double& lo, double& hi) noexcept {
+                 double& lo, double& hi, double& flo, double& fhi) noexcept {
   Searcher s{c, part, sign, kMinRelWidth * b};
   double cuts[6];
   int n = 0;
@@ -144,6 +147,8 @@ bool search_hump(Curve& c, Part part, int sign, double a, double b, const double
     if (s.run(p, q, 0)) {
       lo = s.lo;
       hi = s.hi;
+      flo = s.flo;
+      fhi = s.fhi;
       return true;
     }
     p = q;
@@ -151,15 +156,15 @@ bool search_hump(Curve& c, Part part, int sign, double a, double b, const double
   return false;
 }
 
-// Refines a bracket [lo, hi] of the sign change to 1e-10 relative; returns the root and the
-// right end of the final bracket (where Lambda already has the new sign).
-double refine(Curve& c, Part part, double lo, double hi, double* right = nullptr) noexcept {
+// Refines a bracket [lo, hi] of the sign change, with Lambda = flo, fhi at its ends (from the
+// search: not evaluated again), to 1e-10 relative; returns the root and the right end of the
+// final bracket (where Lambda already has the new sign).
+double refine(Curve& c, Part part, double lo, double hi, double flo, double fhi, double* right = nullptr) noexcept {
   auto f = [&](double w) {
     ++c.evals;
     if (part == Part::kScaled) return c.At(w) - c.Bt(w);
     return c.R(w) - c.S(w);
   };
-  double flo = f(lo), fhi = f(hi);
   if (flo == 0.0) {
     if (right) *right = lo;
     return lo;
@@ -292,7 +297,7 @@ StabilityBand analyze_pff(const PffParams& p) noexcept {
   // At the equality of (4.18) Lambda ~ c4 w^4 near 0, below rounding for tiny w: the sign there is
   // the w^4 term's (already decided), and the search starts at 1e-3 of the curve's first scale.
   if (equality) start = 1e-3 * wc;
-  double lo = 0, hi = 0;
+  double lo = 0, hi = 0, flo = 0, fhi = 0;
   bool have_w1 = !out.early_crossing;
   out.w1 = 0.0;
 
@@ -314,19 +319,19 @@ StabilityBand analyze_pff(const PffParams& p) noexcept {
       // plain pieces past w0 on the rising side of sin^2 are opposite-direction (a unique root).
       const double br[1] = {wA};
       part = Part::kScaled;
-      hit = search_hump(c, part, sign, from, wc, br, 1, lo, hi);
+      hit = search_hump(c, part, sign, from, wc, br, 1, lo, hi, flo, fhi);
       if (!hit) {
         part = Part::kPlain;
         const double br2[2] = {w0, 0.5 * (a + b)};
-        hit = search_hump(c, part, sign, wc, b, br2, 2, lo, hi);
+        hit = search_hump(c, part, sign, wc, b, br2, 2, lo, hi, flo, fhi);
       }
     } else {
       const double br[2] = {w0, 0.5 * (a + b)};
-      hit = search_hump(c, part, sign, from, b, br, 2, lo, hi);
+      hit = search_hump(c, part, sign, from, b, br, 2, lo, hi, flo, fhi);
     }
     if (!hit) continue;
     double right = hi;
-    const double root = refine(c, part, lo, hi, &right);
+    const double root = refine(c, part, lo, hi, flo, fhi, &right);
     if (!have_w1) {
       out.w1 = root;
       have_w1 = true;
