@@ -34,6 +34,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+# Rigid-body dynamics of the generic N-DOF serial arm (lib/sim, private: kept out of public headers).
+find_package(orocos_kdl REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 # PLplot (cairo driver for PNG/SVG); its CMake config references Tcl files Debian does not ship.

@@ -1,3 +1,5 @@
 # Closed-loop simulation: plants, channel, wall, operator, the runtime controllers in the loop,
 # scenarios (JSON and built-in reproductions of the thesis's simulations).
-teletune_library(sim DEPS teletune::core teletune::control teletune::control_io Eigen3::Eigen)
+# orocos-kdl evaluates the generic N-DOF arm (kdl_arm.cpp); PRIVATE: no KDL type in the headers.
+teletune_library(sim DEPS teletune::core teletune::control teletune::control_io Eigen3::Eigen
+                 PRIVATE_DEPS ${orocos_kdl_LIBRARIES})
