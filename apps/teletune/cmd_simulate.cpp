@@ -12,6 +12,7 @@
 #include "teletune/core/error.hpp"
 #include "teletune/core/json.hpp"
 #include "teletune/plot/plot.hpp"
+#include "teletune/sim/arm_scenario.hpp"
 #include "teletune/sim/experiments.hpp"
 #include "teletune/sim/scenario.hpp"
 
@@ -46,10 +47,21 @@ struct SimulateCmd {
       if (!std::ifstream(scenario).good())
         throw UsageError("'" + scenario + "' is neither a readable scenario file nor a built-in (see --list)");
       inputs.push_back(scenario);
-      sim::TeleopScenario s = sim::load_scenario(scenario);
+      const Json doc = parse_json_file(scenario);
+      if (sim::is_arm_scenario(doc)) {
+        if (!tuning_file.empty()) throw UsageError("--tuning applies to teleoperation scenarios, not to an arm scenario");
+        if (!dump_file.empty()) throw UsageError("--dump-scenario applies to teleoperation scenarios");
+        sim::ArmScenario as = sim::arm_scenario_from_json(doc, scenario);
+        as.options.substeps = substeps;
+        inputs.push_back(as.plant_file);
+        if (as.model_file != as.plant_file) inputs.push_back(as.model_file);
+        r = sim::run_arm_scenario(as, duration_scale);
+        return finish(r, inputs);
+      }
+      sim::TeleopScenario s = sim::scenario_from_json(doc, scenario);
       if (!tuning_file.empty()) {
         inputs.push_back(tuning_file);
-        sim::apply_tuning(s, tuning_file::load_tuning(tuning_file), profile[0]);
+        sim::apply_tuning(s, tuning_file::load_tuning(tuning_file), profile[0], tuning_file);
       }
       s.duration *= duration_scale;
       s.substeps = substeps;
@@ -61,6 +73,10 @@ struct SimulateCmd {
       if (!dump_file.empty()) write_file_atomically(dump_file, sim::scenario_to_json(s).dump(2) + "\n", inputs);
       r = sim::run_scenario(s);
     }
+    return finish(r, inputs);
+  }
+
+  int finish(const sim::ExperimentResult& r, const std::vector<std::string>& inputs) {
     if (!trace_file.empty()) {
       std::vector<std::pair<std::string, const sim::Trace*>> traces;
       for (const auto& run : r.runs) traces.emplace_back(run.name, &run.trace);
@@ -114,10 +130,12 @@ void register_simulate_commands(CLI::App& root, Registry& reg) {
   CLI::App* a = root.add_subcommand("simulate", "Closed-loop simulation of a teleoperation scenario or a thesis reproduction");
   a->footer(
       "SCENARIO is a JSON file (schema: docs/scenarios.md, examples in data/scenarios/) or a built-in name\n"
-      "(--list). The plants are integrated by RK4 at sample_time/substeps; the runtime controllers of\n"
-      "lib/control run every sample_time with zero-order hold. The verdict is 'unstable' when a state\n"
+      "(--list). A file with \"format\": \"teletune-arm-scenario\" simulates an N-DOF serial arm whose\n"
+      "dynamics come from orocos-kdl (model files: docs/arm-model.md, data/arms/), e.g. data/scenarios/arm7_smc.json.\n"
+      "The plants are integrated by RK4 at sample_time/substeps; the runtime controllers of lib/control run\n"
+      "every sample_time with zero-order hold. The verdict is 'unstable' when a state\n"
       "leaves its bound (default 10 m, 100 m/s, 1e6 N) or keeps oscillating over the last window (detrended\n"
-      "peak-to-peak > 2 mm, >= 6 velocity reversals in 4 s, not decaying); exit 4 then. A built-in's verdict\n"
+      "peak-to-peak > 2 mm, >= 6 reversals of swings > 1 mm in 4 s, not decaying); exit 4 then. A built-in's verdict\n"
       "covers the runs the thesis expects to be stable.\n"
       "Examples:\n"
       "  teletune simulate --list\n"

@@ -35,6 +35,8 @@ struct DesignInputs {
   double alpha_star = 0.5;
   double integral_limit = std::numeric_limits<double>::infinity();
   int delay_samples = -1;  // < 0: not predictive
+  int diff_order = 0;      // 0: no velocity differentiator
+  double diff_lipschitz = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct NumOpt {
@@ -72,6 +74,8 @@ struct SmcGainsCmd {
       if (given(n.name)) r.*n.field = o.*n.field;
     if (given("law")) r.law = o.law;
     if (given("delay-samples")) r.delay_samples = o.delay_samples;
+    if (given("diff-order")) r.diff_order = o.diff_order;
+    if (given("diff-lipschitz")) r.diff_lipschitz = o.diff_lipschitz;
     return r;
   }
 
@@ -97,6 +101,14 @@ struct SmcGainsCmd {
     d.ismc = !no_ismc;
     d.integral_limit = in.integral_limit;
     if (in.delay_samples >= 0) d.predictive_delay = in.delay_samples;
+    if (in.diff_order != 0) {
+      if (in.diff_order < 1 || in.diff_order > 5) bad(fmt::format("--diff-order must be 1..5, got {}", in.diff_order));
+      if (!(in.diff_lipschitz > 0) || !std::isfinite(in.diff_lipschitz))
+        bad("--diff-order needs --diff-lipschitz L > 0 (L >= sup |x^(n+1)| of the device position)");
+      d.differentiator = tuning_file::SmcDifferentiator{in.diff_order, in.diff_lipschitz, 1};
+    } else if (std::isfinite(in.diff_lipschitz)) {
+      bad("--diff-lipschitz needs --diff-order");
+    }
     Json dj{{"tool", "teletune smc-gains"}, {"safety_factor", safety}};
     const double C = in.rho_rate, zm = in.zeta_min;
     if (tuning_file::is_first_order(d.law)) {
@@ -197,6 +209,12 @@ void register_smc_commands(CLI::App& root, Registry& reg) {
     a->add_option(fmt::format("--{}delay-samples", dev), in.delay_samples,
                   fmt::format("Predictive SMC (5.6) against D samples of actuator delay, 0..{}",
                               tuning_file::kMaxPredictiveDelay))
+        ->group(group);
+    a->add_option(fmt::format("--{}diff-order", dev), in.diff_order,
+                  "Levant differentiator (appendix A) estimating the velocity from the position: order 1..5")
+        ->group(group);
+    a->add_option(fmt::format("--{}diff-lipschitz", dev), in.diff_lipschitz,
+                  "Its Lipschitz constant L >= sup |x^(n+1)| [m/s^(n+1)]")
         ->group(group);
   }
   reg.push_back({a, [cmd] { return cmd->run(); }});

@@ -15,8 +15,15 @@ struct Command {
 };
 using Registry = std::vector<Command>;
 
-/// The full command line as typed (for provenance).
+/// The full command line as typed (for provenance); a pipeline step's own command line while
+/// the step runs.
 const std::string& command_line();
+
+/// Parses and runs one teletune command line (argv[0] is the program name) with a fresh set of
+/// commands and returns its exit code; errors are printed on stderr as by the executable. The
+/// pipeline runs its steps through this, so a step behaves exactly as the command typed alone.
+int run_cli(int argc, char** argv);
+int run_cli(const std::vector<std::string>& args);
 
 /// Gets or creates a command group such as "identify" or "synth" (subcommands under it).
 CLI::App* command_group(CLI::App& root, const std::string& name, const std::string& description);
@@ -27,5 +34,7 @@ void register_smc_commands(CLI::App& root, Registry& reg);      // smc-gains
 void register_actuator_commands(CLI::App& root, Registry& reg); // identify actuator, synth actuator
 void register_friction_commands(CLI::App& root, Registry& reg); // identify friction, synth friction
 void register_simulate_commands(CLI::App& root, Registry& reg); // simulate
+void register_replay_commands(CLI::App& root, Registry& reg);   // replay
+void register_pipeline_commands(CLI::App& root, Registry& reg); // pipeline
 
 }  // namespace teletune::cli

@@ -34,25 +34,23 @@ constexpr const char* kFooter = R"(Exit codes (all subcommands):
 Units are SI throughout: kg, N s/m, N/m, s, rad/s. Run 'teletune <command> --help' for details.)";
 }
 
-int main(int argc, char** argv) {
-  using namespace teletune;
-  for (int i = 0; i < argc; ++i) {
-    if (i) cli::g_command_line += ' ';
-    cli::g_command_line += argv[i];
-  }
-  install_interrupt_handlers();
+namespace teletune::cli {
+
+int run_cli(int argc, char** argv) {
   CLI::App app{"teletune: stability, transparency and tuning of delayed bilateral teleoperation"};
   app.footer(kFooter);
   app.require_subcommand(0, 1);
   bool version = false;
   app.add_flag("--version", version, "Print the version and git revision, then exit");
-  cli::Registry reg;
-  cli::register_network_commands(app, reg);
-  cli::register_tuning_commands(app, reg);
-  cli::register_smc_commands(app, reg);
-  cli::register_actuator_commands(app, reg);
-  cli::register_friction_commands(app, reg);
-  cli::register_simulate_commands(app, reg);
+  Registry reg;
+  register_network_commands(app, reg);
+  register_tuning_commands(app, reg);
+  register_smc_commands(app, reg);
+  register_actuator_commands(app, reg);
+  register_friction_commands(app, reg);
+  register_simulate_commands(app, reg);
+  register_replay_commands(app, reg);
+  register_pipeline_commands(app, reg);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -86,4 +84,31 @@ int main(int argc, char** argv) {
   }
   std::cout << app.help();
   return static_cast<int>(ExitCode::kBadCommandLine);
+}
+
+int run_cli(const std::vector<std::string>& args) {
+  const std::string saved = g_command_line;
+  g_command_line.clear();
+  std::vector<std::string> copy = args;
+  std::vector<char*> argv;
+  for (auto& a : copy) {
+    if (!g_command_line.empty()) g_command_line += ' ';
+    g_command_line += a;
+    argv.push_back(a.data());
+  }
+  argv.push_back(nullptr);
+  const int rc = run_cli(static_cast<int>(copy.size()), argv.data());
+  g_command_line = saved;
+  return rc;
+}
+
+}  // namespace teletune::cli
+
+int main(int argc, char** argv) {
+  for (int i = 0; i < argc; ++i) {
+    if (i) teletune::cli::g_command_line += ' ';
+    teletune::cli::g_command_line += argv[i];
+  }
+  teletune::install_interrupt_handlers();
+  return teletune::cli::run_cli(argc, argv);
 }

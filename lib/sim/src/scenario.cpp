@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "teletune/control_io/smc_section.hpp"
 #include "teletune/core/error.hpp"
 
 namespace teletune::sim {
@@ -335,7 +336,39 @@ Json scenario_to_json(const TeleopScenario& s) {
   return j;
 }
 
-void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_profile) {
+namespace {
+/// The sliding controller of one device as the tuning file's "smc" section configures it.
+void apply_smc_device(ControllerSpec& c, const tuning_file::SmcDevice& d) {
+  using tuning_file::SmcLaw;
+  c.estimate = d.estimate;
+  c.integral_sliding = d.ismc;
+  c.integral_limit = d.integral_limit;
+  switch (d.law) {
+    case SmcLaw::kSign: c.law.switching = control::Switching::kSign; break;
+    case SmcLaw::kSaturation: c.law.switching = control::Switching::kSaturation; break;
+    case SmcLaw::kSigmoid: c.law.switching = control::Switching::kSigmoid; break;
+    default: break;
+  }
+  if (tuning_file::is_first_order(d.law)) {
+    c.kind = d.predictive_delay ? ControllerKind::kPredictiveSmc : ControllerKind::kSmc;
+    c.law.K = d.K;
+    c.law.phi = d.law == SmcLaw::kSign ? c.law.phi : d.phi;
+    c.law.delay_steps = d.predictive_delay.value_or(0);
+  } else if (d.law == SmcLaw::kSuperTwisting) {
+    c.kind = ControllerKind::kSta;
+    c.law.k1 = d.k1;
+    c.law.k2 = d.k2;
+  } else {
+    c.kind = ControllerKind::kSuboptimal;
+    c.law.u_max = d.u_max;
+    c.law.alpha_star = d.alpha_star;
+    c.law.diff_order = d.diff_order;
+    c.law.diff_lipschitz = d.diff_lipschitz;
+  }
+}
+}  // namespace
+
+void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_profile, const std::string& file) {
   s.T = t.sample_time;
   s.channel.kp = t.kp;
   s.channel.kf = t.kf;
@@ -352,6 +385,9 @@ void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_pr
   va.continuous.tau_to_H = t.adaptation.tau_to_h;
   const auto& p = fixed_profile == 'H' ? t.H : t.L;
   s.slave.controller.target = {p.ms, p.bs, p.ks};
+  const tuning_file::SmcSection smc = tuning_file::smc_section(t, file);
+  if (smc.master) apply_smc_device(s.master.controller, *smc.master);
+  if (smc.slave) apply_smc_device(s.slave.controller, *smc.slave);
 }
 
 }  // namespace teletune::sim

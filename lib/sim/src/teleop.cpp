@@ -311,7 +311,6 @@ void apply_verdict(const VerdictSpec& v, const Trace& tr, bool slave, double dur
   for (const char* name : {"xm", "xs"}) {
     if (std::string(name) == "xs" && !slave) continue;
     const auto& x = tr[name];
-    const auto& vel = tr[std::string(name) == "xm" ? "vm" : "vs"];
     // least-squares line over the window
     double st = 0, sx = 0, stt = 0, stx = 0;
     const double cnt = static_cast<double>(n - i0);
@@ -328,22 +327,33 @@ void apply_verdict(const VerdictSpec& v, const Trace& tr, bool slave, double dur
     for (std::size_t i = i0; i < n; ++i) r[i - i0] = x[i] - (icpt + slope * t[i]);
     const double pp = peak_to_peak(r, 0, r.size());
     const double pp1 = peak_to_peak(r, 0, im - i0), pp2 = peak_to_peak(r, im - i0, r.size());
-    int reversals = 0;
-    double last = 0;
-    const double vtol = 1e-9 + 1e-3 * peak_to_peak(vel, i0, n);
-    for (std::size_t i = i0; i < n; ++i) {
-      if (std::fabs(vel[i]) <= vtol) continue;
-      const double sg = vel[i] > 0 ? 1.0 : -1.0;
-      if (last != 0 && sg != last) ++reversals;
-      last = sg;
+    // Reversals of the detrended position with hysteresis h = oscillation_amplitude / 2: only
+    // swings larger than h count, so a slow curved motion with a small ripple (chattering of the
+    // force, sensor noise) is not taken for a sustained oscillation.
+    const double h = 0.5 * v.oscillation_amplitude;
+    int reversals = 0, dir = 0;
+    double ext = r.front(), hi = r.front(), lo = r.front();
+    for (const double xr : r) {
+      if (dir == 0) {
+        hi = std::max(hi, xr);
+        lo = std::min(lo, xr);
+        if (hi - xr > h) { dir = -1; ext = xr; }
+        else if (xr - lo > h) { dir = 1; ext = xr; }
+      } else if (dir > 0) {
+        if (xr > ext) ext = xr;
+        else if (ext - xr > h) { ++reversals; dir = -1; ext = xr; }
+      } else {
+        if (xr < ext) ext = xr;
+        else if (xr - ext > h) { ++reversals; dir = 1; ext = xr; }
+      }
     }
     if (pp > v.oscillation_amplitude && reversals >= v.min_reversals && pp2 >= 0.5 * pp1) {
       out = Verdict::kUnstable;
       char buf[200];
       std::snprintf(buf, sizeof buf,
-                    "%s keeps oscillating over the last %.3g s: detrended peak-to-peak %.3g m > %.3g m, %d velocity "
-                    "reversals, not decaying",
-                    name, window, pp, v.oscillation_amplitude, reversals);
+                    "%s keeps oscillating over the last %.3g s: detrended peak-to-peak %.3g m > %.3g m, %d "
+                    "reversals of swings > %.3g m, not decaying",
+                    name, window, pp, v.oscillation_amplitude, reversals, h);
       reason = buf;
       when = t[i0];
       return;

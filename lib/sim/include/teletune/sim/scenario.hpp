@@ -54,7 +54,13 @@ Json scenario_to_json(const TeleopScenario& s);
 /// Replaces the controllers' design by a tuning file's (`teletune tune` output): sample time,
 /// kp, kf, master impedance {mm, bm, km}, profiles H and L, switching and adaptation
 /// parameters. The world (plants, true delay, wall, operator) is kept. With adaptation mode
-/// fixed the slave's impedance becomes profile `fixed_profile` ('H' or 'L').
-void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_profile = 'L');
+/// fixed the slave's impedance becomes profile `fixed_profile` ('H' or 'L'). When the file has
+/// an "smc" section, each device it configures gets that sliding controller: sign, saturation
+/// and sigmoid laws become kind smc (predictive_smc when "predictive" is set), super_twisting
+/// sta, suboptimal suboptimal, with the section's estimate, ISMC flag, anti-windup and gains.
+/// (The section's "differentiator" is not simulated: the simulator feeds measured velocities.)
+/// `file` names the tuning file in errors from that section.
+void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_profile = 'L',
+                  const std::string& file = "tuning file");
 
 }  // namespace teletune::sim

@@ -139,7 +139,8 @@ struct VariableImpedanceSpec {
 
 /// Rule for the verdict. Unstable if any state leaves the bounds (or is NaN), or if over the
 /// last `window` seconds a device position oscillates: detrended peak-to-peak above
-/// `oscillation_amplitude`, at least `min_reversals` velocity reversals, and the second half of
+/// `oscillation_amplitude`, at least `min_reversals` reversals of swings larger than
+/// oscillation_amplitude / 2 (hysteresis: a ripple on a slow motion does not count), and the second half of
 /// the window keeps at least half the peak-to-peak of the first half (not decaying).
 struct VerdictSpec {
   double position_bound = 10.0;   ///< [m]

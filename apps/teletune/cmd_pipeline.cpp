@@ -1,0 +1,733 @@
+// teletune pipeline: from a folder of logs to a validated tuning file and a report, in one command.
+//
+// The pipeline is a sequence of ordinary teletune commands (tune, stability, identify actuator,
+// identify friction, smc-gains, simulate), each run in-process through run_cli() exactly as if
+// typed, with its options taken from the folder's manifest (pipeline.json, docs/pipeline.md).
+// Each step extends the previous step's tuning file; every intermediate file, the step's JSON
+// result and its plots are kept in the report folder, and report.md says what each step did.
+// What the pipeline adds on its own is only the glue: the SMC design inputs it derives from the
+// identification results (disturbance bound, perturbation rate, Levant Lipschitz constant,
+// predictive delay), documented in the report with their sources.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "teletune/control/friction_ff.hpp"
+#include "teletune/control_io/tuning.hpp"
+#include "teletune/core/atomic_file.hpp"
+#include "teletune/core/csv.hpp"
+#include "teletune/core/error.hpp"
+#include "teletune/core/json.hpp"
+#include "teletune/core/provenance.hpp"
+
+namespace teletune::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kManifestFormat = "teletune-pipeline";
+constexpr int kManifestVersion = 1;
+constexpr const char* kReportMarker = ".teletune-pipeline-report";
+
+/// Redirects file descriptor 1 (std::cout and stdout alike) into a temporary file while a step
+/// runs, so the step's --json result can be read back and the pipeline's own stdout stays clean.
+class StdoutCapture {
+ public:
+  StdoutCapture() {
+    std::cout.flush();
+    std::fflush(stdout);
+    file_ = std::tmpfile();
+    if (!file_) throw ComputationError("cannot create a temporary file to capture a step's output");
+    saved_ = ::dup(1);
+    if (saved_ < 0 || ::dup2(::fileno(file_), 1) < 0) {
+      std::fclose(file_);
+      throw ComputationError("cannot redirect standard output for a pipeline step");
+    }
+  }
+  StdoutCapture(const StdoutCapture&) = delete;
+  StdoutCapture& operator=(const StdoutCapture&) = delete;
+  ~StdoutCapture() {
+    restore();
+    if (file_) std::fclose(file_);
+  }
+  std::string finish() {
+    restore();
+    std::string out;
+    std::rewind(file_);
+    char buf[65536];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, file_)) > 0;) out.append(buf, n);
+    std::fclose(file_);
+    file_ = nullptr;
+    return out;
+  }
+
+ private:
+  void restore() {
+    if (saved_ < 0) return;
+    std::cout.flush();
+    std::fflush(stdout);
+    ::dup2(saved_, 1);
+    ::close(saved_);
+    saved_ = -1;
+  }
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
+};
+
+std::string quote_arg(const std::string& a) {
+  if (!a.empty() && a.find_first_of(" \t\"'$\\*?;&|<>()") == std::string::npos) return a;
+  std::string q = "'";
+  for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+std::string join_command(const std::vector<std::string>& args) {
+  std::string s;
+  for (const auto& a : args) s += (s.empty() ? "" : " ") + quote_arg(a);
+  return s;
+}
+
+std::string fmt_num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : std::string("none"); }
+
+struct StepRecord {
+  std::string name, title, command;
+  int exit_code = 0;
+  double seconds = 0;
+  Json result;  ///< the step's --json output (null if it wrote none)
+};
+
+/// A manifest section (the options of one teletune command).
+struct Section {
+  const Json* json = nullptr;  ///< null when the manifest has no such section
+  std::string path;            ///< JSON path, e.g. "/tune"
+};
+
+class Pipeline {
+ public:
+  std::string dir = "data", manifest_file, output = "tuning.json", report = "pipeline-report";
+  std::optional<double> delay;
+  double duration_scale = 1.0;
+  bool quiet = false, json = false;
+
+  int run() {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (manifest_file.empty()) manifest_file = (fs::path(dir) / "pipeline.json").string();
+    if (!fs::is_regular_file(manifest_file))
+      throw UsageError(fmt::format("no pipeline manifest '{}' (a folder of logs needs a pipeline.json, see "
+                                   "docs/pipeline.md; or give --manifest)",
+                                   manifest_file));
+    base_ = fs::path(manifest_file).parent_path();
+    manifest_ = parse_json_file(manifest_file);
+    check_manifest();
+    inputs_.push_back(manifest_file);
+    refuse_overwrite_of_inputs(output, inputs_, "-o");
+    prepare_report_dir();
+    try {
+      const int rc = run_steps();
+      finish_report(rc, t0);
+      return rc;
+    } catch (...) {
+      std::error_code ec;
+      fs::remove_all(work_, ec);
+      throw;
+    }
+  }
+
+ private:
+  // ---- manifest -------------------------------------------------------------------------------
+  void check_manifest() {
+    JsonView m(manifest_, manifest_file);
+    m.expect_object();
+    m.only_keys({"format", "version", "description", "tune", "actuator", "friction", "smc", "validate"});
+    if (m.has("format") && m.string("format") != kManifestFormat)
+      m.fail(fmt::format("expected \"{}\"", kManifestFormat), "format");
+    if (m.has("version") && m.integer("version") != kManifestVersion)
+      m.fail(fmt::format("unsupported version (this teletune reads version {})", kManifestVersion), "version");
+    if (!m.has("tune")) m.fail("missing the \"tune\" section (the options of teletune tune)");
+    for (const char* k : {"tune", "actuator", "friction", "smc", "validate"})
+      if (m.has(k)) m.at(k).expect_object();
+  }
+  Section section(const std::string& key) const {
+    auto it = manifest_.find(key);
+    if (it == manifest_.end() || it->is_null()) return {nullptr, "/" + key};
+    return {&*it, "/" + key};
+  }
+
+  /// Options of one command from a manifest section: "key": value becomes --key value (numbers in
+  /// shortest round-trip form, arrays joined by commas, true a bare flag, false omitted). Keys in
+  /// `path_keys` are files, resolved relative to the manifest's folder and recorded as inputs.
+  /// Keys in `reserved` are set by the pipeline and rejected; keys in `own` are the pipeline's
+  /// own (not passed on).
+  std::vector<std::string> options_of(const Section& sec, const std::set<std::string>& path_keys,
+                                      const std::set<std::string>& reserved,
+                                      const std::set<std::string>& own = {}) {
+    std::vector<std::string> args;
+    if (!sec.json) return args;
+    JsonView v(*sec.json, manifest_file, sec.path);
+    for (const auto& [key, val] : sec.json->items()) {
+      if (own.count(key)) continue;
+      if (reserved.count(key) || key == "help" || key == "h")
+        v.fail(fmt::format("'{}' is set by the pipeline itself and cannot be given here", key), key);
+      if (key.empty() || key.front() == '-') v.fail("option names are written without leading dashes", key);
+      const std::string opt = "--" + key;
+      std::string value;
+      if (val.is_boolean()) {
+        if (val.get<bool>()) args.push_back(opt);
+        continue;
+      } else if (val.is_number()) {
+        const double d = val.get<double>();
+        if (!std::isfinite(d)) v.fail("expected a finite number", key);
+        value = val.is_number_integer() ? val.dump() : fmt::format("{}", d);
+      } else if (val.is_string()) {
+        value = val.get<std::string>();
+        if (path_keys.count(key)) {
+          fs::path p(value);
+          if (p.is_relative()) p = base_ / p;
+          value = p.lexically_normal().string();
+          if (!fs::is_regular_file(value)) v.fail(fmt::format("file '{}' not found", value), key);
+          inputs_.push_back(value);
+        }
+      } else if (val.is_array()) {
+        for (std::size_t i = 0; i < val.size(); ++i) {
+          if (!val[i].is_number() && !val[i].is_string()) v.at(key).fail("expected numbers or strings", std::to_string(i));
+          value += (i ? "," : "") + (val[i].is_string() ? val[i].get<std::string>() : fmt::format("{}", val[i].get<double>()));
+        }
+      } else {
+        v.fail("expected a number, string, boolean or array", key);
+      }
+      args.push_back(opt);
+      args.push_back(value);
+    }
+    return args;
+  }
+
+  // ---- report folder --------------------------------------------------------------------------
+  void prepare_report_dir() {
+    if (fs::exists(report) && !fs::exists(fs::path(report) / kReportMarker))
+      throw UsageError(fmt::format("--report '{}' exists and is not a pipeline report folder (no {}): "
+                                   "refusing to replace it",
+                                   report, kReportMarker));
+    work_ = fs::path(report).string() + fmt::format(".partial-{}", ::getpid());
+    std::error_code ec;
+    fs::remove_all(work_, ec);
+    fs::create_directories(fs::path(work_) / "steps", ec);
+    if (ec) throw UsageError(fmt::format("cannot create the report folder '{}': {}", work_, ec.message()));
+  }
+  std::string in_work(const std::string& rel) const { return (fs::path(work_) / rel).string(); }
+
+  // ---- running steps --------------------------------------------------------------------------
+  /// Runs one command; returns its exit code. The step's JSON result is parsed from its stdout.
+  int step(const std::string& name, const std::string& title, std::vector<std::string> args) {
+    check_interrupted();
+    ++step_no_;
+    StepRecord r;
+    r.name = name;
+    r.title = title;
+    args.insert(args.begin(), "teletune");
+    r.command = join_command(args);
+    // Intermediate paths are shown relative to the published report folder.
+    const std::string work_prefix = work_ + "/";
+    for (std::size_t p; (p = r.command.find(work_prefix)) != std::string::npos;)
+      r.command.replace(p, work_prefix.size(), report + "/");
+    if (!quiet) std::cerr << fmt::format("teletune pipeline: [{}] {}\n", step_no_, title);
+    const auto t0 = std::chrono::steady_clock::now();
+    std::string out;
+    {
+      StdoutCapture cap;
+      r.exit_code = run_cli(args);
+      out = cap.finish();
+    }
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (r.exit_code >= 128) throw Interrupted(r.exit_code - 128);
+    try {
+      if (!out.empty()) r.result = Json::parse(out);
+    } catch (const std::exception&) {
+      r.result = Json();
+    }
+    write_file_atomically(in_work(fmt::format("steps/{}_{}.out.json", step_no_, name)),
+                          r.result.is_null() ? out : r.result.dump(2) + "\n");
+    steps_.push_back(r);
+    return r.exit_code;
+  }
+  /// Maps a failed step to the pipeline's exit: a bad command line built from the manifest is a
+  /// bad manifest (3); other codes pass through.
+  int fail_step(const std::string& section_path) {
+    const StepRecord& r = steps_.back();
+    std::cerr << fmt::format("teletune pipeline: step '{}' failed with exit {} (options from {} {})\n", r.name,
+                             r.exit_code, manifest_file, section_path);
+    failure_ = fmt::format("step '{}' failed with exit {}", r.name, r.exit_code);
+    return r.exit_code == static_cast<int>(ExitCode::kBadCommandLine) ? static_cast<int>(ExitCode::kBadInput)
+                                                                       : r.exit_code;
+  }
+
+  int run_steps() {
+    // 1. tune
+    const Section tune = section("tune");
+    std::vector<std::string> a = {"tune"};
+    auto topts = options_of(tune, {}, {"o", "output", "json", "q", "quiet", "delays", "format", "threads"});
+    if (delay) {
+      for (std::size_t i = 0; i + 1 < topts.size(); ++i)
+        if (topts[i] == "--delay") topts.erase(topts.begin() + static_cast<long>(i), topts.begin() + static_cast<long>(i) + 2);
+      topts.insert(topts.end(), {"--delay", fmt::format("{}", *delay)});
+    }
+    a.insert(a.end(), topts.begin(), topts.end());
+    std::string current = in_work("steps/1_tune.json");
+    a.insert(a.end(), {"-o", current, "--json", "-q"});
+    int rc = step("tune", "tune the stable band (4.23) and profiles L/H", a);
+    if (rc == static_cast<int>(ExitCode::kNegativeVerdict)) {
+      failure_ = "the tuning optimum is not absolutely stable at this delay (tune exit 4)";
+      return rc;
+    }
+    if (rc != 0) return fail_step(tune.path);
+    const tuning_file::Tuning t0 = tuning_file::load_tuning(current);
+
+    // 2. stability curve of profile L (the Llewellyn plot of the report)
+    {
+      std::vector<std::string> s = {"stability", "--mm", fmt::format("{}", t0.master.mm), "--bm",
+                                    fmt::format("{}", t0.master.bm), "--km", fmt::format("{}", t0.master.km),
+                                    "--ms", fmt::format("{}", t0.L.ms), "--bs", fmt::format("{}", t0.L.bs),
+                                    "--ks", fmt::format("{}", t0.L.ks), "--kp", fmt::format("{}", t0.kp),
+                                    "--kf", fmt::format("{}", t0.kf), "--delay",
+                                    fmt::format("{}", t0.design_delay + t0.sample_time), "--plot",
+                                    in_work("stability_L.png"), "--json"};
+      rc = step("stability", "Llewellyn curve of profile L at d + T", s);
+      if (rc != 0 && rc != static_cast<int>(ExitCode::kNegativeVerdict)) return fail_step("/tune");
+      figures_["stability"] = "stability_L.png";
+    }
+
+    // 3. identify actuator
+    const Section act = section("actuator");
+    if (act.json) {
+      std::vector<std::string> s = {"identify", "actuator"};
+      auto o = options_of(act, {"log", "validate"}, {"tuning", "o", "out", "json", "plot", "curve"});
+      s.insert(s.end(), o.begin(), o.end());
+      const std::string next = in_work("steps/3_actuator.json");
+      s.insert(s.end(), {"--tuning", current, "-o", next, "--json", "--plot", in_work("actuator.png")});
+      rc = step("identify-actuator", "identify the actuator input filter (6.3.1)", s);
+      if (rc != 0) return fail_step(act.path);
+      current = next;
+      figures_["actuator"] = "actuator.png";
+    }
+
+    // 4. identify friction
+    const Section fr = section("friction");
+    if (fr.json) {
+      std::vector<std::string> s = {"identify", "friction"};
+      auto o = options_of(fr, {"log", "elastic-log", "validate"}, {"tuning", "o", "out", "json", "plot", "curve"});
+      s.insert(s.end(), o.begin(), o.end());
+      const std::string next = in_work("steps/4_friction.json");
+      s.insert(s.end(), {"--tuning", current, "-o", next, "--json", "--plot", in_work("friction.png")});
+      rc = step("identify-friction", "identify the joint friction (appendix B)", s);
+      if (rc != 0) return fail_step(fr.path);
+      current = next;
+      figures_["friction"] = "friction.png";
+    }
+
+    // 5. smc gains
+    const Section smc = section("smc");
+    if (smc.json) {
+      std::vector<std::string> s = {"smc-gains"};
+      auto o = options_of(smc, {}, {"tuning", "o", "output", "json", "q", "quiet"}, {"predictive"});
+      s.insert(s.end(), o.begin(), o.end());
+      derive_smc_inputs(smc, current, s);
+      const std::string next = in_work("steps/5_smc.json");
+      s.insert(s.end(), {"--tuning", current, "-o", next, "--json", "-q"});
+      rc = step("smc-gains", "sliding-mode gains from the bounds (3.48), Levant's conditions", s);
+      if (rc != 0) return fail_step(smc.path);
+      current = next;
+    }
+    final_tuning_ = current;
+
+    // 6. validation in closed loop
+    const Section val = section("validate");
+    int verdict = 0;
+    if (val.json) {
+      JsonView v(*val.json, manifest_file, val.path);
+      v.only_keys({"scenarios", "profiles", "duration-scale"});
+      std::vector<std::string> profiles = {"L"};
+      if (v.has("profiles")) {
+        profiles.clear();
+        for (std::size_t i = 0; i < v.at("profiles").size(); ++i) {
+          const Json& p = val.json->at("profiles").at(i);
+          if (!p.is_string() || (p != "L" && p != "H")) v.at("profiles").fail("expected \"L\" or \"H\"", std::to_string(i));
+          profiles.push_back(p.get<std::string>());
+        }
+      }
+      double scale = duration_scale;
+      if (auto ds = v.optional_number("duration-scale")) {
+        if (!(*ds > 0 && *ds <= 1)) v.fail("expected a number in (0, 1]", "duration-scale");
+        scale *= *ds;
+      }
+      const JsonView sc = v.at("scenarios");
+      for (std::size_t i = 0; i < sc.size(); ++i) {
+        const Json& e = val.json->at("scenarios").at(i);
+        if (!e.is_string()) sc.fail("expected a scenario file or built-in name", std::to_string(i));
+        std::string name = e.get<std::string>();
+        fs::path p(name);
+        if (p.is_relative()) p = base_ / p;
+        if (!fs::is_regular_file(p)) sc.fail(fmt::format("scenario file '{}' not found", p.string()), std::to_string(i));
+        inputs_.push_back(p.string());
+        for (const auto& prof : profiles) {
+          const std::string stem = p.stem().string() + "_" + prof;
+          std::vector<std::string> s = {"simulate", p.lexically_normal().string(), "--tuning", current, "--profile",
+                                        prof, "--json", "--plot", in_work("sim_" + stem + ".png"),
+                                        "--duration-scale", fmt::format("{}", scale)};
+          rc = step("simulate", fmt::format("closed-loop validation: {} with profile {}", p.filename().string(), prof), s);
+          figures_["sim_" + stem] = "sim_" + stem + ".png";
+          steps_.back().name = "simulate " + stem;
+          if (rc == static_cast<int>(ExitCode::kNegativeVerdict)) {
+            verdict = rc;
+            failure_ = fmt::format("closed-loop validation found the tuning unstable ({} with profile {})",
+                                   p.filename().string(), prof);
+          } else if (rc != 0) {
+            return fail_step(val.path);
+          }
+        }
+      }
+    }
+    if (verdict != 0) return verdict;
+    // the validated tuning file
+    write_file_atomically(output, read_text_file(current), inputs_);
+    return 0;
+  }
+
+  // ---- derived SMC design inputs --------------------------------------------------------------
+  /// True if the smc section (or the command line being built) sets --NAME for `dev` (or for both).
+  static bool sets(const Json& smc, const std::string& dev, const std::string& name) {
+    return smc.contains(name) || smc.contains(dev + "-" + name);
+  }
+  static std::optional<double> number_for(const Json& smc, const std::string& dev, const std::string& name) {
+    for (const std::string& k : {dev + "-" + name, name})
+      if (smc.contains(k) && smc.at(k).is_number()) return smc.at(k).get<double>();
+    return std::nullopt;
+  }
+
+  void derive_smc_inputs(const Section& smc, const std::string& tuning_path, std::vector<std::string>& args) {
+    const Json& s = *smc.json;
+    const tuning_file::Tuning t = tuning_file::load_tuning(tuning_path);
+    const double safety = s.contains("safety-factor") && s.at("safety-factor").is_number()
+                              ? s.at("safety-factor").get<double>()
+                              : 1.5;
+    // The friction residual after compensation: the largest |measured - model| on the
+    // validation log (or the fit's when no validation log was given), over the joints.
+    std::optional<double> residual;
+    std::string residual_src;
+    std::optional<double> rate_force, lipschitz;
+    std::string signal_src;
+    for (const auto& r : steps_) {
+      if (r.name != "identify-friction" || !r.result.is_object()) continue;
+      for (const auto& j : r.result.value("joints", Json::array())) {
+        double v = NAN;
+        if (j.contains("validation") && j["validation"].contains("max_abs")) {
+          v = j["validation"]["max_abs"].get<double>();
+          residual_src = "largest absolute friction residual (measured - model) on the validation log";
+        }
+        if (std::isfinite(v)) residual = std::max(residual.value_or(0.0), v);
+      }
+    }
+    if (!t.friction.empty()) signal_bounds(t.friction.front().model, rate_force, lipschitz, signal_src);
+    std::optional<int> dead_time;
+    if (!t.actuator.empty()) dead_time = t.actuator.front().delay_samples;
+
+    const std::string devices = s.contains("devices") && s.at("devices").is_string() ? s.at("devices").get<std::string>()
+                                                                                     : "master,slave";
+    for (const std::string dev : {"master", "slave"}) {
+      if (devices.find(dev) == std::string::npos) continue;
+      const auto m_hat = number_for(s, dev, "m-hat");
+      if (!m_hat || !(*m_hat > 0)) continue;  // smc-gains reports the missing estimate
+      auto add = [&](const std::string& name, double value, const std::string& why) {
+        args.insert(args.end(), {"--" + dev + "-" + name, fmt::format("{}", value)});
+        derived_.push_back({{"device", dev}, {"option", name}, {"value", value}, {"source", why}});
+      };
+      if (residual && !sets(s, dev, "disturbance"))
+        add("disturbance", *residual / *m_hat, fmt::format("{} = {} N (m), / m_hat = {} kg", residual_src,
+                                                           fmt_num(*residual), fmt_num(*m_hat)));
+      if (rate_force && !sets(s, dev, "rho-rate"))
+        add("rho-rate", *rate_force / *m_hat,
+            fmt::format("largest rate of the identified friction feed-forward along {} = {} N/s, / m_hat", signal_src,
+                        fmt_num(*rate_force)));
+      if (lipschitz && sets(s, dev, "diff-order") && !sets(s, dev, "diff-lipschitz"))
+        add("diff-lipschitz", safety * *lipschitz,
+            fmt::format("safety factor {} x sup |x'''| = {} of {} (order-2 differentiator bound)", fmt_num(safety),
+                        fmt_num(*lipschitz), signal_src));
+      if (dev == "slave" && dead_time && s.value("predictive", false) && !sets(s, dev, "delay-samples"))
+        add("delay-samples", *dead_time, "actuator dead time identified by identify actuator [samples]");
+    }
+  }
+
+  /// From the friction log the pipeline identified on (its validation log when given): the
+  /// largest rate of the friction feed-forward (B.7) along the logged motion, and sup |q'''|
+  /// from the logged acceleration (finite differences), when the log has those columns.
+  void signal_bounds(const control::FrictionModel& model, std::optional<double>& rate, std::optional<double>& lip,
+                     std::string& src) {
+    const Section fr = section("friction");
+    if (!fr.json) return;
+    const Json& f = *fr.json;
+    std::string log;
+    for (const char* k : {"validate", "log"}) {
+      if (f.contains(k) && f.at(k).is_string()) {
+        fs::path p(f.at(k).get<std::string>());
+        if (p.is_relative()) p = base_ / p;
+        log = p.lexically_normal().string();
+        break;
+      }
+    }
+    if (log.empty()) return;
+    auto col = [&](const char* key, const char* def) {
+      std::string c = f.contains(key) && f.at(key).is_string() ? f.at(key).get<std::string>() : def;
+      std::string out;  // {i} -> 1 (the first joint); built by appending (GCC 12 -Wrestrict on replace)
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        if (c.compare(i, 3, "{i}") == 0) {
+          out += '1';
+          i += 2;
+        } else {
+          out += c[i];
+        }
+      }
+      return out;
+    };
+    const std::string tc = col("time", "t"), qc = col("q", "q"), qdc = col("qd", "qd"), qddc = col("qdd", "qdd");
+    CsvReader reader(log);
+    if (!reader.has_column(tc) || !reader.has_column(qc) || !reader.has_column(qdc)) return;
+    const bool has_qdd = reader.has_column(qddc);
+    std::vector<std::string> names = {tc, qc, qdc};
+    if (has_qdd) names.push_back(qddc);
+    const CsvTable tab = reader.read(names);
+    const auto& t = tab.column(tc);
+    const auto& q = tab.column(qc);
+    const auto& qd = tab.column(qdc);
+    double r = 0, l = 0;
+    for (std::size_t i = 1; i < t.size(); ++i) {
+      const double dt = t[i] - t[i - 1];
+      if (!(dt > 0)) continue;
+      const double df = control::friction_torque(model, q[i], qd[i]) - control::friction_torque(model, q[i - 1], qd[i - 1]);
+      r = std::max(r, std::fabs(df) / dt);
+      if (has_qdd) {
+        const auto& a = tab.column(qddc);
+        l = std::max(l, std::fabs(a[i] - a[i - 1]) / dt);
+      }
+    }
+    rate = r;
+    if (has_qdd) lip = l;
+    src = fmt::format("the friction log {}", log);
+  }
+
+  // ---- report ---------------------------------------------------------------------------------
+  const StepRecord* find_step(const std::string& name) const {
+    for (const auto& r : steps_)
+      if (r.name == name) return &r;
+    return nullptr;
+  }
+
+  std::string markdown(int rc, double seconds) const {
+    std::string md;
+    md += "# teletune pipeline report\n\n";
+    md += fmt::format("Generated by `{}` ({}) on {} in {:.1f} s. Manifest: `{}`.\n\n", command_line(), version_line(),
+                      utc_timestamp(), seconds, manifest_file);
+    if (rc == 0) {
+      md += fmt::format("**Result: validated.** The tuning file `{}` was written; every closed-loop validation run "
+                        "was stable.\n\n",
+                        output);
+    } else {
+      md += fmt::format("**Result: NOT validated (exit {})**: {}. No tuning file was written; the intermediate "
+                        "files of every step that ran are in `steps/`.\n\n",
+                        rc, failure_);
+    }
+    md += "Every step below is an ordinary teletune command, run with the options of the manifest; copy its "
+          "command line to repeat it alone. Its full JSON result is in `steps/`.\n\n";
+    int k = 0;
+    for (const auto& r : steps_) {
+      md += fmt::format("## {}. {}\n\n", ++k, r.title);
+      md += fmt::format("```\n{}\n```\n\nexit {} after {:.2f} s.\n\n", r.command, r.exit_code, r.seconds);
+      md += step_summary(r);
+    }
+    if (!derived_.empty()) {
+      md += "## SMC design inputs derived from the identification\n\n| device | option | value | source |\n|---|---|---|---|\n";
+      for (const auto& d : derived_)
+        md += fmt::format("| {} | --{}-{} | {} | {} |\n", d["device"].get<std::string>(), d["device"].get<std::string>(),
+                          d["option"].get<std::string>(), fmt_num(d["value"].get<double>()),
+                          d["source"].get<std::string>());
+      md += "\nThese are sufficient-condition inputs (Observation 3.1 of the thesis): the disturbance bound is the "
+            "largest friction residual after feed-forward compensation divided by the controller's mass estimate; "
+            "the perturbation rate C bounds the rate of the compensated friction along the logged motion (an "
+            "order-of-magnitude bound, not a guarantee: give `rho-rate` in the manifest to override it).\n\n";
+    }
+    return md;
+  }
+
+  std::string figure(const std::string& key, const std::string& caption) const {
+    auto it = figures_.find(key);
+    if (it == figures_.end() || !fs::exists(fs::path(work_) / it->second)) return "";
+    return fmt::format("![{}]({})\n\n", caption, it->second);
+  }
+
+  std::string step_summary(const StepRecord& r) const {
+    const Json& j = r.result;
+    std::string md;
+    if (!j.is_object()) return md;
+    if (r.name == "tune") {
+      md += fmt::format("Optimum: bm = {} N s/m, ms = {} kg, bs = {} N s/m, ks = {} N/m; w2 = {} rad/s ({}); "
+                        "ks bound (4.19) {} N/m.\n\n",
+                        fmt_num(j.value("bm", NAN)), fmt_num(j.value("ms", NAN)), fmt_num(j.value("bs", NAN)),
+                        fmt_num(j.value("ks", NAN)), fmt_num(j.value("w2", NAN)),
+                        j.contains("verdict") ? j["verdict"].value("message", "") : "", fmt_num(j.value("ks_bound", NAN)));
+      if (j.contains("profiles")) {
+        md += "| profile | scale | ms [kg] | bs [N s/m] | ks [N/m] | Zt deviation [dB] | Z-width [decades] |\n"
+              "|---|---|---|---|---|---|---|\n";
+        for (const char* p : {"L", "H"}) {
+          if (!j["profiles"].contains(p)) continue;
+          const Json& q = j["profiles"][p];
+          md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", p, fmt_num(q.value("scale", NAN)),
+                            fmt_num(q.value("ms", NAN)), fmt_num(q.value("bs", NAN)), fmt_num(q.value("ks", NAN)),
+                            fmt_num(q.value("zt_deviation_db", NAN)), fmt_num(q.value("z_width", NAN)));
+        }
+        md += "\n";
+      }
+    } else if (r.name == "stability") {
+      md += fmt::format("Profile L with the sample time counted (d + T): w1 = {} rad/s, w2 = {} rad/s, band {}, "
+                        "early crossing {}.\n\n",
+                        fmt_num(j.value("w1", NAN)), j["w2"].is_number() ? fmt_num(j["w2"].get<double>()) : "none",
+                        j.value("band", ""), j.value("early_crossing", false) ? "yes" : "no");
+      md += figure("stability", "Llewellyn curve of profile L");
+    } else if (r.name == "identify-actuator") {
+      for (const auto& jt : j.value("joints", Json::array())) {
+        md += fmt::format("Joint {}: dead time {} samples;", jt["joint"].is_number() ? jt["joint"].dump() : std::string("1"),
+                          jt.value("delay_samples", 0));
+        for (const char* m : {"first_order", "second_order"}) {
+          if (!jt.contains(m) || !jt[m].is_object()) continue;
+          md += fmt::format(" {}: DC gain {}, bandwidth {} rad/s, fit {} %;", m, fmt_num(jt[m].value("dc_gain", NAN)),
+                            fmt_num(jt[m].value("bandwidth_3db", NAN)), fmt_num(jt[m].value("fit_percent", NAN)));
+        }
+        md += "\n\n";
+      }
+      md += figure("actuator", "Actuator frequency response and models");
+    } else if (r.name == "identify-friction") {
+      for (const auto& jt : j.value("joints", Json::array())) {
+        md += "| side | kappa [N m s/rad] | tau_c [N m] | tau_s [N m] | alpha [s/rad] | eta [N m/rad] |\n"
+              "|---|---|---|---|---|---|\n";
+        for (const char* side : {"positive", "negative"}) {
+          if (!jt.contains(side)) continue;
+          const Json& p = jt[side];
+          md += fmt::format("| {} | {} | {} | {} | {} | {} |\n", side, fmt_num(p.value("kappa", NAN)),
+                            fmt_num(p.value("tau_c", NAN)), fmt_num(p.value("tau_s", NAN)), fmt_num(p.value("alpha", NAN)),
+                            fmt_num(p.value("eta", NAN)));
+        }
+        if (jt.contains("validation"))
+          md += fmt::format("\nValidation: RMS {} N m, largest |error| {} N m (simplified model 6.13: RMS {}).\n\n",
+                            fmt_num(jt["validation"].value("rms", NAN)), fmt_num(jt["validation"].value("max_abs", NAN)),
+                            fmt_num(jt["validation"].value("rms_simplified", NAN)));
+        else
+          md += "\n";
+      }
+      md += figure("friction", "Friction maps");
+    } else if (r.name == "smc-gains") {
+      if (j.contains("checks")) {
+        md += "| device | condition | gain | value | bound | holds |\n|---|---|---|---|---|---|\n";
+        for (const auto& c : j["checks"])
+          md += fmt::format("| {} | {} | {} | {} | {} | {} |\n", c.value("device", ""), c.value("id", ""),
+                            c.value("gain", ""), fmt_num(c.value("value", NAN)),
+                            c["bound"].is_number() ? fmt_num(c["bound"].get<double>()) : "undefined",
+                            c.value("holds", false) ? "yes" : "no");
+        md += "\n";
+      }
+    } else if (r.name.rfind("simulate", 0) == 0) {
+      md += fmt::format("Verdict: **{}** ({}).\n\n", j.value("verdict", ""), j.value("verdict_reason", ""));
+      for (const auto& run : j.value("runs", Json::array())) {
+        const Json m = run.value("metrics", Json::object());
+        md += fmt::format("Tracking RMS {} m, max wall penetration {} m, contact-force overshoot {} N, bounces {}.\n\n",
+                          m["tracking_rms"].is_number() ? fmt_num(m["tracking_rms"].get<double>()) : "-",
+                          m["max_penetration"].is_number() ? fmt_num(m["max_penetration"].get<double>()) : "-",
+                          m["contact_force_overshoot"].is_number() ? fmt_num(m["contact_force_overshoot"].get<double>()) : "-",
+                          m.contains("bounces") ? m["bounces"].dump() : "-");
+      }
+      md += figure(r.name.substr(std::string("simulate ").size()).insert(0, "sim_"), r.title);
+    }
+    return md;
+  }
+
+  void finish_report(int rc, std::chrono::steady_clock::time_point t0) {
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    write_file_atomically(in_work("report.md"), markdown(rc, seconds));
+    write_file_atomically(in_work(kReportMarker), "teletune pipeline report folder (replaced by the next run)\n");
+    std::error_code ec;
+    if (fs::exists(report)) fs::remove_all(report, ec);
+    fs::rename(work_, report, ec);
+    if (ec) throw ComputationError(fmt::format("cannot move the report into '{}': {}", report, ec.message()));
+    if (json) {
+      Json s{{"output", rc == 0 ? Json(output) : Json()}, {"report", (fs::path(report) / "report.md").string()},
+             {"exit", rc}, {"seconds", seconds}, {"derived", derived_}};
+      Json st = Json::array();
+      for (const auto& r : steps_)
+        st.push_back({{"step", r.name}, {"command", r.command}, {"exit", r.exit_code}, {"seconds", r.seconds}});
+      s["steps"] = st;
+      if (!failure_.empty()) s["failure"] = failure_;
+      std::cout << s.dump(2) << "\n";
+    } else {
+      if (rc == 0)
+        fmt::print("pipeline: validated; tuning file {} and report {}/report.md ({} steps, {:.1f} s)\n", output, report,
+                   steps_.size(), seconds);
+      else
+        fmt::print("pipeline: NOT validated (exit {}): {}; report {}/report.md\n", rc, failure_, report);
+    }
+  }
+
+  fs::path base_;
+  Json manifest_;
+  std::string work_, final_tuning_, failure_;
+  std::vector<std::string> inputs_;
+  std::vector<StepRecord> steps_;
+  std::map<std::string, std::string> figures_;
+  Json derived_ = Json::array();
+  int step_no_ = 0;
+};
+
+}  // namespace
+
+void register_pipeline_commands(CLI::App& root, Registry& reg) {
+  auto cmd = std::make_shared<Pipeline>();
+  CLI::App* a = root.add_subcommand(
+      "pipeline", "From a folder of logs to a validated tuning file: identify, tune, SMC gains, simulate, report");
+  a->footer(
+      "DIR holds pipeline.json (the manifest, docs/pipeline.md): one section per step with that command's\n"
+      "options by their long names (\"delay\": 0.1 is --delay 0.1), log paths relative to DIR. Steps, each an\n"
+      "ordinary teletune command run in-process: tune -> stability (profile L at d + T, plotted) -> identify\n"
+      "actuator -> identify friction -> smc-gains -> simulate every validation scenario with each profile.\n"
+      "Each step extends the previous step's tuning file. SMC inputs the manifest leaves out are derived from\n"
+      "the identification: disturbance = largest friction residual / m_hat, rho-rate = largest rate of the\n"
+      "friction feed-forward along the logged motion / m_hat, diff-lipschitz = safety x sup|q'''| (when a\n"
+      "diff-order is set), slave delay-samples = actuator dead time (with \"predictive\": true).\n"
+      "Outputs: -o the tuning file (written only when every validation run is stable), --report a folder with\n"
+      "report.md, its plots and steps/ (every intermediate tuning file and each step's JSON result); an\n"
+      "existing report folder is replaced only if an earlier pipeline made it.\n"
+      "Exit 4 when the tuning is not absolutely stable or a validation run is unstable (report written, no\n"
+      "tuning file); a step's failure ends the pipeline with that step's exit code (a bad option in the\n"
+      "manifest is exit 3).\n"
+      "Example (the README's main job):\n"
+      "  teletune pipeline data -o tuning.json --report pipeline-report");
+  a->add_option("dir", cmd->dir, "Folder of logs with pipeline.json (default: data)");
+  a->add_option("--manifest", cmd->manifest_file, "Manifest file (default: DIR/pipeline.json)");
+  a->add_option("-o,--output", cmd->output, "Validated tuning file to write (default: tuning.json)");
+  a->add_option("--report", cmd->report, "Report folder (default: pipeline-report)");
+  a->add_option("--delay", cmd->delay, "Design one-way delay d [s], overriding the manifest's tune.delay")
+      ->check(CLI::PositiveNumber);
+  a->add_option("--duration-scale", cmd->duration_scale, "Shorten every validation run by this factor in (0, 1]")
+      ->check(CLI::Range(1e-3, 1.0));
+  a->add_flag("--json", cmd->json, "Write a summary (steps, derived inputs, exit) as JSON on stdout");
+  a->add_flag("-q,--quiet", cmd->quiet, "No progress on stderr");
+  reg.push_back({a, [cmd] { return cmd->run(); }});
+}
+
+}  // namespace teletune::cli

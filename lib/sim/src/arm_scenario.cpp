@@ -1,0 +1,170 @@
+#include "teletune/sim/arm_scenario.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "teletune/core/error.hpp"
+
+namespace teletune::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+double num(const JsonView& v, const std::string& key, double def) { return v.has(key) ? v.number(key) : def; }
+double num_or_inf(const JsonView& v, const std::string& key, double def) {
+  if (!v.has(key)) return def;
+  if (v.json().at(key).is_null()) return std::numeric_limits<double>::infinity();
+  return v.number(key);
+}
+
+Eigen::VectorXd vec(const JsonView& v, const std::string& key, std::size_t n) {
+  const std::vector<double> x = v.numbers(key);
+  if (x.size() != n) v.fail(fmt::format("expected {} values (one per joint), got {}", n, x.size()), key);
+  return Eigen::Map<const Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
+}
+
+std::string resolve(const JsonView& v, const std::string& key, const std::string& file) {
+  fs::path p(v.string(key));
+  if (p.is_relative()) p = fs::path(file).parent_path() / p;
+  if (!fs::is_regular_file(p)) v.fail(fmt::format("arm model file '{}' not found", p.string()), key);
+  return p.lexically_normal().string();
+}
+
+}  // namespace
+
+bool is_arm_scenario(const Json& doc) {
+  return doc.is_object() && doc.contains("format") && doc["format"] == kArmScenarioFormat;
+}
+
+ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) {
+  JsonView v(doc, file);
+  v.expect_object();
+  v.only_keys({"format", "version", "name", "description", "arm", "model", "duration", "sample_time", "substeps",
+               "controller", "reference", "q0", "qd0", "verdict"});
+  if (v.string("format") != kArmScenarioFormat) v.fail(fmt::format("expected \"{}\"", kArmScenarioFormat), "format");
+  if (v.has("version") && v.integer("version") != 1) v.fail("unsupported version (this teletune reads version 1)", "version");
+  ArmScenario s;
+  s.file = file;
+  if (v.has("name")) s.name = v.string("name");
+  if (v.has("description")) s.description = v.string("description");
+  s.plant_file = resolve(v, "arm", file);
+  s.plant = load_arm_model(s.plant_file);
+  s.model_file = s.plant_file;
+  if (v.has("model")) {
+    const JsonView m = v.at("model");
+    m.expect_object();
+    m.only_keys({"file", "inertial_scale"});
+    if (m.has("file")) s.model_file = resolve(m, "file", file);
+    s.inertial_scale = num(m, "inertial_scale", 1.0);
+    if (!(s.inertial_scale > 0)) m.fail("expected a number > 0", "inertial_scale");
+  }
+  s.model = s.model_file == s.plant_file ? s.plant : load_arm_model(s.model_file);
+  if (s.model.links.size() != s.plant.links.size())
+    v.fail(fmt::format("the controller's model has {} joints, the arm {}", s.model.links.size(), s.plant.links.size()),
+           "model");
+  if (s.inertial_scale != 1.0) s.model = scaled_inertial(s.model, s.inertial_scale);
+  const std::size_t n = s.plant.links.size();
+  ArmSimOptions& o = s.options;
+  o.duration = num(v, "duration", o.duration);
+  o.T = num(v, "sample_time", o.T);
+  if (v.has("substeps")) o.substeps = v.integer("substeps");
+  if (v.has("controller")) {
+    const JsonView c = v.at("controller");
+    c.expect_object();
+    c.only_keys({"kind", "kp", "kd", "Bbar", "Cbar", "gbar", "K", "phi", "switching", "compensate_friction",
+                 "torque_limit"});
+    if (c.has("kind") && !arm_controller_from_string(c.string("kind"), o.controller))
+      c.fail("expected computed_torque or joint_smc", "kind");
+    o.kp = num(c, "kp", o.kp);
+    o.kd = num(c, "kd", o.kd);
+    o.smc_Bbar = num(c, "Bbar", o.smc_Bbar);
+    o.smc_Cbar = num(c, "Cbar", o.smc_Cbar);
+    o.smc_gbar = num(c, "gbar", o.smc_gbar);
+    o.smc_K = num(c, "K", o.smc_K);
+    o.smc_phi = num(c, "phi", o.smc_phi);
+    if (c.has("switching")) {
+      const std::string sw = c.string("switching");
+      if (!switching_from_string(sw, o.smc_switching)) c.fail("expected sign, saturation or sigmoid", "switching");
+    }
+    if (c.has("compensate_friction")) o.compensate_friction = c.boolean("compensate_friction");
+    o.torque_limit = num_or_inf(c, "torque_limit", o.torque_limit);
+  }
+  const JsonView r = v.at("reference");
+  r.expect_object();
+  s.reference_shape = r.has("shape") ? r.string("shape") : "sine";
+  if (s.reference_shape == "sine") {
+    r.only_keys({"shape", "center", "amplitude", "frequency"});
+    s.center = r.has("center") ? vec(r, "center", n) : Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
+    s.amplitude = vec(r, "amplitude", n);
+    s.frequency = num(r, "frequency", s.frequency);
+    if (!(s.frequency >= 0)) r.fail("expected a number >= 0 [Hz]", "frequency");
+  } else if (s.reference_shape == "quintic") {
+    r.only_keys({"shape", "from", "to", "duration"});
+    s.from = vec(r, "from", n);
+    s.to = vec(r, "to", n);
+    s.move_duration = num(r, "duration", s.move_duration);
+    if (!(s.move_duration > 0)) r.fail("expected a number > 0 [s]", "duration");
+  } else {
+    r.fail("expected \"sine\" or \"quintic\"", "shape");
+  }
+  if (v.has("q0")) o.q0 = vec(v, "q0", n);
+  if (v.has("qd0")) o.qd0 = vec(v, "qd0", n);
+  if (v.has("verdict")) {
+    const JsonView vd = v.at("verdict");
+    vd.expect_object();
+    vd.only_keys({"max_error"});
+    s.max_error = num_or_inf(vd, "max_error", s.max_error);
+    if (!(s.max_error > 0)) vd.fail("expected a number > 0 or null", "max_error");
+  }
+  try {
+    validate(o);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(InputLocation(file), std::string("invalid arm scenario: ") + e.what());
+  }
+  return s;
+}
+
+ExperimentResult run_arm_scenario(const ArmScenario& s, double duration_scale) {
+  ArmSimOptions o = s.options;
+  o.duration *= duration_scale;
+  const KdlArm plant(s.plant), model(s.model);
+  const JointReference ref = s.reference_shape == "quintic" ? quintic_reference(s.from, s.to, s.move_duration)
+                                                            : sine_reference(s.center, s.amplitude, s.frequency);
+  ArmSimResult a = simulate_arm(plant, model, ref, o);
+  ExperimentResult r;
+  r.name = s.name;
+  r.title = s.description.empty() ? s.name : s.description;
+  r.reference = "arm scenario file";
+  Run run;
+  run.name = s.name;
+  run.metrics = {{"rms_error", a.rms_error},           {"max_error", a.max_error},
+                 {"max_torque", a.max_torque},         {"saturated_steps", a.saturated_steps},
+                 {"diverged", a.diverged},             {"controller", to_string(o.controller)},
+                 {"joints", s.plant.links.size()},     {"inertial_scale", s.inertial_scale}};
+  if (a.diverged) {
+    run.verdict = Verdict::kUnstable;
+    run.verdict_reason = "the state became non-finite (diverged)";
+  } else if (a.max_error > s.max_error) {
+    run.verdict = Verdict::kUnstable;
+    run.verdict_reason = fmt::format("max |q_ref - q| = {:.4g} exceeds verdict.max_error = {:.4g}", a.max_error, s.max_error);
+  } else {
+    run.verdict_reason = fmt::format("finite, max |q_ref - q| = {:.4g}", a.max_error);
+  }
+  run.trace = std::move(a.trace);
+  r.verdict = run.verdict;
+  r.verdict_reason = run.verdict_reason;
+  PlotSpec pe{"joint tracking error", "t [s]", "q_ref - q [rad | m]", {}, {}};
+  PlotSpec pt{"joint torques", "t [s]", "tau [N m | N]", {}, {}};
+  for (std::size_t i = 1; i <= s.plant.links.size(); ++i) {
+    pe.series.push_back({0, fmt::format("e{}", i), fmt::format("joint {}", i)});
+    pt.series.push_back({0, fmt::format("tau{}", i), fmt::format("joint {}", i)});
+  }
+  r.plots = {pe, pt};
+  r.runs.push_back(std::move(run));
+  return r;
+}
+
+}  // namespace teletune::sim
