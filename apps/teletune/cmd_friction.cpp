@@ -240,6 +240,11 @@ struct IdentifyFrictionCmd {
     }
     if (sample_time && !(*sample_time > 0 && std::isfinite(*sample_time)))
       throw UsageError(fmt::format("--sample-time {} must be positive", *sample_time));
+    // 0 means "derive from the data" for both; a negative or non-finite value is an error.
+    if (!(diff.lipschitz >= 0 && std::isfinite(diff.lipschitz)))
+      throw UsageError(fmt::format("--lipschitz {} must be > 0 [rad/s^3] (or omitted: derived from the data)", diff.lipschitz));
+    if (!(diff.bandwidth >= 0 && std::isfinite(diff.bandwidth)))
+      throw UsageError(fmt::format("--diff-bandwidth {} must be > 0 [rad/s] (or omitted: 0.1 pi/dt)", diff.bandwidth));
     opt.refine = !no_refine;
     if (fit_lugre && !(lugre_start.sigma0 > 0 && lugre_start.sigma1 > 0))
       throw UsageError("--lugre-sigma0 and --lugre-sigma1 (start values) must be > 0");

@@ -407,6 +407,18 @@ struct SweepCmd {
     std::unique_ptr<AtomicOutputFile> file;
     std::ostream* os = &std::cout;
     if (!out_file.empty()) {
+      // Refuse up front a sweep whose output cannot fit on the disk (a row is about 160 bytes in
+      // CSV, 330 in JSON lines), rather than failing hours later with a full file system.
+      const double row_bytes = fmtname == "csv" ? 160.0 : 330.0;
+      const double need = row_bytes * static_cast<double>(last - first);
+      std::error_code ec;
+      const std::filesystem::path dir = std::filesystem::absolute(out_file).parent_path();
+      const auto space = std::filesystem::space(dir, ec);
+      if (!ec && need > static_cast<double>(space.available))
+        throw UsageError(fmt::format("{} points need about {:.3g} GB for {}, but {} has {:.3g} GB free "
+                                     "(split it with --shard K/N or narrow --vary)",
+                                     last - first, need / 1e9, out_file, dir.string(),
+                                     static_cast<double>(space.available) / 1e9));
       file = std::make_unique<AtomicOutputFile>(out_file, std::vector<std::string>{sys.system_file});
       os = &file->stream();
     }

@@ -65,6 +65,10 @@ fails_cleanly 2 c.csv "$TT" stability --system "$S" --curve c.csv --plot x.bmp
 expect_grep "unknown plot format '.bmp'" err.txt
 fails_cleanly 2 c.csv "$TT" transparency --system "$S" --curve c.csv --plot x.gif
 expect_grep "unknown plot format '.gif'" err.txt
+# parameter scales too far apart for the general grid scan: refused at once (was: minutes)
+expect_exit 2 timeout 20 "$TT" passivity --bm 4 --ms 1e-9 --bs 10 --ks 1e12 --kp 1 --kf 0.3 --delay 100
+expect_grep 'give --wmin/--wmax' err.txt
+expect_exit 4 "$TT" passivity --bm 4 --ms 1e-9 --bs 10 --ks 1e12 --kp 1 --kf 0.3 --delay 100 --wmax 100
 # hybrid matrix file
 printf '{"H11": {"num": [1], "den": [1]}, "H12": {"num": [1], "den": [1]}, "H21": {"num": [1], "den": [1]}, "H21": {"num": [1], "den": [1]}}' > duph.json
 fails_cleanly 3 c.csv "$TT" stability --hybrid duph.json --curve c.csv
@@ -80,6 +84,9 @@ fails_cleanly 2 sw.csv "$TT" sweep --system "$S" --vary bs=1:10:1e10 -o sw.csv
 expect_grep 'COUNT must be an integer' err.txt
 fails_cleanly 2 sw.csv "$TT" sweep --system "$S" --vary bs=1:10:100000 --vary ks=1:10:100000 --vary kf=0.1:1:2 -o sw.csv
 expect_grep 'more than 1e10 points' err.txt
+# a sweep whose output cannot fit on the disk is refused before anything is written (1e10 rows)
+fails_cleanly 2 sw.csv "$TT" sweep --system "$S" --vary bs=1:10:100000 --vary ks=1:10:100000 -o sw.csv
+expect_grep 'GB free' err.txt
 fails_cleanly 2 sw.csv "$TT" sweep --system "$S" --vary bs=nan:10:3 -o sw.csv
 fails_cleanly 2 sw.csv "$TT" sweep --system "$S" --vary bs=-1:10:3 -o sw.csv
 expect_grep 'bs must be > 0' err.txt
@@ -244,6 +251,9 @@ fails_cleanly 2 f.json fric --log "$FR" --max-iterations 1000000000000 -o f.json
 fails_cleanly 2 f.json "$TT" identify friction --log "$FR" --inertia nan -o f.json
 fails_cleanly 2 f.json "$TT" identify friction --log "$FR" --inertia 0.01,0.02 -o f.json
 fails_cleanly 2 f.json fric --log "$FR" --min-speed -1 -o f.json
+fails_cleanly 2 f.json fric --log "$FR" --lipschitz -3 -o f.json
+expect_grep 'lipschitz -3 must be > 0' err.txt
+fails_cleanly 2 f.json fric --log "$FR" --diff-bandwidth -1 -o f.json
 fails_cleanly 2 f.json fric --log "$FR" --sample-time 0 -o f.json
 fails_cleanly 2 f.json fric --log "$FR" --joints 1..1000000 -o f.json
 fails_cleanly 2 fc.csv fric --log "$FR" --curve fc.csv --plot p.bmp

@@ -263,6 +263,9 @@ void scales(const HybridMatrix& h, double& lo, double& hi) {
   }
 }
 
+/// Longest frequency scan accepted (a few seconds of evaluation).
+constexpr double kMaxScanPoints = 2e7;
+
 struct Scan {
   double wmin, wmax, ratio, max_step;
   double next(double w) const { return std::min({w * ratio, w + max_step, wmax}); }
@@ -279,6 +282,19 @@ Scan make_scan(const HybridMatrix& h, const GridOptions& g) {
     throw UsageError(fmt::format("frequency grid: wmax ({}) must exceed wmin ({})", s.wmax, s.wmin));
   s.ratio = std::pow(10.0, 1.0 / std::max(1, g.points_per_decade));
   s.max_step = dmax > 0 ? (2.0 * kPi / dmax) / std::max(4, g.samples_per_delay_period) : kInf;
+  // Upper bound of the scan's length: logarithmic steps plus the linear steps the delay period
+  // forces. Past kMaxScanPoints the scan would run for minutes (or forever): refuse up front.
+  const double n_log = std::log(s.wmax / s.wmin) / std::log(s.ratio);
+  const double n_lin = std::isfinite(s.max_step) ? (s.wmax - s.wmin) / s.max_step : 0.0;
+  if (!(n_log + n_lin <= kMaxScanPoints))
+    throw UsageError(fmt::format(
+        "frequency grid: scanning [{:.4g}, {:.4g}] rad/s needs about {:.3g} points ({} per decade{}), more than "
+        "the limit of {:.0e}; the parameters' scales span too far for a grid scan: give --wmin/--wmax to "
+        "bound the band of interest",
+        s.wmin, s.wmax, n_log + n_lin, g.points_per_decade,
+        std::isfinite(s.max_step) ? fmt::format(" and one every {:.3g} rad/s for the largest delay term, {:.3g} s", s.max_step, dmax)
+                                  : std::string(),
+        kMaxScanPoints));
   return s;
 }
 
