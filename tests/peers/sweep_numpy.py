@@ -6,7 +6,7 @@ same run, checks that w2 agrees, and prints the time ratio. The numpy version is
 per-set scan: each set gets a grid of NGRID points over [0, W] with W past the first hump beyond
 the envelope's upper root, the first sign change is located, then refined by vectorised bisection.
 
-Usage: /usr/bin/python3 tests/peers/sweep_numpy.py BUILD/bin/teletune [--points 100000]
+Usage: /usr/bin/python3 tests/peers/sweep_numpy.py BUILD/bin/teletune [--threads N]
 """
 import argparse
 import csv
