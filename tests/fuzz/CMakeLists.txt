@@ -1,4 +1,4 @@
-# libFuzzer targets (fuzz_csv, fuzz_tuning), built only with Clang (-fsanitize=fuzzer,address,
+# libFuzzer targets (fuzz_csv, fuzz_tuning, fuzz_scenario), built only with Clang (-fsanitize=fuzzer,address,
 # undefined); with any other compiler this file does nothing, so tests/CMakeLists.txt can list
 # "fuzz" among its subdirectories unconditionally. For coverage-guided fuzzing of the libraries
 # too, configure with -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined".
@@ -8,7 +8,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   return()
 endif()
-foreach(_f csv tuning)
+foreach(_f csv tuning scenario)
   add_executable(fuzz_${_f} fuzz_${_f}.cpp)
   target_compile_features(fuzz_${_f} PRIVATE cxx_std_20)
   target_compile_options(fuzz_${_f} PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
@@ -17,3 +17,4 @@ foreach(_f csv tuning)
 endforeach()
 target_link_libraries(fuzz_csv PRIVATE teletune::core)
 target_link_libraries(fuzz_tuning PRIVATE teletune::control_io teletune::core)
+target_link_libraries(fuzz_scenario PRIVATE teletune::sim teletune::core)
