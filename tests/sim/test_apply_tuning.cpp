@@ -156,3 +156,19 @@ TEST(Verdict, RippleOnASlowMotionIsNotAnOscillation) {
   // a swing just below the hysteresis (0.4 mm amplitude, 0.8 mm peak-to-peak < 1 mm): stable
   EXPECT_EQ(verdict_of(verdict_trace(0.0, 4e-4), why), Verdict::kStable) << why;
 }
+
+// Profile switches retarget a running sliding controller with set_target (bumpless): the two-state
+// scheme with an SMC slave switches and stays stable on the 4.5.2 scenario.
+TEST(ApplyTuning, TwoStateWithSlidingSlaveRetargetsOnline) {
+  TeleopScenario s = load_scenario(std::string(TELETUNE_SOURCE_DIR) + "/data/scenarios/two_state.json");
+  s.slave.controller.kind = ControllerKind::kSmc;
+  s.slave.controller.estimate = {1.2, 2.6};
+  s.slave.controller.law.switching = control::Switching::kSigmoid;
+  s.slave.controller.law.K = 2.0;
+  s.slave.controller.law.phi = 0.01;
+  s.duration = 20.0;
+  const ExperimentResult r = run_scenario(s);
+  ASSERT_EQ(r.runs.size(), 1u);
+  EXPECT_EQ(r.verdict, Verdict::kStable) << r.verdict_reason;
+  EXPECT_GE(r.runs[0].metrics.at("profile_switches").get<int>(), 2);
+}

@@ -47,10 +47,18 @@ class SlidingAdapter final : public DeviceController<Device> {
     this->v = ctl_->v();
     this->sigma = ctl_->surface().Sigma();
   }
+  // A profile switch (two-state / continuous adaptation) retargets the running controller
+  // bumplessly with SlidingController::set_target (surface state and integral kept), as a
+  // deployed controller does; a controller without set_target is rebuilt.
   void retarget(const tc::ImpedanceTarget& t) override {
     if constexpr (requires { cfg_.base; }) set_target<Device>(cfg_.base.device, t);
     else set_target<Device>(cfg_.device, t);
-    ctl_.emplace(cfg_);
+    if constexpr (requires { ctl_->set_target(t); }) {
+      if (ctl_->set_target(t)) return;
+      throw std::invalid_argument("invalid impedance target for the sliding controller");
+    } else {
+      ctl_.emplace(cfg_);
+    }
   }
 
  private:
