@@ -6,6 +6,8 @@
 #include <random>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 #include "teletune/control/levant.hpp"
 #include "teletune/control/linear_diff.hpp"
 #include "teletune/control/super_twisting.hpp"
@@ -67,6 +69,7 @@ Run teleop_run(const std::string& name, const TeleopScenario& s, bool must_be_st
   run.metrics = metrics_json(r.metrics);
   run.verdict = r.verdict;
   run.verdict_reason = r.verdict_reason;
+  run.verdict_time = r.verdict_time;
   run.must_be_stable = must_be_stable;
   return run;
 }
@@ -451,8 +454,16 @@ ExperimentResult variable_impedance(const ExperimentOptions& o) {
                                 : "renders the impact, then no bounces",
                        std::to_string(bounces[i]) + " / " + g4(peak[i]) + " / " + to_string(e.runs[i].verdict), ""});
   }
-  e.claims.push_back({"two-state contact force bounces fewer times than fixed H (Fig. 4.22)", bounces[3] < bounces[1],
-                      "two-state " + std::to_string(bounces[3]) + ", fixed H " + std::to_string(bounces[1])});
+  // Fixed H goes unstable and its run stops there: compare the bounces over the same time span.
+  const double window = std::min(e.runs[1].verdict_time, s.duration);
+  int ts_in_window = 0;
+  for (const auto& t : e.runs[3].metrics["bounce_times"]) ts_in_window += t.get<double>() < window ? 1 : 0;
+  e.claims.push_back({"two-state contact force bounces fewer times than fixed H over the same time (Fig. 4.22)",
+                      ts_in_window < bounces[1],
+                      fmt::format("over [0, {:.4g}] s (fixed H {}): two-state {}, fixed H {}; two-state {} over the "
+                                  "whole {:.4g} s run",
+                                  window, std::isfinite(e.runs[1].verdict_time) ? "left its bounds there" : "full run",
+                                  ts_in_window, bounces[1], bounces[3], s.duration)});
   e.claims.push_back({"two-state renders the impact more sharply than fixed L (higher peak force)", peak[3] > peak[0],
                       "two-state " + g4(peak[3]) + " N, fixed L " + g4(peak[0]) + " N"});
   e.claims.push_back({"two-state stays stable where fixed H does not (Fig. 4.22: H bounces, two-state settles)",
@@ -470,8 +481,8 @@ ExperimentResult variable_impedance(const ExperimentOptions& o) {
   e.deviations =
       "Partly reproduced. Two-state adaptation keeps the loop stable where fixed H diverges (the master is thrown back "
       "beyond 10 m once the 1 s-delayed contact force arrives) and it renders the impact with H's peak force; but it does "
-      "not bounce fewer times than fixed H: fixed H diverges after 5 bounces, while the two-state run keeps bouncing in "
-      "profile L (14 bounces, like fixed L) and the master still swings far (about -8 m) before settling. In this "
+      "not bounce fewer times than fixed H: fixed H diverges after 5 bounces (at 10.5 s), while the two-state run has "
+      "bounced 7 times by then and keeps bouncing in profile L (14 bounces in 40 s, like fixed L) and the master still swings far (about -8 m) before settling. In this "
       "world the energy trend only turns negative once the delayed force reaches the master, after the impact "
       "transient, so the switch to L comes late; the thesis's profiles, operator and observer tuning are not given. "
       "Continuous adaptation (our law: the thesis describes it only in words) diverges like fixed H. Profiles tried: "
@@ -914,6 +925,7 @@ Json metrics_json(const TeleopMetrics& m) {
   j["settled_contact_force"] = json_number(m.settled_contact_force);
   j["contact_force_overshoot"] = json_number(m.contact_force_overshoot);
   j["bounces"] = m.bounces;
+  j["bounce_times"] = m.bounce_times;
   j["contact_losses"] = m.contact_losses;
   j["energy"] = {{"operator", json_number(m.energy_operator)},
                  {"environment", json_number(m.energy_environment)},

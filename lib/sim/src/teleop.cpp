@@ -556,7 +556,10 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
         m.peak_contact_force = std::max(m.peak_contact_force, fe_now);
         if (c && !in_contact) {
           if (!impacted) m.first_impact = ts + h;
-          if (impacted && max_gap > s.wall.bounce_gap && ts + h - lost_at <= s.wall.bounce_time) ++m.bounces;
+          if (impacted && max_gap > s.wall.bounce_gap && ts + h - lost_at <= s.wall.bounce_time) {
+            ++m.bounces;
+            m.bounce_times.push_back(ts + h);
+          }
           impacted = true;
           contact_since = ts + h;
         } else if (!c && in_contact) {

@@ -10,6 +10,7 @@
 //   arm-2dof            5.4, Fig. 5.5-5.7
 //   differentiators     App. A.4, Table A.2
 // A teleoperation scenario file runs as a one-run experiment (run_scenario()).
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,7 @@ struct Run {
   Verdict verdict = Verdict::kStable;
   std::string verdict_reason;
   bool must_be_stable = true;  ///< counts in the experiment's verdict (false: shown to fail)
+  double verdict_time = std::numeric_limits<double>::infinity();  ///< when a bound was left [s]
 };
 
 /// One row of the thesis-versus-ours table.

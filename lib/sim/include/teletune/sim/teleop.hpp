@@ -190,6 +190,7 @@ struct TeleopMetrics {
   double settled_contact_force = 0;  ///< mean f_e over the last 0.5 s of the last contact [N]
   double contact_force_overshoot = 0; ///< peak / settled - 1 [-] (inf if settled <= 0)
   int bounces = 0;                ///< bounces (WallSpec::bounce_gap/bounce_time), integrator grid
+  std::vector<double> bounce_times;  ///< when each bounce touched the wall again [s]
   int contact_losses = 0;         ///< every contact loss after the first impact
   double energy_operator = 0;     ///< int f_h xm' dt [J] (into the master port)
   double energy_environment = 0;  ///< int f_e xs' dt [J] (out of the slave port)
