@@ -1,5 +1,6 @@
 // teletune identify actuator | synth actuator: the actuator input filter of thesis 6.3.1.
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -153,6 +154,8 @@ struct IdentifyActuatorCmd {
     std::optional<ValidationFits> validation;
   };
 
+  static constexpr std::size_t kProgressRows = 1000000;
+
   int run() {
     // Progress on stderr while reading a large log (>= 256 MiB), every 10 %.
     set_csv_progress_hook([last = std::string(), step = -1](const std::string& file, std::size_t done,
@@ -204,9 +207,17 @@ struct IdentifyActuatorCmd {
     }
 
     std::vector<JointRun> runs;
+    const auto started = std::chrono::steady_clock::now();
     for (std::size_t i = 0; i < joints.size(); ++i) {
       JointRun r;
       r.joint = joints[i];
+      // Progress of the fits on stderr for a long log (each step takes seconds from 1e6 samples).
+      if (log.rows >= kProgressRows)
+        opt.progress = [&, joint = r.joint](const std::string& step) {
+          const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+          std::cerr << fmt::format("teletune identify actuator: {}{} ({:.1f} s)\n",
+                                   joint ? fmt::format("joint {}: ", joint) : std::string(), step, t);
+        };
       r.channel = std::move(log.channels[i]);
       if (spectrum_only) {
         r.result.sample_time = log.sample_time;

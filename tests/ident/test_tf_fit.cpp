@@ -142,3 +142,28 @@ TEST(TfFit, DefaultsAndValidation) {
   std::vector<double> u(10, 1.0), y(9, 1.0);
   EXPECT_THROW(fit_output_error(u, y, kT, 0, 3), teletune::UsageError);
 }
+
+TEST(TfFit, StartSelectionOnAPrefixGivesTheWholeLogOptimum) {
+  // 2400 s at 4 ms = 6e5 samples, more than twice the default 131072: the four starts compete on
+  // the prefix and only the winner is refined on the whole log. The result must be the optimum
+  // of running every start on the whole log (same basin, same minimum), for both orders.
+  SynthActuatorOptions o;
+  o.seed = 21;
+  o.duration = 2400;
+  const SynthActuatorLog log = synth_actuator(o);
+  ASSERT_GT(log.input[0].size(), 2 * OeFitOptions{}.start_selection_samples);
+  for (int order : {1, 2}) {
+    OeFitOptions all;
+    all.start_selection_samples = 0;
+    const OeFitResult fast = fit_output_error(log.input[0], log.output[0], kT, 1, order);
+    const OeFitResult full = fit_output_error(log.input[0], log.output[0], kT, 1, order, all);
+    EXPECT_TRUE(fast.converged) << order;
+    EXPECT_NEAR(fast.sse, full.sse, 1e-9 * full.sse) << order;
+    // The cost is flat near the optimum (a relative sse change of 1e-12 moves the first-order
+    // pole by ~1e-6 relative): two solves of the same minimum stop within 1e-5 of each other.
+    const auto pf = fast.tf.poles(), pa = full.tf.poles();
+    for (std::size_t i = 0; i < pf.size(); ++i)
+      EXPECT_LT(std::abs(pf[i] - pa[i]), 1e-5 * std::abs(pa[i])) << order;
+    EXPECT_NEAR(fast.tf.dc_gain(), full.tf.dc_gain(), 1e-6) << order;
+  }
+}

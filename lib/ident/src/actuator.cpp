@@ -31,6 +31,18 @@ bool is_constant(const std::vector<double>& v) {
   return *lo == *hi;
 }
 
+/// The named column of t: moved out when no other channel reads it, else copied (a 1e7-row log
+/// must not hold its columns twice).
+std::vector<double> take_column(CsvTable& t, const std::string& name,
+                                const std::vector<std::pair<std::string, std::string>>& channels) {
+  std::size_t uses = 0;
+  for (const auto& [in, out] : channels) uses += (in == name) + (out == name);
+  (void)t.column(name);  // throws if it was not read
+  const auto k = static_cast<std::size_t>(std::find(t.names.begin(), t.names.end(), name) - t.names.begin());
+  if (uses > 1) return t.columns[k];
+  return std::move(t.columns[k]);
+}
+
 }  // namespace
 
 void ActuatorIdentOptions::validate() const {
@@ -71,6 +83,8 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
     double best = std::numeric_limits<double>::infinity();
     for (int d = 0; d <= opt.max_delay; ++d) {
       check_interrupted();
+      if (opt.progress)
+        opt.progress(fmt::format("dead-time search: d = {} ({} of {})", d, d + 1, opt.max_delay + 1));
       double sse = std::numeric_limits<double>::infinity();
       try {
         sse = fit_output_error(u, y, Ts, d, 2, quick).sse;
@@ -88,6 +102,7 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
   const int d = r.delay_samples;
 
   // 2. Empirical response and coherence (6.8)-(6.9).
+  if (opt.progress) opt.progress("Welch estimate and FIR");
   r.spectrum = welch_cross_spectrum(u, y, Ts, opt.welch);
   {
     const auto& c = r.spectrum.coherence;
@@ -121,7 +136,9 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
   r.fir.fit_percent = fit_percent(y, r.fir.model.simulate(u));
 
   // 4. Continuous models by output error on the ZOH discretisation (6.11)-(6.12).
+  if (opt.progress) opt.progress("first-order output-error fit");
   r.first = summarise(fit_output_error(u, y, Ts, d, 1, opt.fit), u, y, Ts, d);
+  if (opt.progress) opt.progress("second-order output-error fit");
   r.second = summarise(fit_output_error(u, y, Ts, d, 2, opt.fit), u, y, Ts, d);
   if (!r.first.converged)
     r.warnings.push_back("first-order fit stopped before convergence (iteration limit)");
@@ -164,7 +181,7 @@ ActuatorLog read_actuator_log(const std::string& path,
   std::vector<std::string> unique;
   for (const auto& n : names)
     if (std::find(unique.begin(), unique.end(), n) == unique.end()) unique.push_back(n);
-  const CsvTable t = reader.read(unique);
+  CsvTable t = reader.read(unique);
 
   ActuatorLog log;
   log.file = path;
@@ -200,8 +217,8 @@ ActuatorLog read_actuator_log(const std::string& path,
     ActuatorChannel c;
     c.input_column = in;
     c.output_column = out;
-    c.input = t.column(in);
-    c.output = t.column(out);
+    c.input = take_column(t, in, columns);
+    c.output = take_column(t, out, columns);
     if (is_constant(c.input))
       throw InputError(col_loc(in, 0), "the input column is constant: nothing excites the filter");
     if (is_constant(c.output))

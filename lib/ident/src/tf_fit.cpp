@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <type_traits>
 
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
@@ -67,29 +68,63 @@ void discretise(const T* q, double Ts, Eigen::Matrix<T, N, N>& Ad, Eigen::Matrix
   Bd = E.template topRightCorner<N, 1>();
 }
 
+/// Output-error residuals r[k] = C x[k] - y[k] of the ZOH model, with the Jacobian by forward-mode
+/// automatic differentiation (ceres::Jet) streamed through the state recursion: each residual's
+/// value and its 2N partial derivatives are written straight into Ceres's buffers, so an
+/// evaluation allocates nothing of the log's size (ceres::DynamicAutoDiffCostFunction keeps an
+/// array of Jets per residual: on a 1e6-sample log 40 MB allocated and page-faulted on every
+/// evaluation, which was most of the fit time). An interrupt (SIGINT/SIGTERM) makes the
+/// evaluation fail, which ends the solve; the caller then reports the interrupt.
 template <int N>
-struct OeResidual {
-  const double* u;
-  const double* y;
-  std::size_t n;
-  double Ts;
-  int delay;
+class OeCost final : public ceres::CostFunction {
+ public:
+  static constexpr int kParams = 2 * N;
+  OeCost(const double* u, const double* y, std::size_t n, double Ts, int delay)
+      : u_(u), y_(y), n_(n), Ts_(Ts), delay_(delay) {
+    set_num_residuals(static_cast<int>(n));
+    mutable_parameter_block_sizes()->push_back(kParams);
+  }
+
+  bool Evaluate(double const* const* params, double* r, double** jac) const override {
+    if (interrupt_signal() != 0) return false;
+    if (jac && jac[0]) return run<ceres::Jet<double, kParams>>(params[0], r, jac[0]);
+    return run<double>(params[0], r, nullptr);
+  }
+
+ private:
   template <class T>
-  bool operator()(T const* const* params, T* r) const {
+  bool run(const double* q, double* r, double* J) const {
+    T p[kParams];
+    for (int i = 0; i < kParams; ++i) {
+      p[i] = T(q[i]);
+      if constexpr (!std::is_same_v<T, double>) p[i].v[i] = 1.0;
+    }
     Eigen::Matrix<T, N, N> Ad;
     Eigen::Matrix<T, N, 1> Bd;
     Eigen::Matrix<T, 1, N> C;
-    discretise<T, N>(params[0], Ts, Ad, Bd, C);
+    discretise<T, N>(p, Ts_, Ad, Bd, C);
     Eigen::Matrix<T, N, 1> x = Eigen::Matrix<T, N, 1>::Zero();
-    const long d = delay;
-    for (std::size_t k = 0; k < n; ++k) {
-      r[k] = (C * x)(0, 0) - y[k];
+    const long d = delay_;
+    for (std::size_t k = 0; k < n_; ++k) {
+      const T out = (C * x)(0, 0);
+      if constexpr (std::is_same_v<T, double>) {
+        r[k] = out - y_[k];
+      } else {
+        r[k] = out.a - y_[k];
+        for (int i = 0; i < kParams; ++i) J[k * kParams + static_cast<std::size_t>(i)] = out.v[i];
+      }
       const long j = static_cast<long>(k) - d;
-      const double uk = j >= 0 ? u[j] : 0.0;
+      const double uk = j >= 0 ? u_[j] : 0.0;
       x = (Ad * x + Bd * uk).eval();
     }
     return true;
   }
+
+  const double* u_;
+  const double* y_;
+  std::size_t n_;
+  double Ts_;
+  int delay_;
 };
 
 std::vector<double> params_of(const ContinuousTf& tf) {
@@ -285,24 +320,19 @@ OeFitResult fit_output_error_from(const std::vector<double>& u, const std::vecto
   opt.validate();
   if (u.size() != y.size() || u.empty())
     throw InputError({}, "output-error fit: input and output must have the same, non-zero length");
+  if (u.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
+    throw UsageError(fmt::format("output-error fit: {} samples are more than Ceres can take ({}); "
+                                 "fit a part of the log", u.size(), std::numeric_limits<int>::max()));
   std::vector<double> q = params_of(start);
   const int order = start.order();
   // Start inside the feasible (stable) region.
   for (std::size_t i = (order == 1 ? 1 : 2); i < q.size(); ++i) q[i] = std::max(q[i], 10 * kMinRate);
   ceres::Problem problem;
   if (order == 1) {
-    auto* f = new ceres::DynamicAutoDiffCostFunction<OeResidual<1>, 2>(
-        new OeResidual<1>{u.data(), y.data(), u.size(), Ts, delay});
-    f->AddParameterBlock(2);
-    f->SetNumResiduals(static_cast<int>(u.size()));
-    problem.AddResidualBlock(f, nullptr, q.data());
+    problem.AddResidualBlock(new OeCost<1>(u.data(), y.data(), u.size(), Ts, delay), nullptr, q.data());
     problem.SetParameterLowerBound(q.data(), 1, kMinRate);
   } else {
-    auto* f = new ceres::DynamicAutoDiffCostFunction<OeResidual<2>, 4>(
-        new OeResidual<2>{u.data(), y.data(), u.size(), Ts, delay});
-    f->AddParameterBlock(4);
-    f->SetNumResiduals(static_cast<int>(u.size()));
-    problem.AddResidualBlock(f, nullptr, q.data());
+    problem.AddResidualBlock(new OeCost<2>(u.data(), y.data(), u.size(), Ts, delay), nullptr, q.data());
     problem.SetParameterLowerBound(q.data(), 2, kMinRate);
     problem.SetParameterLowerBound(q.data(), 3, kMinRate);
   }
@@ -319,6 +349,7 @@ OeFitResult fit_output_error_from(const std::vector<double>& u, const std::vecto
   so.num_threads = 1;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  check_interrupted();  // an interrupt ended the solve: exit 128 + signal, not a wrong result
   OeFitResult r;
   r.tf = tf_of(q);
   r.sse = 2 * summary.final_cost;
@@ -349,6 +380,21 @@ OeFitResult fit_output_error(const std::vector<double>& u, const std::vector<dou
   }
   OeFitResult best;
   best.sse = std::numeric_limits<double>::infinity();
+  const std::size_t m = opt.start_selection_samples;
+  if (starts.size() > 1 && m > 0 && u.size() > 2 * m) {
+    // Choose the basin on the first m samples, refine its optimum on all of them.
+    const std::vector<double> us(u.begin(), u.begin() + static_cast<long>(m));
+    const std::vector<double> ys(y.begin(), y.begin() + static_cast<long>(m));
+    if (!std::all_of(us.begin(), us.end(), [&](double v) { return v == us.front(); })) {
+      OeFitResult pick;
+      pick.sse = std::numeric_limits<double>::infinity();
+      for (const ContinuousTf& s : starts) {
+        OeFitResult r = fit_output_error_from(us, ys, Ts, delay, s, opt);
+        if (r.sse < pick.sse) pick = r;
+      }
+      if (std::isfinite(pick.sse)) starts = {pick.tf};
+    }
+  }
   for (const ContinuousTf& s : starts) {
     OeFitResult r = fit_output_error_from(u, y, Ts, delay, s, opt);
     if (r.sse < best.sse) best = r;

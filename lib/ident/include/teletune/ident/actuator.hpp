@@ -10,6 +10,7 @@
 //   4. K/(s+p) (6.12) and (b1 s + b0)/(s^2 + a1 s + a0) (6.11) by output error (tf_fit.hpp);
 //   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data.
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,6 +30,9 @@ struct ActuatorIdentOptions {
   int fixed_delay = -1;              ///< >= 0: use this dead time, skip the search
   double coherence_threshold = 0.5;  ///< bins below it are reported as unreliable (warning)
   OeFitOptions fit;                  ///< Ceres settings of the output-error fits
+  /// Called before each step ("dead-time search: d = 3 (4 of 11)", "Welch estimate", ...) so a
+  /// caller can show progress on a long log; may be empty. Library code never prints.
+  std::function<void(const std::string&)> progress;
   /// Throws UsageError naming the offending field.
   void validate() const;
 };

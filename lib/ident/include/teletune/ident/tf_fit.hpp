@@ -50,6 +50,11 @@ struct OeFitOptions {
   double parameter_tolerance = 1e-12;  ///< relative change of the parameters
   double gradient_tolerance = 1e-14;
   bool multi_start = true;  ///< also start from generic guesses, keep the lowest cost
+  /// With multi_start on a log longer than twice this, the starts compete on the first this many
+  /// samples and only the winner's optimum is refined on the whole log (the answer is the
+  /// whole-log optimum of the best basin; one whole-log fit instead of four). 0: every start on
+  /// the whole log.
+  std::size_t start_selection_samples = 131072;
   void validate() const;
 };
 
