@@ -303,3 +303,60 @@ TEST(JsonHardening, DuplicateKeysOverflowAndDirectories) {
     EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
   }
 }
+
+// ---------------------------------------------------------------- parallel parsing
+namespace {
+/// ~12 MB: several reads of 4 MiB per thread, with blank and comment lines and CRLF ends
+/// scattered through, so the cuts between threads fall on every kind of line.
+std::string parallel_log(std::size_t rows, std::size_t bad_row = 0) {
+  std::mt19937_64 rng(99);
+  std::uniform_real_distribution<double> d(-1e3, 1e3);
+  std::string s = "# comment\ntime,a,b,c,d\n";
+  s.reserve(rows * 60);
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (i % 7919 == 0) s += "\n";
+    if (i % 10007 == 0) s += "# note\n";
+    if (i == bad_row && bad_row > 0) {
+      s += fmt::format("{},{},oops,{},{}\n", i, d(rng), d(rng), d(rng));
+      continue;
+    }
+    s += fmt::format("{},{},{},{},{}{}", i, d(rng), d(rng), d(rng), d(rng), i % 3 ? "\n" : "\r\n");
+  }
+  return s;
+}
+}  // namespace
+
+TEST(CsvParallel, SameValuesRowsAndLinesForAnyThreadCount) {
+  const auto p = write_tmp("par.csv", parallel_log(220000));
+  ASSERT_GT(fs::file_size(p), 10u << 20);
+  CsvReadOptions one;
+  one.threads = 1;
+  const CsvTable ref = read_csv_columns(p, {"d", "a", "time"}, one);
+  ASSERT_EQ(ref.rows(), 220000u);
+  for (unsigned n : {2u, 3u, 8u}) {
+    CsvReadOptions o;
+    o.threads = n;
+    const CsvTable t = read_csv_columns(p, {"d", "a", "time"}, o);
+    ASSERT_EQ(t.rows(), ref.rows()) << n;
+    EXPECT_EQ(t.line_of_row, ref.line_of_row) << n;
+    for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(t.columns[k], ref.columns[k]) << n << " column " << k;
+    for (std::size_t i = 0; i < t.rows(); i += 9973) EXPECT_EQ(t.columns[2][i], static_cast<double>(i));
+  }
+}
+
+TEST(CsvParallel, ErrorInAWorkersPartNamesItsTrueLine) {
+  // The bad cell sits deep in the file (in a later thread's part of some read); the message must
+  // be the serial reader's, with the same line number.
+  for (std::size_t bad : {150001u, 219999u}) {
+    const auto p = write_tmp("parbad.csv", parallel_log(220000, bad));
+    CsvReadOptions one, many;
+    one.threads = 1;
+    many.threads = 4;
+    const std::string serial = read_error(p, {"b"}, one);
+    ASSERT_NE(serial, "no error");
+    EXPECT_NE(serial.find("oops"), std::string::npos) << serial;
+    EXPECT_EQ(read_error(p, {"b"}, many), serial) << bad;
+    // A column left of the bad one is parsed fine in both.
+    EXPECT_EQ(read_error(p, {"a"}, many), "no error");
+  }
+}

@@ -7,7 +7,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <memory>
+#include <thread>
 #include <unordered_set>
 
 #include <fcntl.h>
@@ -384,6 +386,99 @@ struct FdCloser {
   }
 };
 
+/// Below this many bytes of whole lines in a read, parsing stays on the calling thread.
+constexpr std::size_t kParallelMin = 1u << 20;
+
+/// Parses the whole lines of [pos, end); returns the start of the partial line after them.
+inline const char* parse_lines(RowParser& rp, const char* pos, const char* end) {
+  for (;;) {
+    const char* nl = static_cast<const char*>(std::memchr(pos, '\n', static_cast<std::size_t>(end - pos)));
+    if (!nl) return pos;
+    rp.parse(pos, nl);
+    pos = nl + 1;
+  }
+}
+
+/// Parses whole lines [b, e) on several threads: the range is cut at line ends into one part per
+/// thread; part 0 goes to the main parser (its table, its line count), each other part to a
+/// worker with a table of its own, appended in file order afterwards with the line numbers
+/// shifted. The values are the same as a serial parse (each cell is parsed alone). An error in a
+/// worker's part is found again by parsing that part serially with the right line numbers, so
+/// the error reported is the first one in the file, with its true line, as when serial.
+class ParallelLines {
+ public:
+  ParallelLines(unsigned threads, const std::string& path, const std::vector<std::string>& header,
+                char delim, bool allow_nonfinite, const std::vector<int>& slot, std::size_t ncols_out)
+      : path_(path), header_(header), delim_(delim), allow_nonfinite_(allow_nonfinite), slot_(slot),
+        tables_(threads > 1 ? threads - 1 : 0) {
+    for (auto& t : tables_) {
+      t.columns.resize(ncols_out);
+      parsers_.push_back(std::make_unique<RowParser>(path, header, delim, allow_nonfinite, slot, t));
+    }
+  }
+  unsigned threads() const { return static_cast<unsigned>(tables_.size()) + 1; }
+
+  void parse(RowParser& main, CsvTable& out, const char* b, const char* e) {
+    const std::size_t n = threads();
+    std::vector<const char*> cut(n + 1, e);
+    cut[0] = b;
+    for (std::size_t i = 1; i < n; ++i) {
+      const char* p = std::max(cut[i - 1], b + (static_cast<std::size_t>(e - b) * i) / n);
+      const char* nl = p < e ? static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(e - p))) : nullptr;
+      cut[i] = nl ? nl + 1 : e;
+    }
+    std::vector<std::exception_ptr> err(n);
+    std::vector<std::thread> pool;
+    pool.reserve(n - 1);
+    for (std::size_t i = 1; i < n; ++i) {
+      RowParser& w = *parsers_[i - 1];
+      CsvTable& t = tables_[i - 1];
+      for (auto& c : t.columns) c.clear();
+      t.line_of_row.clear();
+      w.lineno = 0;
+      pool.emplace_back([&w, &err, &cut, i] {
+        try {
+          parse_lines(w, cut[i], cut[i + 1]);
+        } catch (...) {
+          err[i] = std::current_exception();
+        }
+      });
+    }
+    try {
+      parse_lines(main, cut[0], cut[1]);
+    } catch (...) {
+      err[0] = std::current_exception();
+    }
+    for (auto& th : pool) th.join();
+    if (err[0]) std::rethrow_exception(err[0]);
+    for (std::size_t i = 1; i < n; ++i) {
+      const std::size_t base = main.lineno;
+      if (err[i]) {
+        CsvTable scratch;
+        scratch.columns.resize(out.columns.size());
+        RowParser again(path_, header_, delim_, allow_nonfinite_, slot_, scratch);
+        again.lineno = base;
+        parse_lines(again, cut[i], cut[i + 1]);  // throws the error with its true line
+        std::rethrow_exception(err[i]);
+      }
+      const CsvTable& t = tables_[i - 1];
+      for (std::size_t k = 0; k < out.columns.size(); ++k)
+        out.columns[k].insert(out.columns[k].end(), t.columns[k].begin(), t.columns[k].end());
+      for (std::size_t line : t.line_of_row) out.line_of_row.push_back(base + line);
+      main.lineno = base + parsers_[i - 1]->lineno;
+    }
+  }
+
+ private:
+  const std::string& path_;
+  const std::vector<std::string>& header_;
+  char delim_;
+  bool allow_nonfinite_;
+  const std::vector<int>& slot_;
+  std::vector<CsvTable> tables_;  // sized once: the parsers keep pointers into their columns
+  std::vector<std::unique_ptr<RowParser>> parsers_;
+};
+
 }  // namespace
 
 CsvTable CsvReader::read(const std::vector<std::string>& names) {
@@ -431,9 +526,17 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
 
   RowParser rp(path_, header_, delim_, opt_.allow_nonfinite, slot, t);
   rp.lineno = header_line_;
-  // Read size: 4 MiB, or the whole rest of a smaller file (small logs need no 5 MiB buffer).
-  const std::size_t chunk =
-      total > data_offset_ ? std::min(kChunk, total - data_offset_ + 1) : std::min<std::size_t>(kChunk, 64u << 10);
+  const unsigned threads =
+      opt_.threads > 0 ? opt_.threads : std::max(1u, std::thread::hardware_concurrency());
+  // Read size: 4 MiB per thread, or the whole rest of a smaller file (small logs need no large
+  // buffer).
+  const std::size_t per_read = kChunk * threads;
+  const std::size_t chunk = total > data_offset_ ? std::min(per_read, total - data_offset_ + 1)
+                                                 : std::min<std::size_t>(per_read, 64u << 10);
+  std::unique_ptr<ParallelLines> parallel;
+  if (threads > 1 && chunk >= 2 * kParallelMin)
+    parallel = std::make_unique<ParallelLines>(threads, path_, header_, delim_, opt_.allow_nonfinite,
+                                               slot, t.columns.size());
   std::vector<char> buf(2 * chunk);
   std::size_t have = 0;  // bytes of a pending partial line at buf start
   std::size_t bytes = data_offset_;
@@ -452,12 +555,14 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
     bytes += static_cast<std::size_t>(got);
     const char* const b = buf.data();
     const char* const end = b + have + static_cast<std::size_t>(got);
-    const char* pos = b;
-    for (;;) {
-      const char* nl = static_cast<const char*>(std::memchr(pos, '\n', static_cast<std::size_t>(end - pos)));
-      if (!nl) break;
-      rp.parse(pos, nl);
-      pos = nl + 1;
+    const char* pos;
+    const char* last_nl =
+        parallel ? static_cast<const char*>(::memrchr(b, '\n', static_cast<std::size_t>(end - b))) : nullptr;
+    if (last_nl && static_cast<std::size_t>(last_nl - b) >= kParallelMin) {
+      parallel->parse(rp, t, b, last_nl + 1);
+      pos = last_nl + 1;
+    } else {
+      pos = parse_lines(rp, b, end);
     }
     have = static_cast<std::size_t>(end - pos);
     if (eof) {

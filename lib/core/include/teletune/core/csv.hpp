@@ -18,6 +18,9 @@ namespace teletune {
 struct CsvReadOptions {
   char delimiter = 0;            ///< 0 = detect from the header line among , ; and tab
   bool allow_nonfinite = false;  ///< accept nan/inf cells (otherwise an error)
+  /// Parsing threads for large files (reads of 1 MiB or more are cut at line ends, one part per
+  /// thread); 0 = all cores. The values, rows and error messages are the same for any count.
+  unsigned threads = 0;
   /// Called every ~16 MiB with (bytes read, total bytes); may be empty.
   std::function<void(std::size_t, std::size_t)> progress;
 };
