@@ -145,6 +145,7 @@ struct IdentifyActuatorCmd {
   std::string window = "hann";
   std::size_t segment = 256;
   bool json = false, spectrum_only = false;
+  unsigned threads = 0;
   std::string curve_file, plot_file, model = "second", tuning_in, out_file;
 
   struct JointRun {
@@ -171,6 +172,7 @@ struct IdentifyActuatorCmd {
     check_plot_extension(plot_file);
     opt.welch.window = parse_window(window);
     opt.welch.segment_length = segment;
+    opt.welch.threads = threads;
     opt.validate();
     const ActuatorModel chosen = parse_model(model);
     if (!tuning_in.empty() && out_file.empty())
@@ -196,10 +198,10 @@ struct IdentifyActuatorCmd {
     tb.sample_time = sample_time.value_or(0.0);
     tb.tolerance = time_tolerance;
 
-    ActuatorLog log = read_actuator_log(log_file, cols, tb, opt.welch.segment_length);
+    ActuatorLog log = read_actuator_log(log_file, cols, tb, opt.welch.segment_length, threads);
     std::optional<ActuatorLog> vlog;
     if (!validate_file.empty()) {
-      vlog = read_actuator_log(validate_file, cols, tb, 2);
+      vlog = read_actuator_log(validate_file, cols, tb, 2, threads);
       if (std::abs(vlog->sample_time - log.sample_time) > time_tolerance * log.sample_time)
         throw InputError(InputLocation(validate_file, 0, 0, tb.column),
                          fmt::format("sample time {:.6g} s differs from the estimation log's {:.6g} s",
@@ -535,6 +537,10 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
     a->add_option("--coherence-threshold", cmd->opt.coherence_threshold,
                   "Warn about bins with coherence below this (default 0.5)");
     a->add_flag("--spectrum-only", cmd->spectrum_only, "Only the Welch estimate (no delay search, no models)");
+    a->add_option("--threads", cmd->threads,
+                  "Threads for reading the log and for the Welch sums (default: all cores; the "
+                  "results are identical for any count)")
+        ->check(CLI::Range(1, 1024));
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     a->add_option("--curve", cmd->curve_file,
                   "CSV: w, freq_hz, |F|, phase_deg, coherence, pxx, pyy and each model's ZOH response (with delay)");

@@ -116,6 +116,7 @@ struct IdentifyFrictionCmd {
   std::string gravity_col, model_torque_col, inertia_spec, joints_spec, elastic_file, validate_file;
   std::string differentiate = "levant", loss = "huber";
   std::optional<double> sample_time;
+  unsigned threads = 0;
   DifferentiationOptions diff;
   FrictionFitOptions opt;
   bool no_refine = false, json = false, fit_lugre = false;
@@ -160,27 +161,35 @@ struct IdentifyFrictionCmd {
   std::string col(const std::string& pattern, int j) const { return j ? expand_joint(pattern, j) : pattern; }
 
   Log read_log(const std::string& file, const std::vector<double>& inertia) const {
-    CsvReader reader(file);
+    CsvReadOptions ro;
+    ro.threads = threads;
+    CsvReader reader(file, ro);
     Log L;
     L.file = file;
     const bool explicit_qd = app->count("--qd") > 0, explicit_qdd = app->count("--qdd") > 0;
+    // A velocity/acceleration column that is absent (and not named explicitly) is estimated.
+    auto have_qd_of = [&](int j) { return reader.has_column(col(qd_col, j)) || explicit_qd; };
+    auto have_qdd_of = [&](int j) { return reader.has_column(col(qdd_col, j)) || explicit_qdd; };
+    // One pass over the file for every joint's columns (a 7-joint log is read once, not 7 times).
+    std::vector<std::string> names;
+    for (int j : joints) {
+      const bool have_qd = have_qd_of(j), have_qdd = have_qdd_of(j);
+      names.insert(names.end(), {col(q_col, j), col(tau_col, j)});
+      if (have_qd) names.push_back(col(qd_col, j));
+      if (have_qdd) names.push_back(col(qdd_col, j));
+      if (!gravity_col.empty()) names.push_back(col(gravity_col, j));
+      if (!model_torque_col.empty()) names.push_back(col(model_torque_col, j));
+      if ((!have_qd || !have_qdd || fit_lugre) && !sample_time) names.push_back(col(time_col, j));
+    }
+    std::sort(names.begin(), names.end());
+    names.erase(std::unique(names.begin(), names.end()), names.end());
+    const CsvTable t = reader.read(names);
+    if (t.rows() < 10) throw InputError({file}, fmt::format("{} data rows: at least 10 needed", t.rows()));
     for (std::size_t ji = 0; ji < joints.size(); ++ji) {
       const int j = joints[ji];
       const std::string cq = col(q_col, j), cqd = col(qd_col, j), cqdd = col(qdd_col, j), ctau = col(tau_col, j);
-      // A velocity/acceleration column that is absent (and not named explicitly) is estimated.
-      const bool have_qd = reader.has_column(cqd) || explicit_qd;
-      const bool have_qdd = reader.has_column(cqdd) || explicit_qdd;
-      std::vector<std::string> names = {cq, ctau};
-      if (have_qd) names.push_back(cqd);
-      if (have_qdd) names.push_back(cqdd);
-      if (!gravity_col.empty()) names.push_back(col(gravity_col, j));
-      if (!model_torque_col.empty()) names.push_back(col(model_torque_col, j));
+      const bool have_qd = have_qd_of(j), have_qdd = have_qdd_of(j);
       const bool need_dt = !have_qd || !have_qdd;
-      if ((need_dt || fit_lugre) && !sample_time) names.push_back(col(time_col, j));
-      std::sort(names.begin(), names.end());
-      names.erase(std::unique(names.begin(), names.end()), names.end());
-      CsvTable t = reader.read(names);
-      if (t.rows() < 10) throw InputError({file}, fmt::format("{} data rows: at least 10 needed", t.rows()));
       FrictionData d;
       d.q = t.column(cq);
       std::vector<double> qdd;
@@ -661,6 +670,9 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
     a->add_option("--tau", cmd->tau_col, "Applied torque column [N m] (default tau)");
     a->add_option("--time", cmd->time_col, "Time column [s] for differentiation (default t)");
     a->add_option("--sample-time", cmd->sample_time, "Sample time [s] for differentiation (no time column read)");
+    a->add_option("--threads", cmd->threads,
+                  "Threads for reading the log (default: all cores; the result is identical for any count)")
+        ->check(CLI::Range(1, 1024));
     a->add_option("--inertia", cmd->inertia_spec, "Joint inertia J [kg m^2], one value or one per joint (B.1)");
     a->add_option("--gravity-col", cmd->gravity_col, "Column with the gravity torque g_i [N m] to subtract (B.1)");
     a->add_option("--model-torque", cmd->model_torque_col,

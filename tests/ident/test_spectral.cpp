@@ -125,3 +125,37 @@ TEST(Spectral, RejectsShortOrMismatchedData) {
   EXPECT_THROW(welch_cross_spectrum(c, a, 0.004), teletune::InputError);
   EXPECT_THROW(welch_cross_spectrum(c, c, -1.0), teletune::UsageError);
 }
+
+TEST(Spectral, ThreadsGiveBitIdenticalResultsAndMatchASerialSum) {
+  // 3.2e5 samples, segment 64, step 32: 9999 segments = 3 blocks of up to 4096 (a partial last).
+  const auto x = white(320000, 5), y = white(320000, 6);
+  WelchOptions o;
+  o.segment_length = 64;
+  o.threads = 1;
+  const CrossSpectrum one = welch_cross_spectrum(x, y, 0.001, o);
+  ASSERT_EQ(one.segments, 9999u);
+  for (unsigned n : {2u, 3u, 7u}) {
+    o.threads = n;
+    const CrossSpectrum t = welch_cross_spectrum(x, y, 0.001, o);
+    EXPECT_EQ(t.Sxx, one.Sxx) << n;
+    EXPECT_EQ(t.Syy, one.Syy) << n;
+    EXPECT_EQ(t.Sxy, one.Sxy) << n;
+  }
+  // Independent check of the blocked sum: the average of the per-segment spectra of three
+  // separate calls on the blocks' samples (each one block), weighted by their segment counts.
+  const std::size_t per[] = {4096, 4096, 1807};
+  std::vector<double> sxx(one.Sxx.size(), 0.0);
+  std::size_t first = 0;
+  for (std::size_t b = 0; b < 3; ++b) {
+    const std::size_t n = (per[b] - 1) * 32 + 64;
+    const std::vector<double> xb(x.begin() + static_cast<long>(first * 32),
+                                 x.begin() + static_cast<long>(first * 32 + n));
+    const std::vector<double> yb(y.begin() + static_cast<long>(first * 32),
+                                 y.begin() + static_cast<long>(first * 32 + n));
+    const CrossSpectrum s = welch_cross_spectrum(xb, yb, 0.001, o);
+    ASSERT_EQ(s.segments, per[b]);
+    for (std::size_t k = 0; k < sxx.size(); ++k) sxx[k] += s.Sxx[k] * static_cast<double>(per[b]) / 9999.0;
+    first += per[b];
+  }
+  for (std::size_t k = 0; k < sxx.size(); ++k) EXPECT_NEAR(one.Sxx[k], sxx[k], 1e-12 * sxx[k]) << k;
+}

@@ -164,8 +164,10 @@ ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector
 
 ActuatorLog read_actuator_log(const std::string& path,
                               const std::vector<std::pair<std::string, std::string>>& columns,
-                              const TimeBase& time, std::size_t min_rows) {
-  CsvReader reader(path);
+                              const TimeBase& time, std::size_t min_rows, unsigned threads) {
+  CsvReadOptions ro;
+  ro.threads = threads;
+  CsvReader reader(path, ro);
   std::vector<std::string> names;
   const bool use_time_column = !(time.sample_time > 0);
   if (use_time_column) names.push_back(time.column);

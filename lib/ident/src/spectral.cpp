@@ -1,9 +1,11 @@
 #include "teletune/ident/spectral.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <thread>
 #include <type_traits>
 
 #include <fftw3.h>
@@ -70,16 +72,73 @@ CrossSpectrum welch_cross_spectrum(const std::vector<double>& x, const std::vect
   const double fs = 1.0 / sample_time;
   const double scale = 1.0 / (fs * win_ss);  // scaling='density'
 
-  std::unique_ptr<double, FftwDeleter> in(static_cast<double*>(fftw_malloc(sizeof(double) * L)));
-  std::unique_ptr<fftw_complex, FftwDeleter> X(
-      static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * nbin)));
-  std::unique_ptr<fftw_complex, FftwDeleter> Y(
-      static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * nbin)));
-  if (!in || !X || !Y) throw ComputationError("out of memory for the FFT buffers");
-  // One plan for every segment and both signals (new-array execute with the same alignment).
+  // Partial sums over fixed blocks of segments, added in block order: the same floating-point
+  // result whatever the number of threads (and, up to 4096 segments, the plain serial sum).
+  constexpr std::size_t kBlock = 4096;
+  const std::size_t nblocks = (nseg + kBlock - 1) / kBlock;
+  const unsigned threads = static_cast<unsigned>(std::min<std::size_t>(
+      nblocks, opt.threads > 0 ? opt.threads : std::max(1u, std::thread::hardware_concurrency())));
+  struct Sums {
+    std::vector<double> xx, yy;
+    std::vector<std::complex<double>> xy;
+  };
+  std::vector<Sums> block(nblocks);
+  for (auto& b : block) {  // allocated here: nothing in the threads can throw
+    b.xx.assign(nbin, 0.0);
+    b.yy.assign(nbin, 0.0);
+    b.xy.assign(nbin, {0.0, 0.0});
+  }
+  struct Buffers {
+    std::unique_ptr<double, FftwDeleter> in;
+    std::unique_ptr<fftw_complex, FftwDeleter> X, Y;
+  };
+  std::vector<Buffers> bufs(threads);
+  for (auto& b : bufs) {
+    b.in.reset(static_cast<double*>(fftw_malloc(sizeof(double) * L)));
+    b.X.reset(static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * nbin)));
+    b.Y.reset(static_cast<fftw_complex*>(fftw_malloc(sizeof(fftw_complex) * nbin)));
+    if (!b.in || !b.X || !b.Y) throw ComputationError("out of memory for the FFT buffers");
+  }
+  // One plan (made here: planning is not thread-safe) for every segment, both signals and all
+  // threads: new-array execution with buffers of fftw_malloc's alignment is thread-safe.
   std::unique_ptr<std::remove_pointer_t<fftw_plan>, PlanDeleter> plan(
-      fftw_plan_dft_r2c_1d(static_cast<int>(L), in.get(), X.get(), FFTW_ESTIMATE));
+      fftw_plan_dft_r2c_1d(static_cast<int>(L), bufs[0].in.get(), bufs[0].X.get(), FFTW_ESTIMATE));
   if (!plan) throw ComputationError("FFTW could not create a plan");
+
+  auto work = [&](unsigned tid) {
+    Buffers& bf = bufs[tid];
+    auto transform = [&](const double* s, fftw_complex* dst) {
+      double mean = 0;
+      if (opt.detrend_mean) {
+        for (std::size_t k = 0; k < L; ++k) mean += s[k];
+        mean /= static_cast<double>(L);
+      }
+      double* b = bf.in.get();
+      for (std::size_t k = 0; k < L; ++k) b[k] = (s[k] - mean) * win[k];
+      fftw_execute_dft_r2c(plan.get(), b, dst);
+    };
+    for (std::size_t bi = tid; bi < nblocks; bi += threads) {
+      Sums& acc = block[bi];
+      for (std::size_t s = bi * kBlock; s < std::min(nseg, (bi + 1) * kBlock); ++s) {
+        transform(x.data() + s * step, bf.X.get());
+        transform(y.data() + s * step, bf.Y.get());
+        const fftw_complex* xs = bf.X.get();
+        const fftw_complex* ys = bf.Y.get();
+        for (std::size_t k = 0; k < nbin; ++k) {
+          const std::complex<double> xk(xs[k][0], xs[k][1]), yk(ys[k][0], ys[k][1]);
+          acc.xx[k] += std::norm(xk);
+          acc.yy[k] += std::norm(yk);
+          acc.xy[k] += std::conj(xk) * yk;
+        }
+      }
+    }
+  };
+  {
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work, t);
+    work(0);  // nothing in work() throws or allocates
+    for (auto& th : pool) th.join();
+  }
 
   CrossSpectrum out;
   out.sample_time = sample_time;
@@ -87,29 +146,12 @@ CrossSpectrum welch_cross_spectrum(const std::vector<double>& x, const std::vect
   out.Sxx.assign(nbin, 0.0);
   out.Syy.assign(nbin, 0.0);
   out.Sxy.assign(nbin, {0.0, 0.0});
-
-  auto transform = [&](const double* s, fftw_complex* dst) {
-    double mean = 0;
-    if (opt.detrend_mean) {
-      for (std::size_t k = 0; k < L; ++k) mean += s[k];
-      mean /= static_cast<double>(L);
-    }
-    double* b = in.get();
-    for (std::size_t k = 0; k < L; ++k) b[k] = (s[k] - mean) * win[k];
-    fftw_execute_dft_r2c(plan.get(), b, dst);
-  };
-  for (std::size_t s = 0; s < nseg; ++s) {
-    transform(x.data() + s * step, X.get());
-    transform(y.data() + s * step, Y.get());
-    const fftw_complex* xs = X.get();
-    const fftw_complex* ys = Y.get();
+  for (const Sums& b : block)
     for (std::size_t k = 0; k < nbin; ++k) {
-      const std::complex<double> xk(xs[k][0], xs[k][1]), yk(ys[k][0], ys[k][1]);
-      out.Sxx[k] += std::norm(xk);
-      out.Syy[k] += std::norm(yk);
-      out.Sxy[k] += std::conj(xk) * yk;
+      out.Sxx[k] += b.xx[k];
+      out.Syy[k] += b.yy[k];
+      out.Sxy[k] += b.xy[k];
     }
-  }
   const double pi = std::numbers::pi;
   out.omega.resize(nbin);
   out.F.resize(nbin);

@@ -106,8 +106,9 @@ struct ActuatorLog {
 /// file, line and column for: missing columns, bad cells, NaN (CsvReader), a time column that
 /// does not increase or has an irregular step, fewer than `min_rows` rows, a constant input or
 /// output column.
+/// `threads`: CSV parsing threads (0 = all cores; the result is the same for any count).
 ActuatorLog read_actuator_log(const std::string& path,
                               const std::vector<std::pair<std::string, std::string>>& columns,
-                              const TimeBase& time, std::size_t min_rows);
+                              const TimeBase& time, std::size_t min_rows, unsigned threads = 0);
 
 }  // namespace teletune::ident

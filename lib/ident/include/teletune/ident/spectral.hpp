@@ -17,6 +17,9 @@ struct WelchOptions {
   std::size_t segment_length = 256;  ///< samples per segment (FFT length), >= 8
   double overlap = 0.5;              ///< fraction of a segment shared with the next, [0, 1)
   bool detrend_mean = true;          ///< remove each segment's mean before the FFT
+  /// Threads summing the segments; 0 = all cores. The segments are summed in fixed blocks of
+  /// 4096 whose partial sums are added in order, so the result is the same for any count.
+  unsigned threads = 0;
   /// Throws UsageError naming the offending field.
   void validate() const;
   /// Samples shared between consecutive segments: floor(overlap * segment_length).
