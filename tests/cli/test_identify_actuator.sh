@@ -101,4 +101,26 @@ expect_exit 0 "$TT" synth actuator --seed 5 --duration 20 --snr 0 -o noisy.csv
 expect_exit 0 "$TT" identify actuator --log noisy.csv --input tau_fw --output tau --delay 1
 expect_grep 'warning: coherence below 0.5' err.txt
 expect_grep 'second order' out.txt
+# --- a long log (1e6 samples): progress of each step on stderr, same result for 1 and 2 threads,
+# and SIGINT during a fit: exit 130 at once, no model file (nor its temporary file)
+expect_exit 0 "$TT" synth actuator --seed 3 --duration 4000 --digits 7 -o long.csv
+expect_exit 0 "$TT" identify actuator --log long.csv --input tau_fw --output tau --delay 1 \
+  --spectrum-only --threads 1 --curve c1.csv
+expect_exit 0 "$TT" identify actuator --log long.csv --input tau_fw --output tau --delay 1 \
+  --spectrum-only --threads 2 --curve c2.csv
+cmp <(grep -v '^#' c1.csv) <(grep -v '^#' c2.csv)
+rm -f model.json
+set +e
+"$TT" identify actuator --log long.csv --input tau_fw --output tau --delay 1 -o model.json 2>int.err &
+pid=$!
+for _ in $(seq 1 1200); do grep -q 'first-order output-error fit' int.err && break; sleep 0.1; done
+kill -INT $pid
+wait $pid; rc=$?
+set -e
+grep -q 'first-order output-error fit' int.err || { echo "FAIL: no progress line on stderr"; cat int.err; exit 1; }
+[ "$rc" = 130 ] || { echo "FAIL: identify actuator interrupted by SIGINT exited $rc"; cat int.err; exit 1; }
+grep -q 'interrupted by signal 2' int.err
+[ ! -e model.json ] || { echo "FAIL: model.json written after the interruption"; exit 1; }
+if ls model.json.tmp-* >/dev/null 2>&1; then echo "FAIL: temporary file left after SIGINT"; exit 1; fi
+rm -f long.csv
 echo "identify actuator CLI: all checks passed"

@@ -73,8 +73,16 @@ void discretise(const T* q, double Ts, Eigen::Matrix<T, N, N>& Ad, Eigen::Matrix
 /// value and its 2N partial derivatives are written straight into Ceres's buffers, so an
 /// evaluation allocates nothing of the log's size (ceres::DynamicAutoDiffCostFunction keeps an
 /// array of Jets per residual: on a 1e6-sample log 40 MB allocated and page-faulted on every
-/// evaluation, which was most of the fit time). An interrupt (SIGINT/SIGTERM) makes the
-/// evaluation fail, which ends the solve; the caller then reports the interrupt.
+/// evaluation, which was most of the fit time).
+/// Ends a solve at the end of the iteration in which SIGINT/SIGTERM arrived (the caller then
+/// reports the interrupt): on a 1e7-sample log one iteration takes about a second.
+class StopOnInterrupt final : public ceres::IterationCallback {
+ public:
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return interrupt_signal() != 0 ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+};
+
 template <int N>
 class OeCost final : public ceres::CostFunction {
  public:
@@ -86,7 +94,6 @@ class OeCost final : public ceres::CostFunction {
   }
 
   bool Evaluate(double const* const* params, double* r, double** jac) const override {
-    if (interrupt_signal() != 0) return false;
     if (jac && jac[0]) return run<ceres::Jet<double, kParams>>(params[0], r, jac[0]);
     return run<double>(params[0], r, nullptr);
   }
@@ -347,6 +354,8 @@ OeFitResult fit_output_error_from(const std::vector<double>& u, const std::vecto
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
   so.num_threads = 1;
+  StopOnInterrupt stop;
+  so.callbacks.push_back(&stop);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   check_interrupted();  // an interrupt ended the solve: exit 128 + signal, not a wrong result
