@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -183,15 +184,26 @@ struct IdentifyFrictionCmd {
     }
     std::sort(names.begin(), names.end());
     names.erase(std::unique(names.begin(), names.end()), names.end());
-    const CsvTable t = reader.read(names);
+    CsvTable t = reader.read(names);
     if (t.rows() < 10) throw InputError({file}, fmt::format("{} data rows: at least 10 needed", t.rows()));
+    // A column that only one joint reads as q, qd or qdd is moved out of the table, not copied.
+    std::map<std::string, int> uses;
+    for (int j : joints)
+      for (const std::string* c : {&q_col, &qd_col, &qdd_col, &tau_col, &gravity_col, &model_torque_col, &time_col})
+        ++uses[col(*c, j)];
+    auto take = [&](const std::string& name) -> std::vector<double> {
+      (void)t.column(name);  // throws if it was not read
+      const auto k = static_cast<std::size_t>(std::find(t.names.begin(), t.names.end(), name) - t.names.begin());
+      if (uses[name] > 1) return t.columns[k];
+      return std::move(t.columns[k]);
+    };
     for (std::size_t ji = 0; ji < joints.size(); ++ji) {
       const int j = joints[ji];
       const std::string cq = col(q_col, j), cqd = col(qd_col, j), cqdd = col(qdd_col, j), ctau = col(tau_col, j);
       const bool have_qd = have_qd_of(j), have_qdd = have_qdd_of(j);
       const bool need_dt = !have_qd || !have_qdd;
       FrictionData d;
-      d.q = t.column(cq);
+      d.q = take(cq);
       std::vector<double> qdd;
       double dt = sample_time.value_or(0.0);
       if ((need_dt || fit_lugre) && !sample_time) {
@@ -212,8 +224,8 @@ struct IdentifyFrictionCmd {
         o.method = diff_method_from_string(differentiate);
         o.dt = dt;
         Derivatives der = differentiate_position(d.q, o);
-        d.qd = have_qd ? t.column(cqd) : der.qd;
-        qdd = have_qdd ? t.column(cqdd) : der.qdd;
+        d.qd = have_qd ? take(cqd) : std::move(der.qd);
+        qdd = have_qdd ? take(cqdd) : std::move(der.qdd);
         std::cerr << fmt::format("teletune identify friction: {}{}: {} estimated from {} by the {} "
                                  "differentiator (dt = {:.6g} s{})\n",
                                  file, j ? fmt::format(" joint {}", j) : std::string(),
@@ -221,8 +233,8 @@ struct IdentifyFrictionCmd {
                                  differentiate, dt,
                                  o.method == DiffMethod::kLevant ? fmt::format(", L = {:.4g}", der.lipschitz_used) : "");
       } else {
-        d.qd = t.column(cqd);
-        qdd = t.column(cqdd);
+        d.qd = take(cqd);
+        qdd = take(cqdd);
       }
       static const std::vector<double> none;
       d.tau_f = friction_from_log(t.column(ctau), qdd, inertia[ji],

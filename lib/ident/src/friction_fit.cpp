@@ -113,28 +113,72 @@ inline double side_model(const double* p, double q_o, double q, double qd, doubl
   return tc + (ts - tc) * E + kappa * qd + eta * (q + q_o);
 }
 
-// A chunk of samples of one side: residuals model - measured, robustified per sample.
+// A chunk of samples of one side: residuals model - measured, robustified per sample, handed to
+// Ceres compressed. With J (m x 6) the chunk's Jacobian and r its residuals, J = Q1 R (thin
+// Householder QR) gives |r + J dx|^2 = |Q1^T r + R dx|^2 + |P r|^2 with P = I - Q1 Q1^T and
+// P J = 0: the 7 residuals [Q1^T r; |P r|] with Jacobian [R; 0] have exactly the cost, gradient
+// J^T r, normal matrix J^T J and so Gauss-Newton/LM steps and covariance of the m raw ones.
+// Ceres then holds 7 rows per 4096 samples instead of a dense N x 11 Jacobian (88 MB at 1e6
+// samples, zeroed, copied and scaled on every evaluation: most of the fit time).
 // Parameter blocks (all of size 1): kappa, tau_c, tau_s, alpha, eta, q_o.
 class FrictionChunkCost final : public ceres::CostFunction {
  public:
+  static constexpr int kCols = 6;
+  static constexpr int kCompressed = kCols + 1;
   FrictionChunkCost(const double* q, const double* qd, const double* y, int n, RobustLoss loss,
                     double scale)
-      : q_(q), qd_(qd), y_(y), n_(n), loss_(loss), scale_(scale) {
-    set_num_residuals(n);
-    for (int k = 0; k < 6; ++k) mutable_parameter_block_sizes()->push_back(1);
+      : q_(q), qd_(qd), y_(y), n_(n), loss_(loss), scale_(scale), compressed_(n > kCompressed) {
+    set_num_residuals(compressed_ ? kCompressed : n);
+    for (int k = 0; k < kCols; ++k) mutable_parameter_block_sizes()->push_back(1);
   }
   bool Evaluate(double const* const* p, double* residuals, double** jac) const override {
     const double side[kSideParams] = {p[0][0], p[1][0], p[2][0], p[3][0], p[4][0]};
     const double q_o = p[5][0];
-    double d[6];
+    if (!compressed_) {
+      double d[kCols];
+      for (int i = 0; i < n_; ++i) {
+        const double f = side_model(side, q_o, q_[i], qd_[i], jac ? d : nullptr);
+        double rt = 0, w = 1;
+        robustify(loss_, scale_, f - y_[i], rt, w);
+        residuals[i] = rt;
+        if (jac)
+          for (int b = 0; b < kCols; ++b)
+            if (jac[b]) jac[b][i] = w * d[b];
+      }
+      return true;
+    }
+    if (!jac) {  // cost only: any 7 numbers with the chunk's sum of squares
+      double ss = 0;
+      for (int i = 0; i < n_; ++i) {
+        double rt = 0, w = 1;
+        robustify(loss_, scale_, side_model(side, q_o, q_[i], qd_[i], nullptr) - y_[i], rt, w);
+        ss += rt * rt;
+      }
+      residuals[0] = std::sqrt(ss);
+      for (int k = 1; k < kCompressed; ++k) residuals[k] = 0.0;
+      return true;
+    }
+    // Scratch of this thread, sized once (no allocation per evaluation).
+    thread_local Eigen::MatrixXd J;
+    thread_local Eigen::VectorXd r;
+    J.resize(n_, kCols);
+    r.resize(n_);
+    double d[kCols];
     for (int i = 0; i < n_; ++i) {
-      const double f = side_model(side, q_o, q_[i], qd_[i], jac ? d : nullptr);
       double rt = 0, w = 1;
-      robustify(loss_, scale_, f - y_[i], rt, w);
-      residuals[i] = rt;
-      if (jac)
-        for (int b = 0; b < 6; ++b)
-          if (jac[b]) jac[b][i] = w * d[b];
+      robustify(loss_, scale_, side_model(side, q_o, q_[i], qd_[i], d) - y_[i], rt, w);
+      r(i) = rt;
+      for (int b = 0; b < kCols; ++b) J(i, b) = w * d[b];
+    }
+    Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(J);  // in place
+    r.applyOnTheLeft(qr.householderQ().adjoint());
+    for (int k = 0; k < kCols; ++k) residuals[k] = r(k);
+    residuals[kCols] = r.tail(n_ - kCols).norm();
+    const auto& R = qr.matrixQR();
+    for (int b = 0; b < kCols; ++b) {
+      if (!jac[b]) continue;
+      for (int k = 0; k < kCols; ++k) jac[b][k] = k <= b ? R(k, b) : 0.0;
+      jac[b][kCols] = 0.0;
     }
     return true;
   }
@@ -144,6 +188,7 @@ class FrictionChunkCost final : public ceres::CostFunction {
   int n_;
   RobustLoss loss_;
   double scale_;
+  bool compressed_;
 };
 
 // Least squares y ~ X b (columns of X given); returns b (NaN if singular).
@@ -156,6 +201,16 @@ Eigen::VectorXd lstsq(const Eigen::MatrixXd& X, const Eigen::VectorXd& y) {
 
 void split_sides(const FrictionData& d, double min_speed, std::size_t run_offset, SideSamples& pos,
                  SideSamples& neg, std::size_t& stuck) {
+  // Exact sizes first: no reallocation (and no copy of 1e6-sample vectors) while filling.
+  std::size_t np = 0, nn = 0;
+  for (double v : d.qd) np += v >= min_speed, nn += v <= -min_speed;
+  for (auto [S, n] : {std::pair<SideSamples*, std::size_t>{&pos, np}, {&neg, nn}}) {
+    S->q.reserve(S->q.size() + n);
+    S->qd.reserve(S->qd.size() + n);
+    S->y.reserve(S->y.size() + n);
+    S->qdd.reserve(S->qdd.size() + n);
+    S->run.reserve(S->run.size() + n);
+  }
   std::size_t run = run_offset;
   int prev = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
@@ -543,18 +598,25 @@ control::FrictionModel fit_simple_friction(const FrictionData& data, double th) 
   return m;
 }
 
-control::FrictionModel initial_friction_guess(const FrictionData& data, const FrictionData* elastic,
-                                              const FrictionFitOptions& opt) {
-  SideSamples pos, neg, epos, eneg;
-  std::size_t stuck = 0;
-  split_sides(data, opt.min_speed, 0, pos, neg, stuck);
-  if (elastic) split_sides(*elastic, opt.min_speed, 1u << 30, epos, eneg, stuck);
+namespace {
+control::FrictionModel guess_from_sides(const SideSamples side[2], const SideSamples eside[2],
+                                        bool elastic, const FrictionFitOptions& opt) {
   control::FrictionModel m;
   m.q_o = opt.q_o;
   m.qd_threshold = opt.qd_threshold;
-  m.positive = guess_side(pos, elastic ? &epos : nullptr, 1.0, opt.q_o, opt);
-  m.negative = guess_side(neg, elastic ? &eneg : nullptr, -1.0, opt.q_o, opt);
+  m.positive = guess_side(side[0], elastic ? &eside[0] : nullptr, 1.0, opt.q_o, opt);
+  m.negative = guess_side(side[1], elastic ? &eside[1] : nullptr, -1.0, opt.q_o, opt);
   return m;
+}
+}  // namespace
+
+control::FrictionModel initial_friction_guess(const FrictionData& data, const FrictionData* elastic,
+                                              const FrictionFitOptions& opt) {
+  SideSamples side[2], eside[2];
+  std::size_t stuck = 0;
+  split_sides(data, opt.min_speed, 0, side[0], side[1], stuck);
+  if (elastic) split_sides(*elastic, opt.min_speed, 1u << 30, eside[0], eside[1], stuck);
+  return guess_from_sides(side, eside, elastic != nullptr, opt);
 }
 
 FrictionFitResult fit_friction(const FrictionData& data, const FrictionData* elastic,
@@ -577,7 +639,7 @@ FrictionFitResult fit_friction(const FrictionData& data, const FrictionData* ela
         res.samples_pos, opt.min_speed, res.samples_neg, opt.min_speed, opt.min_samples));
 
   // Step 1.
-  res.initial = opt.start ? *opt.start : initial_friction_guess(data, elastic, opt);
+  res.initial = opt.start ? *opt.start : guess_from_sides(side, eside, elastic != nullptr, opt);
   res.initial.q_o = opt.q_o;
   res.initial.qd_threshold = opt.qd_threshold;
   std::array<double, kNumFrictionParams> p = to_params(res.initial);
