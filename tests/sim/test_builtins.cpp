@@ -69,7 +69,8 @@ TEST(SimBuiltins, WallContact) {
   expect_claims(e, 1);
 }
 
-// 4.5: two-state renders the impact (peak above fixed L) and stays stable where fixed H does not.
+// 4.5: two-state renders the impact (peak above fixed L), bounces fewer times than fixed H over the
+// same span and stays stable where fixed H does not.
 TEST(SimBuiltins, VariableImpedance) {
   const auto e = ts::run_builtin("variable-impedance");
   EXPECT_EQ(run(e, "two_state").verdict, ts::Verdict::kStable);
@@ -77,7 +78,12 @@ TEST(SimBuiltins, VariableImpedance) {
   EXPECT_EQ(run(e, "fixed_H").verdict, ts::Verdict::kUnstable);
   EXPECT_GT(metric(e, "two_state", "peak_contact_force"), metric(e, "fixed_L", "peak_contact_force"));
   EXPECT_GE(run(e, "two_state").metrics.at("profile_switches").get<int>(), 1);
-  expect_claims(e, 3);
+  // Fig. 4.22: fewer bounces than fixed H over the span where fixed H is still bounded
+  const double window = run(e, "fixed_H").verdict_time;
+  int ts = 0;
+  for (const auto& t : run(e, "two_state").metrics.at("bounce_times")) ts += t.get<double>() < window ? 1 : 0;
+  EXPECT_LT(ts, run(e, "fixed_H").metrics.at("bounces").get<int>());
+  expect_claims(e, 4);
 }
 
 TEST(SimBuiltins, PredictiveSmc) {

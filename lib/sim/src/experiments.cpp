@@ -416,7 +416,13 @@ ExperimentResult variable_impedance(const ExperimentOptions& o) {
   auto& va = s.adaptation;
   va.two_state.H = va.continuous.H = H;
   va.two_state.L = va.continuous.L = L;
-  va.two_state.E_bar = 0.05;
+  // Thesis 4.5: d constant and known, so a centralised observer of the non-conservative energy
+  // (4.4.2) with the trend of 4.4.1. Ebar = 1.2 J: the middle of the band [1.0, 1.3] J where, for
+  // every trend tau in [0.5, 4] s and dwell in [0, 1] s, all four claims below hold (sweep in the
+  // deviations); H renders the contact for about 0.45 s, and L is in place before the 1 s-delayed
+  // force throws the master back.
+  va.observer = AdaptationObserver::kNonConservative;
+  va.two_state.E_bar = 1.2;
   va.two_state.dwell = 0.2;
   va.trend_tau = 1.0;
   struct V {
@@ -439,9 +445,10 @@ ExperimentResult variable_impedance(const ExperimentOptions& o) {
       "Wall-contact world of Fig. 4.3 with a constant known delay d = 1 s, kp = 1, kf = 0.3, ideal impedance "
       "devices (inverse dynamics with exact estimates, as chapter 4's network model assumes), master 1, 4, 4, "
       "f_e sensor 30/(s + 30). The thesis gives no profile values; ours: L = {1, 20, 20} (stable), "
-      "H = {1, 60, 400} (scaled up for transparency). Observer: total energy (4.32) at the slave with the master "
-      "port energy received through the channel, leaky-peak trend tau = 1 s; two-state Ebar = 0.05 J, dwell "
-      "0.2 s; continuous: rho from max(0, -trend) with the defaults of ContinuousAdaptationConfig.";
+      "H = {1, 60, 400} (scaled up for transparency). Observer (4.5: d known, hence centralised): trend "
+      "(leaky peak, tau = 1 s) of the non-conservative energy E_nc = E^m + E^s - E_c^m - E_c^s (4.33)-(4.37), "
+      "E_c^s with the slave's current profile and x~_s = x_s - kp x_m^d; two-state Ebar = 1.2 J, dwell 0.2 s; "
+      "continuous: rho from max(0, -trend) with the defaults of ContinuousAdaptationConfig.";
   int bounces[4];
   double peak[4];
   for (std::size_t i = 0; i < 4; ++i) {
@@ -479,15 +486,19 @@ ExperimentResult variable_impedance(const ExperimentOptions& o) {
              PlotSpec{"positions (two-state)", "t [s]", "m", {{3, "xm", "master"}, {3, "xs", "slave"}}, {0.1}},
              PlotSpec{"profile (0 = H, 1 = L)", "t [s]", "-", {{3, "profile", "two-state"}, {2, "profile", "continuous rho"}}, {}}};
   e.deviations =
-      "Partly reproduced. Two-state adaptation keeps the loop stable where fixed H diverges (the master is thrown back "
-      "beyond 10 m once the 1 s-delayed contact force arrives) and it renders the impact with H's peak force; but it does "
-      "not bounce fewer times than fixed H: fixed H diverges after 5 bounces (at 10.5 s), while the two-state run has "
-      "bounced 7 times by then and keeps bouncing in profile L (14 bounces in 40 s, like fixed L) and the master still swings far (about -8 m) before settling. In this "
-      "world the energy trend only turns negative once the delayed force reaches the master, after the impact "
-      "transient, so the switch to L comes late; the thesis's profiles, operator and observer tuning are not given. "
-      "Continuous adaptation (our law: the thesis describes it only in words) diverges like fixed H. Profiles tried: "
-      "H in {60/400, 40/200, 20/400}, L in {20/20, 40/20, 60/20}, kf in {0.1, 0.3, 1}, with a hand impedance; none "
-      "gave two-state fewer bounces than a stable fixed H";
+      "Ebar, tau and the observer are ours (the thesis gives none). With the slave-side observer of the total energy "
+      "(E^m(t - d) + E^s(t), the master's energy as received through the channel) no Ebar in [0.005, 0.5] J, tau in "
+      "[0.25, 4] s or dwell in [0, 1] s gives two-state fewer bounces than fixed H over [0, 10.46] s (6 or 7 against "
+      "5): that energy only falls once the 1 s-delayed force has thrown the master back, so L comes too late. The "
+      "thesis's own choice for 4.5, a centralised observer of the non-conservative energy (4.4.2) with d known, sees "
+      "the coupling term -int kp f_e xm'^d grow from the first contact. Sweep of Ebar (two-state bounces over [0, "
+      "10.46] s, all four claims held?): 0.05-0.1 J: 1 bounce but L comes before H has rendered the force (peak "
+      "below fixed L's); 0.2-0.4 J: 4-5; 0.5-0.9 J: depends on tau/dwell; 1.0-1.3 J: 2-3 bounces and all claims "
+      "hold for every tau in {0.5, 1, 2, 4} s and dwell in {0, 0.2, 0.5, 1} s; 1.5-3 J: fails for short tau or "
+      "large Ebar. Ebar = 1.2 J is the middle of that band: H holds about 0.45 s of contact, then L; the master "
+      "swings to about -1.2 m instead of -8 m. The peak force of every run is that of a re-impact after a swing (the "
+      "first impact peaks alike, about 120 N, whatever the profile). Continuous adaptation (our law: the thesis "
+      "describes it only in words) is driven by the same observer: stable, but it bounces 17 times in 40 s";
   finish(e);
   return e;
 }

@@ -239,11 +239,16 @@ TeleopScenario scenario_from_json(const Json& doc, const std::string& file) {
     a.expect_object();
     a.only_keys({"mode", "H", "L", "energy_threshold", "recover_fraction", "dwell", "require_contact",
                  "restore_requires_no_contact", "e_dead", "e_span", "tau_to_l", "tau_to_h", "trend_tau",
-                 "contact_force", "contact_release_time"});
+                 "contact_force", "contact_release_time", "observer"});
     auto& va = s.adaptation;
     if (a.has("mode")) {
       const std::string k = a.string("mode");
       if (!adaptation_mode_from_string(k, va.mode)) a.fail("unknown mode '" + k + "' (fixed, two_state, continuous)", "mode");
+    }
+    if (a.has("observer")) {
+      const std::string k = a.string("observer");
+      if (!adaptation_observer_from_string(k, va.observer))
+        a.fail("unknown observer '" + k + "' (slave_received, non_conservative)", "observer");
     }
     if (a.has("H")) va.two_state.H = va.continuous.H = read_profile(a.at("H"), va.two_state.H);
     if (a.has("L")) va.two_state.L = va.continuous.L = read_profile(a.at("L"), va.two_state.L);
@@ -313,6 +318,7 @@ Json scenario_to_json(const TeleopScenario& s) {
                    {"impedance", {{"m", s.op.mh}, {"b", s.op.bh}, {"k", s.op.kh}}}};
   const auto& va = s.adaptation;
   j["adaptation"] = {{"mode", to_string(va.mode)},
+                     {"observer", to_string(va.observer)},
                      {"H", profile_json(va.two_state.H)},
                      {"L", profile_json(va.two_state.L)},
                      {"energy_threshold", va.two_state.E_bar},

@@ -83,6 +83,21 @@ bool adaptation_mode_from_string(const std::string& s, AdaptationMode& m) noexce
     }
   return false;
 }
+const char* to_string(AdaptationObserver o) noexcept {
+  switch (o) {
+    case AdaptationObserver::kSlaveReceived: return "slave_received";
+    case AdaptationObserver::kNonConservative: return "non_conservative";
+  }
+  return "?";
+}
+bool adaptation_observer_from_string(const std::string& s, AdaptationObserver& o) noexcept {
+  for (AdaptationObserver v : {AdaptationObserver::kSlaveReceived, AdaptationObserver::kNonConservative})
+    if (s == to_string(v)) {
+      o = v;
+      return true;
+    }
+  return false;
+}
 const char* to_string(Verdict v) noexcept { return v == Verdict::kStable ? "stable" : "unstable"; }
 
 double wall_force(const WallSpec& w, double x, double xd) noexcept {
@@ -404,6 +419,16 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   poc.trend.tau = va.trend_tau;
   poc.trend.threshold = tsc.E_bar;
   tc::PassivityObserver po(poc);
+  // centralised non-conservative observer (AdaptationObserver::kNonConservative)
+  const bool use_nc = va.observer == AdaptationObserver::kNonConservative;
+  tc::PassivityObserverConfig pcc = poc;
+  pcc.trapezoidal = true;  // cancels the stored energy to O(T^2)
+  tc::PassivityObserver po_central(pcc);
+  tc::EnergyTrendConfig ntc = poc.trend;
+  ntc.T = T;
+  tc::EnergyTrend nc_trend(ntc);
+  double Ec0 = 0.0;
+  bool nc_started = false;
 
   World w{s, s.master.actuator.bandwidth, s.slave.actuator.bandwidth, s.slave.force_sensor_bandwidth};
   State x{};
@@ -453,18 +478,38 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
     fwd[static_cast<std::size_t>(k)] = {x[XM], x[VM], fh, fe_d};
     // master -> slave
     const ForwardPacket& pk = jb >= 0 ? fwd[static_cast<std::size_t>(jb)] : fwd0;
-    double fs = 0.0, sig_s = 0.0;
+    double fs = 0.0, sig_s = 0.0, trend = 0.0, E_obs = 0.0;
     if (s.slave_enabled) {
       po.step(pk.fh, pk.vm, fe, x[VS]);
+      trend = po.trend();
+      E_obs = po.energy();
+      if (use_nc) {
+        po_central.step(fh, x[VM], fe, x[VS]);
+        const auto& mt = s.master.controller.target;
+        const tc::ImpedanceProfile sp_now =
+            two_state ? two_state->profile()
+                      : continuous ? continuous->profile()
+                                   : tc::ImpedanceProfile{sp.target.mbar, sp.target.bbar, sp.target.kbar};
+        const double xt = x[XS] - ch.kp * pk.xm, xtd = x[VS] - ch.kp * pk.vm;
+        const double Ec = 0.5 * (mt.mbar * x[VM] * x[VM] + mt.kbar * x[XM] * x[XM] + sp_now.ms * xtd * xtd +
+                                 sp_now.ks * xt * xt);
+        if (!nc_started) {
+          Ec0 = Ec;
+          nc_started = true;
+        }
+        E_obs = po_central.energy() - (Ec - Ec0);
+        nc_trend.step(E_obs);
+        trend = nc_trend.trend();
+      }
       if (two_state) {
         const auto before = two_state->state();
         if (fe > va.contact_force) last_contact = t;
         const bool contact = last_contact >= 0.0 && t - last_contact < va.contact_release_time;
-        two_state->step(po.trend(), contact);
+        two_state->step(trend, contact);
         if (two_state->state() != before) slave->retarget(target_of(two_state->profile()));
         profile_val = two_state->state() == tc::ImpedanceState::kL ? 1.0 : 0.0;
       } else if (continuous) {
-        continuous->step(std::max(0.0, -po.trend()));
+        continuous->step(std::max(0.0, -trend));
         slave->retarget(target_of(continuous->profile()));
         profile_val = continuous->rho();
       }
@@ -494,8 +539,8 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
     col(14).push_back(x[EH]);
     col(15).push_back(x[EE]);
     col(16).push_back(x[EH] - x[EE]);
-    col(17).push_back(po.energy());
-    col(18).push_back(po.trend());
+    col(17).push_back(E_obs);
+    col(18).push_back(trend);
     col(19).push_back(profile_val);
     {  // plant acceleration right after the new command is applied
       Inputs in0;

@@ -125,10 +125,25 @@ enum class AdaptationMode : int { kFixed = 0, kTwoState = 1, kContinuous = 2 };
 const char* to_string(AdaptationMode m) noexcept;
 bool adaptation_mode_from_string(const std::string& s, AdaptationMode& m) noexcept;
 
-/// Variable slave impedance (4.5) driven by the passivity observer (4.32) evaluated at the slave
-/// with the master port energy as received through the channel: E = E^m(t - d) + E^s(t).
+/// What the adaptation's energy trend is computed on.
+enum class AdaptationObserver : int {
+  /// total energy (4.32) at the slave with the master port energy received through the channel:
+  /// E = E^m(t - d) + E^s(t) (what a slave-side observer can compute without knowing d)
+  kSlaveReceived = 0,
+  /// centralised non-conservative energy (4.33)-(4.37) with the delay known (thesis 4.5: "a
+  /// centralised passivity observer using the strategies of 4.4.2 and 4.4.1"):
+  /// E_nc = E^m(t) + E^s(t) - E_c^m(t) - E_c^s(t), E_c^m = 1/2 mbar_m xm'^2 + 1/2 kbar_m xm^2,
+  /// E_c^s = 1/2 mbar_s xt_s'^2 + 1/2 kbar_s xt_s^2 with xt_s = xs - kp xm^d and the slave's
+  /// current profile; port energies by the trapezoidal rule
+  kNonConservative = 1,
+};
+const char* to_string(AdaptationObserver o) noexcept;
+bool adaptation_observer_from_string(const std::string& s, AdaptationObserver& o) noexcept;
+
+/// Variable slave impedance (4.5) driven by the energy trend of a passivity observer (`observer`).
 struct VariableImpedanceSpec {
   AdaptationMode mode = AdaptationMode::kFixed;  ///< fixed: the slave controller's own target
+  AdaptationObserver observer = AdaptationObserver::kSlaveReceived;
   control::TwoStateImpedanceConfig two_state{};  ///< H, L, E_bar, dwell... (T set by the loop)
   control::ContinuousAdaptationConfig continuous{};  ///< (T set by the loop)
   double trend_tau = 1.0;  ///< leaky-peak time constant of the energy trend [s]
