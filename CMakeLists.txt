@@ -40,6 +40,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 # PLplot (cairo driver for PNG/SVG); its CMake config references Tcl files Debian does not ship.
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+# MATLAB .mat logs (MAT5 and 7.3/HDF5) read by lib/core's CsvReader (private to lib/core).
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # Version and git revision, baked in at configure time.
 execute_process(COMMAND git rev-parse --short=12 HEAD

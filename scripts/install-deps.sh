@@ -17,6 +17,7 @@ PKGS=(
   libfftw3-dev             # FFT for Welch spectral estimates
   libplplot-dev plplot-driver-cairo  # PNG/SVG plots
   libssl-dev               # SHA-256 of inputs (provenance)
+  libmatio-dev             # MATLAB .mat logs (MAT5 and 7.3/HDF5)
   liborocos-kdl-dev        # rigid-body dynamics of the generic N-DOF serial arm (simulate)
   libgtest-dev libbenchmark-dev      # tests and benchmarks
   python3-numpy python3-scipy        # peer comparisons (tests/peers, /usr/bin/python3)
