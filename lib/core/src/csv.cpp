@@ -19,6 +19,7 @@
 
 #include <fmt/format.h>
 
+#include "mat_log.hpp"
 #include "teletune/core/error.hpp"
 
 namespace teletune {
@@ -171,6 +172,11 @@ const std::vector<double>& CsvTable::column(std::string_view name) const {
 
 CsvReader::CsvReader(std::string path, CsvReadOptions options)
     : path_(std::move(path)), opt_(std::move(options)) {
+  if (detail::is_mat_path(path_)) {
+    mat_ = detail::MatLog::open(path_);
+    header_ = mat_->names();
+    return;
+  }
   FilePtr f = open_or_throw(path_);
   // Read lines until the header (skipping blank and '#' lines).
   std::string line;
@@ -482,6 +488,17 @@ class ParallelLines {
 }  // namespace
 
 CsvTable CsvReader::read(const std::vector<std::string>& names) {
+  if (mat_) {
+    std::vector<std::size_t> index;
+    index.reserve(names.size());
+    for (const auto& n : names) index.push_back(column_index(n));
+    CsvTable t = mat_->read(index, names, opt_.allow_nonfinite);
+    std::function<void(std::size_t, std::size_t)> progress = opt_.progress;
+    if (!progress && progress_hook())
+      progress = [this](std::size_t done, std::size_t all) { progress_hook()(path_, done, all); };
+    if (progress) progress(mat_->file_size(), mat_->file_size());
+    return t;
+  }
   CsvTable t;
   t.file = path_;
   t.names = names;

@@ -7,13 +7,24 @@
 // delimiter ',' ';' or tab (detected from the header line unless given). Rejected with an
 // InputError naming file, line and column: empty or duplicated header names, a row with the
 // wrong number of fields, an empty or non-numeric cell, and (unless allowed) NaN/inf.
+//
+// A path ending in ".mat" (any case) is read as a MATLAB MAT-file instead (MAT5 or 7.3/HDF5, via
+// matio): its variables become the columns (numeric vectors by variable name, an N x C matrix
+// with a names variable, Simulink structures with time; see lib/core/src/mat_log.hpp for the
+// conventions). For such files line_of_row holds the 1-based row index, not a file line, so a
+// location "file.mat:N" means row N; delimiter() is ','.
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
 namespace teletune {
+
+namespace detail {
+class MatLog;
+}
 
 struct CsvReadOptions {
   char delimiter = 0;            ///< 0 = detect from the header line among , ; and tab
@@ -30,7 +41,7 @@ struct CsvTable {
   std::string file;
   std::vector<std::string> names;           ///< in the order requested
   std::vector<std::vector<double>> columns; ///< columns[k][row]
-  std::vector<std::size_t> line_of_row;     ///< 1-based file line of each data row
+  std::vector<std::size_t> line_of_row;     ///< 1-based file line of each data row (.mat: row index)
   std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
   const std::vector<double>& column(std::string_view name) const;
 };
@@ -54,6 +65,7 @@ class CsvReader {
   char delim_ = ',';
   std::size_t header_line_ = 0;
   std::size_t data_offset_ = 0;  // byte offset of the first data line
+  std::shared_ptr<const detail::MatLog> mat_;  // set for a .mat file: all its columns, read at open
 };
 
 /// Progress reporter for readers whose CsvReadOptions::progress is empty, called with (file,
