@@ -78,7 +78,9 @@ matvar_t* dcol(const char* name, std::vector<double> v) {
   return dmat(name, n, 1, std::move(v));
 }
 
-/// Char arrays are written as UTF-16 code units, as MATLAB does (ASCII here).
+/// Char arrays are written as UTF-16 code units, as MATLAB and Octave do (ASCII here). (matio
+/// 1.5.23 writes compressed UTF-8 char data that it cannot read back past the padding; files
+/// from Octave with UTF-8 chars read fine.)
 std::vector<std::uint16_t> utf16(const std::string& s) { return std::vector<std::uint16_t>(s.begin(), s.end()); }
 
 matvar_t* str(const char* name, const std::string& s) {
@@ -408,5 +410,30 @@ TEST(MatLog, SameNumbersAsCsv) {
     EXPECT_EQ(got.line_of_row.front(), 1u);
     EXPECT_EQ(got.line_of_row.back(), n);
     EXPECT_EQ(calls, 1u);
+  }
+}
+
+TEST(MatLog, FilesWrittenByOctave) {
+  // Committed fixtures from another writer (tests/core/mat/make_octave_fixtures.m): UTF-16 chars,
+  // an int16 matrix, a struct array of signals.
+  const std::string dir = std::string(TELETUNE_SOURCE_DIR) + "/tests/core/mat/";
+  {
+    CsvReader r(dir + "octave_matrix_v7.mat");
+    ASSERT_EQ(r.header(), (std::vector<std::string>{"time", "tau_fw", "tau"}));
+    CsvTable t = r.read({"tau", "time"});
+    EXPECT_EQ(t.column("tau"), (std::vector<double>{-1.5, 2.5e-9, 7}));
+    EXPECT_EQ(t.column("time"), (std::vector<double>{0, 0.004, 0.008}));
+  }
+  {
+    CsvReader r(dir + "octave_charnames_v6.mat");
+    ASSERT_EQ(r.header(), (std::vector<std::string>{"t", "position"}));
+    EXPECT_EQ(r.read({"position"}).column("position"), (std::vector<double>{10, 11, 12}));
+  }
+  {
+    CsvReader r(dir + "octave_swt_v7.mat");
+    ASSERT_EQ(r.header(), (std::vector<std::string>{"time", "tau_fw", "joint q_1", "joint q_2"}));
+    CsvTable t = r.read(r.header());
+    EXPECT_EQ(t.column("time"), (std::vector<double>{0, 0.5, 1}));
+    EXPECT_EQ(t.column("joint q_2"), (std::vector<double>{7, 8, 9}));
   }
 }
