@@ -518,7 +518,7 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
         "      --input tau_fw_{i} --output tau_{i} --json\n"
         "  teletune identify actuator --log est.csv --input tau_fw --output tau --validate val.csv \\\n"
         "      --curve f.csv --plot f.png --tuning in.json -o out.json --model first");
-    a->add_option("--log", cmd->log_file, "Input CSV log (header row with column names)")->required();
+    a->add_option("--log", cmd->log_file, "Input log: CSV with a header row of column names, or MATLAB .mat (see README)")->required();
     a->add_option("--input", cmd->input_col, "Input column (feed-forward torque tau_fw); may contain {i}")->required();
     a->add_option("--output", cmd->output_col, "Output column (applied torque tau); may contain {i}")->required();
     auto* t = a->add_option("--time", cmd->time_col, "Time column in s (default 'time'); must increase regularly");

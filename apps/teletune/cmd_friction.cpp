@@ -663,7 +663,7 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
         "      --elastic-log data/friction/sweep_j7.csv --validate data/friction/spline_j7.csv\n"
         "  teletune identify friction --log data/friction/torque_arm.csv --joints 1..7 --q q_{i} --qd qd_{i} \\\n"
         "      --qdd qdd_{i} --tau tau_{i} --inertia 0.137,0.108,0.0289,0.0397,0.0165,0.0102,0.00745 --json");
-    a->add_option("--log", cmd->log_file, "Input CSV log (header row with column names)")->required();
+    a->add_option("--log", cmd->log_file, "Input log: CSV with a header row of column names, or MATLAB .mat (see README)")->required();
     a->add_option("--q", cmd->q_col, "Position column [rad] (default q); may contain {i}");
     a->add_option("--qd", cmd->qd_col, "Velocity column [rad/s] (default qd; estimated from q if absent)");
     a->add_option("--qdd", cmd->qdd_col, "Acceleration column [rad/s^2] (default qdd; estimated if absent)");

@@ -451,7 +451,7 @@ void register_replay_commands(CLI::App& root, Registry& reg) {
       "  teletune replay --log data/replay/teleop_log.csv --tuning data/replay/tuning.json --plot replay.png\n"
       "  teletune replay --log run.csv --x-m xm --v-m vm --f-h fh --x-s xs --v-s vs --f-e fe --u-s fs \\\n"
       "      --delay 0.2 --sample-time 0.004 --slave-mass 1.2 --slave-damping 2.6 --json -o series.csv");
-  a->add_option("--log", cmd->log_file, "Logged run (CSV with a header row)")->required();
+  a->add_option("--log", cmd->log_file, "Logged run: CSV with a header row, or MATLAB .mat (see README)")->required();
   a->add_option("--time", cmd->col_t, "Time column [s] (default t)");
   a->add_option("--x-m", cmd->col_xm, "Master position column [m] (default x_m)");
   a->add_option("--v-m", cmd->col_vm, "Master velocity column [m/s] (default v_m)");
