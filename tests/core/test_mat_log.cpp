@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <ostream>
 #include <limits>
 #include <random>
 #include <string>
@@ -32,6 +33,8 @@ struct Format {
   mat_ft version;
   matio_compression compression;
 };
+// Test names show the format, not the struct's bytes.
+void PrintTo(const Format& f, std::ostream* os) { *os << f.name; }
 const Format kFormats[] = {
     {"v7", MAT_FT_MAT5, MAT_COMPRESSION_ZLIB},
     {"v6", MAT_FT_MAT5, MAT_COMPRESSION_NONE},
