@@ -4,15 +4,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <complex>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <ostream>
 #include <limits>
+#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include <matio.h>
 
@@ -24,8 +25,24 @@ namespace fs = std::filesystem;
 
 namespace {
 
+std::vector<std::string>& made_paths() {
+  static std::vector<std::string> paths;
+  return paths;
+}
+/// Removes the files the tests made.
+struct RemoveMadeFiles : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    for (const auto& p : made_paths()) fs::remove_all(p, ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const g_cleanup = ::testing::AddGlobalTestEnvironment(new RemoveMadeFiles);
+
+/// Per-process names: several test_core runs (other build trees) may share /tmp.
 std::string tmp_path(const std::string& name) {
-  return (fs::temp_directory_path() / ("teletune_test_mat_" + name)).string();
+  std::string p = (fs::temp_directory_path() / ("teletune_test_mat_" + std::to_string(::getpid()) + "_" + name)).string();
+  made_paths().push_back(p);
+  return p;
 }
 
 struct Format {
@@ -304,6 +321,23 @@ TEST_P(MatLogFormats, Errors) {
     EXPECT_NE(e.find("variable 'z': complex data is not supported"), std::string::npos) << e;
   }
   {
+    const auto p = path("sparse");
+    mat_uint32_t ir[] = {1}, jc[] = {0, 1, 1};
+    double d[] = {3};
+    mat_sparse_t sp{};
+    sp.nzmax = 1;
+    sp.ir = ir;
+    sp.nir = 1;
+    sp.jc = jc;
+    sp.njc = 3;
+    sp.ndata = 1;
+    sp.data = d;
+    size_t dims[2] = {2, 2};
+    MatWriter(p, GetParam()).add(dcol("time", {0, 1})).add(Mat_VarCreate("sp", MAT_C_SPARSE, MAT_T_DOUBLE, 2, dims, &sp, 0));
+    const std::string e = error_of(p);
+    EXPECT_NE(e.find("variable 'sp': sparse arrays are not supported"), std::string::npos) << e;
+  }
+  {
     const auto p = path("nonfinite");
     MatWriter(p, GetParam())
         .add(dmat("data", 4, 2, {0, 1, 2, 3, 5, 6, std::numeric_limits<double>::quiet_NaN(), 8}))
@@ -356,6 +390,10 @@ TEST(MatLog, NotMatFiles) {
   const auto text = tmp_path("text.MAT");  // extension in any case: read as MAT
   std::ofstream(text, std::ios::binary) << "time,tau\n0,1\n1,2\n";
   EXPECT_NE(error_of(text).find(text + ": not a MATLAB MAT-file"), std::string::npos) << error_of(text);
+
+  const auto dir = tmp_path("dir.mat");
+  fs::create_directories(dir);
+  EXPECT_NE(error_of(dir).find(dir + ": cannot read file"), std::string::npos) << error_of(dir);
 
   const auto missing = tmp_path("missing.mat");
   fs::remove(missing);

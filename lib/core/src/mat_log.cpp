@@ -69,7 +69,10 @@ void check_header(const std::string& path) {
   if (!f) throw InputError({path}, fmt::format("cannot open file: {}", std::strerror(errno)));
   unsigned char h[128];
   const std::size_t got = std::fread(h, 1, sizeof h, f);
+  const bool read_error = std::ferror(f) != 0;
+  const int err = errno;
   std::fclose(f);
+  if (read_error) throw InputError({path}, fmt::format("cannot read file: {}", std::strerror(err)));
   if (got == 0) throw InputError({path}, "empty file: expected a MATLAB .mat file");
   const bool im = got == sizeof h && ((h[126] == 'I' && h[127] == 'M') || (h[126] == 'M' && h[127] == 'I'));
   if (!im)
