@@ -23,10 +23,13 @@ namespace teletune::detail {
 namespace {
 
 // matio reports problems through a global log function (stderr by default). Library code never
-// prints: the last message is kept and added to the InputError.
+// prints: the last error or warning is kept and added to the InputError (matio 1.5.23 reports a
+// truncated file only as warnings, "Unexpected end-of-file", and may still return the variable),
+// plain and debug messages are dropped.
 thread_local std::string g_last_matio_message;
-extern "C" void teletune_matio_log(int /*level*/, char* message) {
-  g_last_matio_message = message ? message : "";
+extern "C" void teletune_matio_log(int level, char* message) {
+  if ((level & (MATIO_LOG_LEVEL_ERROR | MATIO_LOG_LEVEL_CRITICAL | MATIO_LOG_LEVEL_WARNING)) != 0)
+    g_last_matio_message = message ? message : "";
 }
 void install_matio_logger() {
   static std::once_flag once;

@@ -20,6 +20,8 @@
 //     count matches its rows only is read transposed.
 //  3. Plus numeric vectors (N x 1 or 1 x N): one column each, named by the variable.
 //     1 x 1 numeric variables (a sample time, a gain) are ignored.
+// Columns come in the file's variable order (7.3 files list variables alphabetically); commands
+// select them by name, so the order only shows in messages.
 // Rejected with an InputError naming the file and the variable: not a MAT file or corrupt,
 // no usable numeric data, complex or sparse data, 3-D (or higher) arrays, columns of different
 // lengths, duplicated column names, and (unless allowed) non-finite values, reported with their

@@ -12,7 +12,8 @@
 // matio): its variables become the columns (numeric vectors by variable name, an N x C matrix
 // with a names variable, Simulink structures with time; see lib/core/src/mat_log.hpp for the
 // conventions). For such files line_of_row holds the 1-based row index, not a file line, so a
-// location "file.mat:N" means row N; delimiter() is ','.
+// location "file.mat:N" means row N; delimiter() is ','. Of CsvReadOptions only allow_nonfinite
+// and progress apply (called once, at the end): matio reads each variable whole, at open.
 #include <cstddef>
 #include <functional>
 #include <memory>
