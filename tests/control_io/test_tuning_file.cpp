@@ -1,4 +1,6 @@
 // Tuning file: round trip and one test per rejection, each naming the JSON path.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -59,7 +61,7 @@ void expect_rejected(Json doc, const std::string& path_fragment) {
 TEST(TuningFile, RoundTrip) {
   Tuning t = sample();
   Json j = tuning_to_json(t);
-  auto p = (std::filesystem::temp_directory_path() / "teletune_rt.json").string();
+  auto p = (std::filesystem::temp_directory_path() / ("teletune_rt_" + std::to_string(::getpid()) + ".json")).string();
   write_file_atomically(p, j.dump(2));
   Tuning u = load_tuning(p);
   EXPECT_EQ(u.sample_time, t.sample_time);

@@ -9,6 +9,8 @@
 #include <fstream>
 #include <random>
 
+#include <unistd.h>
+
 #include <fmt/format.h>
 
 #include "teletune/core/atomic_file.hpp"
@@ -21,10 +23,24 @@ using namespace teletune;
 namespace fs = std::filesystem;
 
 namespace {
+/// The temporary-file prefix of this process: test processes of two builds (or of ctest -j)
+/// never share a file. The files are removed at exit.
+std::string tmp_prefix() {
+  return (fs::temp_directory_path() / ("teletune_test_" + std::to_string(::getpid()) + "_")).string();
+}
+struct TmpFiles {
+  std::vector<std::string> paths;
+  ~TmpFiles() {
+    std::error_code ec;
+    for (const auto& p : paths) fs::remove(p, ec);
+  }
+};
 std::string write_tmp(const std::string& name, const std::string& content) {
-  fs::path p = fs::temp_directory_path() / ("teletune_test_" + name);
+  static TmpFiles created;
+  const std::string p = tmp_prefix() + name;
   std::ofstream(p, std::ios::binary) << content;
-  return p.string();
+  created.paths.push_back(p);
+  return p;
 }
 }  // namespace
 
@@ -229,7 +245,7 @@ TEST(CsvFast, CellSyntaxAndMessagesAsBefore) {
   auto bad = [](const std::string& name, const std::string& content, const std::vector<std::string>& cols) {
     return read_error(write_tmp(name, content), cols);
   };
-  const std::string f = (fs::temp_directory_path() / "teletune_test_").string();
+  const std::string f = tmp_prefix();
   EXPECT_EQ(bad("m1.csv", "a,b,c\n1,2,3\n1,2,3,4\n", {"a"}),
             f + "m1.csv:3:4: too many fields: expected 3 (as in the header), wrong delimiter?");
   EXPECT_EQ(bad("m2.csv", "a,b,c\n1,2,3\n1,2\n", {"a"}),
