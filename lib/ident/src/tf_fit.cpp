@@ -68,14 +68,8 @@ void discretise(const T* q, double Ts, Eigen::Matrix<T, N, N>& Ad, Eigen::Matrix
   Bd = E.template topRightCorner<N, 1>();
 }
 
-/// Output-error residuals r[k] = C x[k] - y[k] of the ZOH model, with the Jacobian by forward-mode
-/// automatic differentiation (ceres::Jet) streamed through the state recursion: each residual's
-/// value and its 2N partial derivatives are written straight into Ceres's buffers, so an
-/// evaluation allocates nothing of the log's size (ceres::DynamicAutoDiffCostFunction keeps an
-/// array of Jets per residual: on a 1e6-sample log 40 MB allocated and page-faulted on every
-/// evaluation, which was most of the fit time).
 /// Ends a solve at the end of the iteration in which SIGINT/SIGTERM arrived (the caller then
-/// reports the interrupt): on a 1e7-sample log one iteration takes about a second.
+/// reports the interrupt).
 class StopOnInterrupt final : public ceres::IterationCallback {
  public:
   ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
@@ -83,24 +77,84 @@ class StopOnInterrupt final : public ceres::IterationCallback {
   }
 };
 
+/// Output-error residuals r[k] = C x[k] - y[k] of the ZOH model, with the Jacobian by forward-mode
+/// automatic differentiation (ceres::Jet) streamed through the state recursion, and handed to
+/// Ceres compressed: the rows (J_k, r_k) are folded as they come into a running Householder QR
+/// (blocks of 1024 rows stacked under the current R), so with J = Q1 R the cost function returns
+/// the 2N + 1 residuals [Q1^T r; |P r|] with Jacobian [R; 0] (P = I - Q1 Q1^T, P J = 0). They
+/// have exactly the cost, gradient J^T r and normal matrix J^T J of the n raw residuals, so the
+/// same Levenberg-Marquardt steps, at O(1) memory: a dense n x 2N Jacobian in Ceres (320 MB at
+/// 1e7 samples, copied, zeroed and factorised on every evaluation) was most of the time and
+/// memory of a fit on a long log.
 template <int N>
 class OeCost final : public ceres::CostFunction {
  public:
   static constexpr int kParams = 2 * N;
+  static constexpr int kCompressed = kParams + 1;
   OeCost(const double* u, const double* y, std::size_t n, double Ts, int delay)
-      : u_(u), y_(y), n_(n), Ts_(Ts), delay_(delay) {
-    set_num_residuals(static_cast<int>(n));
+      : u_(u), y_(y), n_(n), Ts_(Ts), delay_(delay), compressed_(n > static_cast<std::size_t>(kCompressed)) {
+    set_num_residuals(compressed_ ? kCompressed : static_cast<int>(n));
     mutable_parameter_block_sizes()->push_back(kParams);
   }
 
   bool Evaluate(double const* const* params, double* r, double** jac) const override {
-    if (jac && jac[0]) return run<ceres::Jet<double, kParams>>(params[0], r, jac[0]);
-    return run<double>(params[0], r, nullptr);
+    using Jet = ceres::Jet<double, kParams>;
+    const bool want_jac = jac && jac[0];
+    if (!compressed_) {
+      if (want_jac)
+        simulate<Jet>(params[0], [&](std::size_t k, const Jet& out) {
+          r[k] = out.a - y_[k];
+          for (int i = 0; i < kParams; ++i) jac[0][k * kParams + static_cast<std::size_t>(i)] = out.v[i];
+        });
+      else
+        simulate<double>(params[0], [&](std::size_t k, double out) { r[k] = out - y_[k]; });
+      return true;
+    }
+    if (!want_jac) {  // cost only: any residuals with the same sum of squares
+      double ss = 0;
+      simulate<double>(params[0], [&](std::size_t k, double out) {
+        const double e = out - y_[k];
+        ss += e * e;
+      });
+      r[0] = std::sqrt(ss);
+      for (int i = 1; i < kCompressed; ++i) r[i] = 0.0;
+      return true;
+    }
+    constexpr int kBlock = 1024;
+    using Block = Eigen::Matrix<double, Eigen::Dynamic, kParams>;
+    Block M = Block::Zero(kParams + kBlock, kParams);  // rows 0..kParams-1: the current R
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(kParams + kBlock);
+    double rest = 0;  // |P r|^2 so far
+    int rows = 0;
+    auto fold = [&] {
+      const auto m = static_cast<Eigen::Index>(kParams + rows);
+      Eigen::Ref<Block> top = M.topRows(m);
+      Eigen::HouseholderQR<Eigen::Ref<Block>> qr(top);  // in place
+      auto zm = z.head(m);
+      zm.applyOnTheLeft(qr.householderQ().adjoint());
+      rest += zm.tail(m - kParams).squaredNorm();
+      M.topRows(kParams) = M.topRows(kParams).template triangularView<Eigen::Upper>().toDenseMatrix();
+      rows = 0;
+    };
+    simulate<Jet>(params[0], [&](std::size_t k, const Jet& out) {
+      const auto row = static_cast<Eigen::Index>(kParams + rows);
+      for (int i = 0; i < kParams; ++i) M(row, i) = out.v[i];
+      z(row) = out.a - y_[k];
+      if (++rows == kBlock) fold();
+    });
+    if (rows > 0) fold();
+    for (int i = 0; i < kParams; ++i) r[i] = z(i);
+    r[kParams] = std::sqrt(rest);
+    for (int a = 0; a < kParams; ++a)
+      for (int b = 0; b < kParams; ++b) jac[0][a * kParams + b] = M(a, b);
+    for (int b = 0; b < kParams; ++b) jac[0][kParams * kParams + b] = 0.0;
+    return true;
   }
 
  private:
-  template <class T>
-  bool run(const double* q, double* r, double* J) const {
+  /// Runs the model over the log, calling out(k, C x[k]) for each sample.
+  template <class T, class Out>
+  void simulate(const double* q, Out&& out) const {
     T p[kParams];
     for (int i = 0; i < kParams; ++i) {
       p[i] = T(q[i]);
@@ -113,18 +167,11 @@ class OeCost final : public ceres::CostFunction {
     Eigen::Matrix<T, N, 1> x = Eigen::Matrix<T, N, 1>::Zero();
     const long d = delay_;
     for (std::size_t k = 0; k < n_; ++k) {
-      const T out = (C * x)(0, 0);
-      if constexpr (std::is_same_v<T, double>) {
-        r[k] = out - y_[k];
-      } else {
-        r[k] = out.a - y_[k];
-        for (int i = 0; i < kParams; ++i) J[k * kParams + static_cast<std::size_t>(i)] = out.v[i];
-      }
+      out(k, (C * x)(0, 0));
       const long j = static_cast<long>(k) - d;
       const double uk = j >= 0 ? u_[j] : 0.0;
       x = (Ad * x + Bd * uk).eval();
     }
-    return true;
   }
 
   const double* u_;
@@ -132,6 +179,7 @@ class OeCost final : public ceres::CostFunction {
   std::size_t n_;
   double Ts_;
   int delay_;
+  bool compressed_;
 };
 
 std::vector<double> params_of(const ContinuousTf& tf) {
