@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "teletune/core/error.hpp"
+#include "streaming_lsq.hpp"
 
 namespace teletune::ident {
 
@@ -54,19 +55,20 @@ FirModel fit_fir(const std::vector<double>& u, const std::vector<double>& y, int
   if (rows < 2L * taps)
     throw InputError({}, fmt::format("{} samples are too few for a {}-tap FIR with delay {}", n,
                                      taps, delay));
-  Eigen::MatrixXd A(rows, taps);
-  Eigen::VectorXd b(rows);
+  // Streamed: memory of a taps x taps factor, not of the rows x taps regressor matrix.
+  detail::StreamingLeastSquares lsq(taps);
+  std::vector<double> a(static_cast<std::size_t>(taps));
   for (long r = 0; r < rows; ++r) {
     const long k = first + r;
-    b(r) = y[static_cast<std::size_t>(k)];
-    for (long i = 0; i < taps; ++i) A(r, i) = u[static_cast<std::size_t>(k - delay - i)];
+    for (long i = 0; i < taps; ++i) a[static_cast<std::size_t>(i)] = u[static_cast<std::size_t>(k - delay - i)];
+    lsq.add(a.data(), y[static_cast<std::size_t>(k)]);
   }
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
-  if (qr.rank() < taps)
+  Eigen::Index rank = 0;
+  const Eigen::VectorXd h = lsq.solve(rank);
+  if (rank < taps)
     throw ComputationError(fmt::format(
         "FIR regressors are rank deficient (rank {} < {} taps): the input is not exciting enough",
-        qr.rank(), taps));
-  const Eigen::VectorXd h = qr.solve(b);
+        rank, taps));
   FirModel m;
   m.delay = delay;
   m.taps.assign(h.data(), h.data() + h.size());

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "teletune/core/error.hpp"
+#include "streaming_lsq.hpp"
 
 namespace teletune::ident {
 namespace {
@@ -325,18 +326,18 @@ bool arx_initial_guess(const std::vector<double>& u, const std::vector<double>& 
   const long first = delay + order;
   if (n - first < 4L * order) return false;
   const int cols = 2 * order;
-  Eigen::MatrixXd A(n - first, cols);
-  Eigen::VectorXd b(n - first);
+  detail::StreamingLeastSquares lsq(cols);  // O(1) memory on a long log
+  double a[4];
   for (long k = first; k < n; ++k) {
-    const long r = k - first;
-    b(r) = y[static_cast<std::size_t>(k)];
     for (int i = 1; i <= order; ++i) {
-      A(r, i - 1) = y[static_cast<std::size_t>(k - i)];
-      A(r, order + i - 1) = u[static_cast<std::size_t>(k - delay - i)];
+      a[i - 1] = y[static_cast<std::size_t>(k - i)];
+      a[order + i - 1] = u[static_cast<std::size_t>(k - delay - i)];
     }
+    lsq.add(a, y[static_cast<std::size_t>(k)]);
   }
-  const Eigen::VectorXd c = A.colPivHouseholderQr().solve(b);
-  if (!c.allFinite()) return false;
+  Eigen::Index rank = 0;
+  const Eigen::VectorXd c = lsq.solve(rank);
+  if (rank < cols || !c.allFinite()) return false;  // then the generic starts are used
   if (order == 1) {
     const double alpha = c(0), beta = c(1);
     if (!(alpha > 0 && alpha < 1)) return false;

@@ -1,0 +1,53 @@
+#pragma once
+// Linear least squares min |A x - b| over rows that arrive one at a time, in memory independent
+// of their number: blocks of rows are stacked under the current triangular factor R and folded
+// by a Householder QR (the tall-skinny QR of Demmel et al.), so A = Q R and the problem becomes
+// min |R x - z| plus the accumulated residual |P b|^2, exactly. The small final R is solved with
+// column pivoting, which gives the rank of A (R has A's singular values).
+#include <algorithm>
+
+#include <Eigen/Dense>
+
+namespace teletune::ident::detail {
+
+class StreamingLeastSquares {
+ public:
+  explicit StreamingLeastSquares(int cols)
+      : p_(cols), block_(std::max(1024, 4 * cols)), M_(Eigen::MatrixXd::Zero(cols + block_, cols)),
+        z_(Eigen::VectorXd::Zero(cols + block_)) {}
+
+  /// Adds the row a (cols coefficients) with right-hand side b.
+  void add(const double* a, double b) {
+    const Eigen::Index r = p_ + rows_;
+    for (int i = 0; i < p_; ++i) M_(r, i) = a[i];
+    z_(r) = b;
+    if (++rows_ == block_) fold();
+  }
+
+  /// Solves; `rank` receives the numerical rank (Eigen's default threshold).
+  Eigen::VectorXd solve(Eigen::Index& rank) {
+    if (rows_ > 0) fold();
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(M_.topRows(p_));
+    rank = qr.rank();
+    return qr.solve(z_.head(p_));
+  }
+
+ private:
+  void fold() {
+    const Eigen::Index m = p_ + rows_;
+    Eigen::Ref<Eigen::MatrixXd> top = M_.topRows(m);
+    Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(top);  // in place
+    auto zm = z_.head(m);
+    zm.applyOnTheLeft(qr.householderQ().adjoint());
+    M_.topRows(p_) = M_.topRows(p_).triangularView<Eigen::Upper>().toDenseMatrix();
+    rows_ = 0;
+  }
+
+  int p_;
+  int block_;
+  int rows_ = 0;
+  Eigen::MatrixXd M_;  // rows 0..p-1: R; then up to block_ new rows
+  Eigen::VectorXd z_;
+};
+
+}  // namespace teletune::ident::detail
