@@ -27,13 +27,6 @@ namespace {
 
 // An unknown --plot extension is refused before any output is written, so that a failed run
 // leaves no --curve or -o file behind (plot::save would only refuse it after them).
-void check_plot_extension(const std::string& path) {
-  if (path.empty()) return;
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext != ".png" && ext != ".svg")
-    throw UsageError(fmt::format("--plot {}: unknown plot format '{}' (expected .png or .svg)", path, ext));
-}
 
 using namespace ident;
 

@@ -36,13 +36,6 @@ const char* detector_label(Detector d) {
 }
 const char* state_name(control::ImpedanceState s) { return s == control::ImpedanceState::kH ? "H" : "L"; }
 
-std::string lower_ext(const std::string& path) {
-  const auto dot = path.find_last_of('.');
-  std::string e = dot == std::string::npos ? std::string() : path.substr(dot + 1);
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return e;
-}
-
 // Every k-th index so that at most `max_points` remain (plots only).
 std::vector<std::size_t> decimate(std::size_t n, std::size_t max_points) {
   std::vector<std::size_t> idx;
@@ -157,8 +150,7 @@ struct ReplayCmd {
     if (!out_file.empty()) refuse_overwrite_of_inputs(out_file, inputs, "-o");
     if (!plot_file.empty()) {
       refuse_overwrite_of_inputs(plot_file, inputs, "--plot");
-      const std::string e = lower_ext(plot_file);
-      if (e != "png" && e != "svg") throw UsageError(fmt::format("--plot {}: expected a .png or .svg file", plot_file));
+      check_plot_extension(plot_file);
     }
 
     // --- the log

@@ -33,6 +33,7 @@ struct SimulateCmd {
     }
     if (scenario.empty()) throw UsageError("give a scenario file or a built-in name (see --list)");
     if (profile != "H" && profile != "L") throw UsageError("--profile: expected H or L, got '" + profile + "'");
+    check_plot_extension(plot_file);
     std::vector<std::string> inputs;
     sim::ExperimentResult r;
     if (sim::is_builtin(scenario) && !std::ifstream(scenario).good()) {

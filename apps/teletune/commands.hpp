@@ -28,6 +28,10 @@ int run_cli(const std::vector<std::string>& args);
 /// Gets or creates a command group such as "identify" or "synth" (subcommands under it).
 CLI::App* command_group(CLI::App& root, const std::string& name, const std::string& description);
 
+/// Throws UsageError unless `path` (a --plot option) is empty or ends in .png or .svg (any case):
+/// checked before any work, so a typo costs nothing.
+void check_plot_extension(const std::string& path);
+
 void register_network_commands(CLI::App& root, Registry& reg);  // stability transparency passivity sweep
 void register_tuning_commands(CLI::App& root, Registry& reg);   // tune check-config
 void register_smc_commands(CLI::App& root, Registry& reg);      // smc-gains

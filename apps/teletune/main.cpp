@@ -1,5 +1,7 @@
 // teletune: analysis and tuning toolkit for bilateral teleoperation.
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include <fmt/format.h>
@@ -13,6 +15,14 @@ namespace {
 std::string g_command_line;
 }
 const std::string& command_line() { return g_command_line; }
+
+void check_plot_extension(const std::string& path) {
+  if (path.empty()) return;
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".png" && ext != ".svg")
+    throw UsageError(fmt::format("--plot {}: unknown plot format '{}' (expected .png or .svg)", path, ext));
+}
 
 CLI::App* command_group(CLI::App& root, const std::string& name, const std::string& description) {
   for (CLI::App* a : root.get_subcommands([](const CLI::App*) { return true; }))
