@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -177,6 +178,16 @@ double JsonView::number(const std::string& key) const {
 
 std::optional<double> JsonView::optional_number(const std::string& key) const {
   if (!has(key)) return std::nullopt;
+  return number(key);
+}
+
+double JsonView::number_or(const std::string& key, double def) const {
+  return has(key) ? number(key) : def;
+}
+
+double JsonView::number_or_inf(const std::string& key, double def) const {
+  if (!has(key)) return def;
+  if (j_->at(key).is_null()) return std::numeric_limits<double>::infinity();
   return number(key);
 }
 

@@ -13,12 +13,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double num(const JsonView& v, const std::string& key, double def) { return v.has(key) ? v.number(key) : def; }
-double num_or_inf(const JsonView& v, const std::string& key, double def) {
-  if (!v.has(key)) return def;
-  if (v.json().at(key).is_null()) return std::numeric_limits<double>::infinity();
-  return v.number(key);
-}
 
 Eigen::VectorXd vec(const JsonView& v, const std::string& key, std::size_t n) {
   const std::vector<double> x = v.numbers(key);
@@ -58,7 +52,7 @@ ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) {
     m.expect_object();
     m.only_keys({"file", "inertial_scale"});
     if (m.has("file")) s.model_file = resolve(m, "file", file);
-    s.inertial_scale = num(m, "inertial_scale", 1.0);
+    s.inertial_scale = m.number_or("inertial_scale", 1.0);
     if (!(s.inertial_scale > 0)) m.fail("expected a number > 0", "inertial_scale");
   }
   s.model = s.model_file == s.plant_file ? s.plant : load_arm_model(s.model_file);
@@ -68,8 +62,8 @@ ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) {
   if (s.inertial_scale != 1.0) s.model = scaled_inertial(s.model, s.inertial_scale);
   const std::size_t n = s.plant.links.size();
   ArmSimOptions& o = s.options;
-  o.duration = num(v, "duration", o.duration);
-  o.T = num(v, "sample_time", o.T);
+  o.duration = v.number_or("duration", o.duration);
+  o.T = v.number_or("sample_time", o.T);
   if (v.has("substeps")) o.substeps = v.integer("substeps");
   if (v.has("controller")) {
     const JsonView c = v.at("controller");
@@ -78,19 +72,19 @@ ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) {
                  "torque_limit"});
     if (c.has("kind") && !arm_controller_from_string(c.string("kind"), o.controller))
       c.fail("expected computed_torque or joint_smc", "kind");
-    o.kp = num(c, "kp", o.kp);
-    o.kd = num(c, "kd", o.kd);
-    o.smc_Bbar = num(c, "Bbar", o.smc_Bbar);
-    o.smc_Cbar = num(c, "Cbar", o.smc_Cbar);
-    o.smc_gbar = num(c, "gbar", o.smc_gbar);
-    o.smc_K = num(c, "K", o.smc_K);
-    o.smc_phi = num(c, "phi", o.smc_phi);
+    o.kp = c.number_or("kp", o.kp);
+    o.kd = c.number_or("kd", o.kd);
+    o.smc_Bbar = c.number_or("Bbar", o.smc_Bbar);
+    o.smc_Cbar = c.number_or("Cbar", o.smc_Cbar);
+    o.smc_gbar = c.number_or("gbar", o.smc_gbar);
+    o.smc_K = c.number_or("K", o.smc_K);
+    o.smc_phi = c.number_or("phi", o.smc_phi);
     if (c.has("switching")) {
       const std::string sw = c.string("switching");
       if (!switching_from_string(sw, o.smc_switching)) c.fail("expected sign, saturation or sigmoid", "switching");
     }
     if (c.has("compensate_friction")) o.compensate_friction = c.boolean("compensate_friction");
-    o.torque_limit = num_or_inf(c, "torque_limit", o.torque_limit);
+    o.torque_limit = c.number_or_inf("torque_limit", o.torque_limit);
   }
   const JsonView r = v.at("reference");
   r.expect_object();
@@ -99,13 +93,13 @@ ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) {
     r.only_keys({"shape", "center", "amplitude", "frequency"});
     s.center = r.has("center") ? vec(r, "center", n) : Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
     s.amplitude = vec(r, "amplitude", n);
-    s.frequency = num(r, "frequency", s.frequency);
+    s.frequency = r.number_or("frequency", s.frequency);
     if (!(s.frequency >= 0)) r.fail("expected a number >= 0 [Hz]", "frequency");
   } else if (s.reference_shape == "quintic") {
     r.only_keys({"shape", "from", "to", "duration"});
     s.from = vec(r, "from", n);
     s.to = vec(r, "to", n);
-    s.move_duration = num(r, "duration", s.move_duration);
+    s.move_duration = r.number_or("duration", s.move_duration);
     if (!(s.move_duration > 0)) r.fail("expected a number > 0 [s]", "duration");
   } else {
     r.fail("expected \"sine\" or \"quintic\"", "shape");
@@ -116,7 +110,7 @@ ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) {
     const JsonView vd = v.at("verdict");
     vd.expect_object();
     vd.only_keys({"max_error"});
-    s.max_error = num_or_inf(vd, "max_error", s.max_error);
+    s.max_error = vd.number_or_inf("max_error", s.max_error);
     if (!(s.max_error > 0)) vd.fail("expected a number > 0 or null", "max_error");
   }
   try {

@@ -11,16 +11,6 @@ namespace {
 
 namespace tc = teletune::control;
 
-// number that may be null (= inf)
-double num_or_inf(const JsonView& v, const std::string& key, double def) {
-  if (!v.has(key)) return def;
-  const Json& j = v.json()[key];
-  if (j.is_null()) return kInf;
-  return v.number(key);
-}
-double num(const JsonView& v, const std::string& key, double def) {
-  return v.has(key) ? v.number(key) : def;
-}
 bool flag(const JsonView& v, const std::string& key, bool def) { return v.has(key) ? v.boolean(key) : def; }
 int integer(const JsonView& v, const std::string& key, int def) { return v.has(key) ? v.integer(key) : def; }
 
@@ -39,35 +29,35 @@ void read_controller(const JsonView& v, ControllerSpec& c) {
     JsonView e = v.at("estimate");
     e.expect_object();
     e.only_keys({"m", "b"});
-    c.estimate.m_hat = num(e, "m", c.estimate.m_hat);
-    c.estimate.b_hat = num(e, "b", c.estimate.b_hat);
+    c.estimate.m_hat = e.number_or("m", c.estimate.m_hat);
+    c.estimate.b_hat = e.number_or("b", c.estimate.b_hat);
   }
   if (v.has("impedance")) {
     JsonView e = v.at("impedance");
     e.expect_object();
     e.only_keys({"m", "b", "k"});
-    c.target.mbar = num(e, "m", c.target.mbar);
-    c.target.bbar = num(e, "b", c.target.bbar);
-    c.target.kbar = num(e, "k", c.target.kbar);
+    c.target.mbar = e.number_or("m", c.target.mbar);
+    c.target.bbar = e.number_or("b", c.target.bbar);
+    c.target.kbar = e.number_or("k", c.target.kbar);
   }
   c.integral_sliding = flag(v, "ismc", c.integral_sliding);
-  c.integral_limit = num_or_inf(v, "integral_limit", c.integral_limit);
+  c.integral_limit = v.number_or_inf("integral_limit", c.integral_limit);
   LawParams& l = c.law;
   if (v.has("switching")) {
     const std::string k = v.string("switching");
     if (!switching_from_string(k, l.switching)) v.fail("unknown switching '" + k + "' (sign, saturation, sigmoid)", "switching");
   }
-  l.K = num(v, "K", l.K);
-  l.phi = num(v, "phi", l.phi);
-  l.k1 = num(v, "k1", l.k1);
-  l.k2 = num(v, "k2", l.k2);
-  l.u_max = num(v, "u_max", l.u_max);
-  l.alpha_star = num(v, "alpha_star", l.alpha_star);
+  l.K = v.number_or("K", l.K);
+  l.phi = v.number_or("phi", l.phi);
+  l.k1 = v.number_or("k1", l.k1);
+  l.k2 = v.number_or("k2", l.k2);
+  l.u_max = v.number_or("u_max", l.u_max);
+  l.alpha_star = v.number_or("alpha_star", l.alpha_star);
   l.diff_order = integer(v, "diff_order", l.diff_order);
-  l.diff_lipschitz = num(v, "diff_lipschitz", l.diff_lipschitz);
+  l.diff_lipschitz = v.number_or("diff_lipschitz", l.diff_lipschitz);
   l.delay_steps = integer(v, "delay_steps", l.delay_steps);
   if (v.has("v_low")) l.v_low = v.json()["v_low"].is_null() ? -kInf : v.number("v_low");
-  l.v_high = num_or_inf(v, "v_high", l.v_high);
+  l.v_high = v.number_or_inf("v_high", l.v_high);
   l.adaptive_reaching = flag(v, "adaptive_reaching", l.adaptive_reaching);
   l.box_includes_smc = flag(v, "box_includes_smc", l.box_includes_smc);
 }
@@ -82,30 +72,30 @@ void read_device(const JsonView& v, DeviceSpec& d, bool slave) {
     JsonView p = v.at("plant");
     p.expect_object();
     p.only_keys({"m", "b"});
-    d.m = num(p, "m", d.m);
-    d.b = num(p, "b", d.b);
+    d.m = p.number_or("m", d.m);
+    d.b = p.number_or("b", d.b);
   }
-  d.x0 = num(v, "x0", d.x0);
-  d.v0 = num(v, "v0", d.v0);
+  d.x0 = v.number_or("x0", d.x0);
+  d.v0 = v.number_or("v0", d.v0);
   if (v.has("controller")) read_controller(v.at("controller"), d.controller);
   if (v.has("actuator")) {
     JsonView a = v.at("actuator");
     a.expect_object();
     a.only_keys({"delay", "bandwidth", "gain", "force_limit"});
-    d.actuator.delay = num(a, "delay", d.actuator.delay);
-    d.actuator.bandwidth = num_or_inf(a, "bandwidth", d.actuator.bandwidth);
-    d.actuator.gain = num(a, "gain", d.actuator.gain);
-    d.actuator.force_limit = num_or_inf(a, "force_limit", d.actuator.force_limit);
+    d.actuator.delay = a.number_or("delay", d.actuator.delay);
+    d.actuator.bandwidth = a.number_or_inf("bandwidth", d.actuator.bandwidth);
+    d.actuator.gain = a.number_or("gain", d.actuator.gain);
+    d.actuator.force_limit = a.number_or_inf("force_limit", d.actuator.force_limit);
   }
-  if (slave) d.force_sensor_bandwidth = num_or_inf(v, "force_sensor_bandwidth", d.force_sensor_bandwidth);
+  if (slave) d.force_sensor_bandwidth = v.number_or_inf("force_sensor_bandwidth", d.force_sensor_bandwidth);
 }
 
 tc::ImpedanceProfile read_profile(const JsonView& v, tc::ImpedanceProfile p) {
   v.expect_object();
   v.only_keys({"ms", "bs", "ks"});
-  p.ms = num(v, "ms", p.ms);
-  p.bs = num(v, "bs", p.bs);
-  p.ks = num(v, "ks", p.ks);
+  p.ms = v.number_or("ms", p.ms);
+  p.bs = v.number_or("bs", p.bs);
+  p.ks = v.number_or("ks", p.ks);
   return p;
 }
 
@@ -175,8 +165,8 @@ TeleopScenario scenario_from_json(const Json& doc, const std::string& file) {
   TeleopScenario s;
   if (v.has("name")) s.name = v.string("name");
   if (v.has("description")) s.description = v.string("description");
-  s.duration = num(v, "duration", s.duration);
-  s.T = num(v, "sample_time", s.T);
+  s.duration = v.number_or("duration", s.duration);
+  s.T = v.number_or("sample_time", s.T);
   s.substeps = integer(v, "substeps", s.substeps);
   if (v.has("metrics_window")) {
     JsonView w = v.at("metrics_window");
@@ -195,23 +185,23 @@ TeleopScenario scenario_from_json(const Json& doc, const std::string& file) {
     JsonView c = v.at("channel");
     c.expect_object();
     c.only_keys({"delay", "delay_amplitude", "delay_frequency", "kp", "kf"});
-    s.channel.delay = num(c, "delay", s.channel.delay);
-    s.channel.delay_amplitude = num(c, "delay_amplitude", s.channel.delay_amplitude);
-    s.channel.delay_frequency = num(c, "delay_frequency", s.channel.delay_frequency);
-    s.channel.kp = num(c, "kp", s.channel.kp);
-    s.channel.kf = num(c, "kf", s.channel.kf);
+    s.channel.delay = c.number_or("delay", s.channel.delay);
+    s.channel.delay_amplitude = c.number_or("delay_amplitude", s.channel.delay_amplitude);
+    s.channel.delay_frequency = c.number_or("delay_frequency", s.channel.delay_frequency);
+    s.channel.kp = c.number_or("kp", s.channel.kp);
+    s.channel.kf = c.number_or("kf", s.channel.kf);
   }
   if (v.has("wall") && !v.json()["wall"].is_null()) {
     JsonView w = v.at("wall");
     w.expect_object();
     w.only_keys({"position", "stiffness", "damping", "unilateral", "bounce_gap", "bounce_time"});
     s.wall.enabled = true;
-    s.wall.position = num(w, "position", s.wall.position);
-    s.wall.stiffness = num(w, "stiffness", s.wall.stiffness);
-    s.wall.damping = num(w, "damping", s.wall.damping);
+    s.wall.position = w.number_or("position", s.wall.position);
+    s.wall.stiffness = w.number_or("stiffness", s.wall.stiffness);
+    s.wall.damping = w.number_or("damping", s.wall.damping);
     s.wall.unilateral = flag(w, "unilateral", s.wall.unilateral);
-    s.wall.bounce_gap = num(w, "bounce_gap", s.wall.bounce_gap);
-    s.wall.bounce_time = num(w, "bounce_time", s.wall.bounce_time);
+    s.wall.bounce_gap = w.number_or("bounce_gap", s.wall.bounce_gap);
+    s.wall.bounce_time = w.number_or("bounce_time", s.wall.bounce_time);
   }
   if (v.has("operator")) {
     JsonView o = v.at("operator");
@@ -221,17 +211,17 @@ TeleopScenario scenario_from_json(const Json& doc, const std::string& file) {
       const std::string k = o.string("shape");
       if (!force_shape_from_string(k, s.op.shape)) o.fail("unknown shape '" + k + "' (constant, step, sine, square)", "shape");
     }
-    s.op.amplitude = num(o, "amplitude", s.op.amplitude);
-    s.op.offset = num(o, "offset", s.op.offset);
-    s.op.frequency = num(o, "frequency", s.op.frequency);
-    s.op.start = num(o, "start", s.op.start);
+    s.op.amplitude = o.number_or("amplitude", s.op.amplitude);
+    s.op.offset = o.number_or("offset", s.op.offset);
+    s.op.frequency = o.number_or("frequency", s.op.frequency);
+    s.op.start = o.number_or("start", s.op.start);
     if (o.has("impedance")) {
       JsonView z = o.at("impedance");
       z.expect_object();
       z.only_keys({"m", "b", "k"});
-      s.op.mh = num(z, "m", s.op.mh);
-      s.op.bh = num(z, "b", s.op.bh);
-      s.op.kh = num(z, "k", s.op.kh);
+      s.op.mh = z.number_or("m", s.op.mh);
+      s.op.bh = z.number_or("b", s.op.bh);
+      s.op.kh = z.number_or("k", s.op.kh);
     }
   }
   if (v.has("adaptation")) {
@@ -252,29 +242,29 @@ TeleopScenario scenario_from_json(const Json& doc, const std::string& file) {
     }
     if (a.has("H")) va.two_state.H = va.continuous.H = read_profile(a.at("H"), va.two_state.H);
     if (a.has("L")) va.two_state.L = va.continuous.L = read_profile(a.at("L"), va.two_state.L);
-    va.two_state.E_bar = num(a, "energy_threshold", va.two_state.E_bar);
-    va.two_state.recover_fraction = num(a, "recover_fraction", va.two_state.recover_fraction);
-    va.two_state.dwell = num(a, "dwell", va.two_state.dwell);
+    va.two_state.E_bar = a.number_or("energy_threshold", va.two_state.E_bar);
+    va.two_state.recover_fraction = a.number_or("recover_fraction", va.two_state.recover_fraction);
+    va.two_state.dwell = a.number_or("dwell", va.two_state.dwell);
     va.two_state.require_contact = flag(a, "require_contact", va.two_state.require_contact);
     va.two_state.restore_requires_no_contact =
         flag(a, "restore_requires_no_contact", va.two_state.restore_requires_no_contact);
-    va.continuous.E_dead = num(a, "e_dead", va.continuous.E_dead);
-    va.continuous.E_span = num(a, "e_span", va.continuous.E_span);
-    va.continuous.tau_to_L = num(a, "tau_to_l", va.continuous.tau_to_L);
-    va.continuous.tau_to_H = num(a, "tau_to_h", va.continuous.tau_to_H);
-    va.trend_tau = num(a, "trend_tau", va.trend_tau);
-    va.contact_force = num(a, "contact_force", va.contact_force);
-    va.contact_release_time = num(a, "contact_release_time", va.contact_release_time);
+    va.continuous.E_dead = a.number_or("e_dead", va.continuous.E_dead);
+    va.continuous.E_span = a.number_or("e_span", va.continuous.E_span);
+    va.continuous.tau_to_L = a.number_or("tau_to_l", va.continuous.tau_to_L);
+    va.continuous.tau_to_H = a.number_or("tau_to_h", va.continuous.tau_to_H);
+    va.trend_tau = a.number_or("trend_tau", va.trend_tau);
+    va.contact_force = a.number_or("contact_force", va.contact_force);
+    va.contact_release_time = a.number_or("contact_release_time", va.contact_release_time);
   }
   if (v.has("verdict")) {
     JsonView r = v.at("verdict");
     r.expect_object();
     r.only_keys({"position_bound", "velocity_bound", "force_bound", "window", "oscillation_amplitude", "min_reversals"});
-    s.verdict.position_bound = num(r, "position_bound", s.verdict.position_bound);
-    s.verdict.velocity_bound = num(r, "velocity_bound", s.verdict.velocity_bound);
-    s.verdict.force_bound = num(r, "force_bound", s.verdict.force_bound);
-    s.verdict.window = num(r, "window", s.verdict.window);
-    s.verdict.oscillation_amplitude = num(r, "oscillation_amplitude", s.verdict.oscillation_amplitude);
+    s.verdict.position_bound = r.number_or("position_bound", s.verdict.position_bound);
+    s.verdict.velocity_bound = r.number_or("velocity_bound", s.verdict.velocity_bound);
+    s.verdict.force_bound = r.number_or("force_bound", s.verdict.force_bound);
+    s.verdict.window = r.number_or("window", s.verdict.window);
+    s.verdict.oscillation_amplitude = r.number_or("oscillation_amplitude", s.verdict.oscillation_amplitude);
     s.verdict.min_reversals = integer(r, "min_reversals", s.verdict.min_reversals);
   }
   try {

@@ -37,6 +37,9 @@ class JsonView {
   std::size_t size() const;                    ///< array size (error if not an array)
   double number(const std::string& key) const;              ///< required finite number
   std::optional<double> optional_number(const std::string& key) const;
+  double number_or(const std::string& key, double def) const;  ///< finite number, or def if absent
+  /// Finite number, null for +infinity (JSON has no inf: "no limit"), or def if absent.
+  double number_or_inf(const std::string& key, double def) const;
   std::string string(const std::string& key) const;
   int integer(const std::string& key) const;
   bool boolean(const std::string& key) const;
