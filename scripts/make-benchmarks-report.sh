@@ -330,9 +330,13 @@ def section_welch():
                      "the CSV text" + (f", and teletune's estimate alone is {bm['sp_wall'] / bm['tt_wall']:.1f}x scipy's"
                                        if bm else "") + ".")
     if not thr_met:
-        est = (f" Threading the estimate alone could not give much anyway: extrapolated from BM_Welch_1e6 it is "
-               f"about {bm['tt_wall'] * n / 1e6:.2f} s of teletune's {t1['wall']:.2f} s end to end; the rest is "
-               "reading and parsing the CSV text, which is sequential." if bm else "")
+        est = (f" The estimate (threaded) is small: extrapolated from BM_Welch_1e6 it is about "
+               f"{bm['tt_wall'] * n / 1e6:.2f} s of teletune's {t1['wall']:.2f} s end to end. The CSV's lines are "
+               "parsed on all threads too, but by perf (`perf record teletune identify actuator --spectrum-only`) "
+               "parsing is only about a third of the single-threaded time; the rest stays serial: copying the "
+               "file from the page cache, the kernel zeroing and faulting in the ~400 MB of column and "
+               "line-number vectors, appending the threads' parts, the time-step checks. By Amdahl's law that "
+               "caps 2 threads near 1.2x." if bm else "")
         NOTES.append("Welch, threads: missed, " + (tgain if not (threaded and NPROC > 1) else f"no gain ({tgain})")
                      + "." + est)
     for p, r in peers:
