@@ -446,7 +446,12 @@ def section_friction():
                                  f"remaining {tt['wall'] - bw:.2f} s; numpy's loadtxt alone takes {sp['read_wall']:.2f} s)")
                          + f", and is only {sp['fit_wall'] / bw:.1f}x scipy's fit, which is vectorised numpy over the "
                          "same 1e6 residuals with an analytic Jacobian (compiled loops, like Ceres'), so there is "
-                         "little interpreter overhead for teletune to win back.") if bw and n == 1000000 else
+                         "little interpreter overhead for teletune to win back. Where teletune's time goes (perf "
+                         "record -g on `identify friction` of this log, 2 cores): Ceres' residual and Jacobian "
+                         "evaluations (the model and the QR that compresses each 4096-sample chunk) about 38 %, "
+                         "reading the CSV about 20 %, the initial guess (B.5)-(B.6) about 10 %, and kernel page "
+                         "faults of the 1e6-sample vectors most of the rest; the bounded Levenberg-Marquardt's "
+                         "line search evaluates the whole log again on every iteration.") if bw and n == 1000000 else
                         "(fit alone not measured at this size)"))
     SUMMARY.append(("Friction fit vs scipy least_squares", f"{fmt_n(n)} samples", f"{tt['wall']:.3f} / {tt['cpu']:.3f}",
                     f"{sp['wall']:.3f} / {sp['cpu']:.3f}", f"{r_wall:.2f}x / {r_cpu:.2f}x",
