@@ -2,9 +2,6 @@
 # Installs everything teletune needs to build, test and make its reports, from Debian 12 packages.
 # Run as root (or with sudo). Safe to run twice.
 set -euo pipefail
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
 PKGS=(
   cmake g++ make pkg-config git ca-certificates
   libeigen3-dev            # linear algebra (runtime controllers depend on it only)
@@ -22,11 +19,4 @@ PKGS=(
   libgtest-dev libbenchmark-dev      # tests and benchmarks
   python3-numpy python3-scipy        # peer comparisons (tests/peers, /usr/bin/python3)
 )
-missing=()
-for p in "${PKGS[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+bash "$(dirname "$0")/apt-install.sh" "${PKGS[@]}"
