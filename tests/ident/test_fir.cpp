@@ -8,18 +8,11 @@
 
 #include "teletune/core/error.hpp"
 #include "teletune/ident/fir.hpp"
+#include "signals.hpp"
 
 using namespace teletune::ident;
 
-namespace {
-std::vector<double> white(std::size_t n, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n01;
-  std::vector<double> v(n);
-  for (double& x : v) x = n01(rng);
-  return v;
-}
-}  // namespace
+using teletune::ident::test::white;
 
 TEST(Fir, RecoversKnownTapsWithoutNoise) {
   // (6.10) with the last tap read as 0.2327 (INDEX: 2.327 is a typo), behind a one-sample delay.

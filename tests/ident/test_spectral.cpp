@@ -10,19 +10,12 @@
 #include "teletune/core/error.hpp"
 #include "teletune/ident/fir.hpp"
 #include "teletune/ident/spectral.hpp"
+#include "signals.hpp"
 
 using namespace teletune::ident;
 using cd = std::complex<double>;
 
-namespace {
-std::vector<double> white(std::size_t n, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n01;
-  std::vector<double> v(n);
-  for (double& x : v) x = n01(rng);
-  return v;
-}
-}  // namespace
+using teletune::ident::test::white;
 
 TEST(Spectral, Defaults) {
   WelchOptions o;
