@@ -1,5 +1,6 @@
 #include "teletune/control_io/tuning.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <tuple>
 
@@ -37,23 +38,105 @@ SlaveProfile read_profile(const JsonView& v) {
   return p;
 }
 
-std::vector<ActuatorJoint> read_actuator(const JsonView& sec) {
-  sec.only_keys({"model", "description", "sample_time", "method", "joints"});
+bool same_sample_time(double a, double b) { return std::fabs(a - b) <= kSampleTimeRelTolerance * std::max(a, b); }
+
+// Which of `key` and its deprecated alias `old` is given ("" if neither): both is an error; the
+// alias is noted once per file (`seen`).
+std::string aliased(const JsonView& v, const std::string& key, const std::string& old, std::vector<LoadNote>& notes,
+                    bool& seen) {
+  const bool has_new = v.has(key), has_old = v.has(old);
+  if (has_new && has_old) v.fail(fmt::format("give {} only ({} is its deprecated name)", key, old), old);
+  if (!has_old) return has_new ? key : std::string();
+  if (!seen)
+    notes.push_back({LoadNote::Kind::kDeprecatedKey,
+                     fmt::format("{} at {}: deprecated key, read as \"{}\" (see CHANGELOG.md)", v.file(), v.path() + "/" + old,
+                                 key)});
+  seen = true;
+  return old;
+}
+
+int int_0_1000(const JsonView& j, const std::string& key) {
+  const int n = j.integer(key);
+  if (n < 0 || n > 1000) j.fail(fmt::format("expected an integer from 0 to 1000, got {}", n), key);
+  return n;
+}
+
+// Section "actuator" at controller sample time T. The dead time must be in controller samples:
+// written by identify actuator as dead_time_s / dead_time_samples (at T) / log_dead_time_samples
+// (at log_sample_time); an old section giving only log samples (delay_samples at sample_time) is
+// read when its log ran at T and refused otherwise (no silent "2 samples at 2 ms = 2 at 1 ms").
+std::vector<ActuatorJoint> read_actuator(const JsonView& sec, double T, std::vector<LoadNote>& notes) {
+  sec.only_keys({"model", "description", "log_sample_time", "sample_time", "method", "joints"});
   const std::string model = sec.string("model");
   if (model != "first_order" && model != "second_order" && model != "fir")
     sec.fail(fmt::format("expected \"first_order\", \"second_order\" or \"fir\", got \"{}\"", model), "model");
+  bool seen_ts = false, seen_delay = false;
+  const std::string ts_key = aliased(sec, "log_sample_time", "sample_time", notes, seen_ts);
+  const double T_log = ts_key.empty() ? 0.0 : positive(sec, ts_key);
+  const bool same_clock = T_log == 0.0 || same_sample_time(T_log, T);
+  if (model == "fir" && !same_clock)
+    sec.fail(fmt::format("FIR taps are per log sample ({} = {} s) and do not hold at the file's sample_time {} s: "
+                         "identify a continuous model (first_order, second_order) for this controller",
+                         ts_key, T_log, T),
+             "model");
   std::vector<ActuatorJoint> out;
   JsonView joints = sec.at("joints");
   for (std::size_t i = 0; i < joints.size(); ++i) {
     JsonView j = joints.at(i);
-    j.only_keys({"joint", "input", "output", "delay_samples", "taps", "gain", "pole", "numerator", "denominator",
-                 "poles", "dc_gain", "bandwidth_3db", "fit_percent", "converged", "validation_fit_percent"});
+    j.only_keys({"joint", "input", "output", "dead_time_s", "dead_time_samples", "log_dead_time_samples",
+                 "delay_samples", "taps", "gain", "pole", "numerator", "denominator", "poles", "dc_gain",
+                 "bandwidth_3db", "fit_percent", "converged", "validation_fit_percent"});
     ActuatorJoint a;
     a.joint = j.has("joint") ? j.integer("joint") : static_cast<int>(i) + 1;
-    a.delay_samples = j.integer("delay_samples");
-    if (a.delay_samples < 0 || a.delay_samples > 1000)
-      j.fail(fmt::format("expected an integer from 0 to 1000, got {}", a.delay_samples), "delay_samples");
     a.model = model;
+    a.log_sample_time = T_log;
+    const std::string log_key = aliased(j, "log_dead_time_samples", "delay_samples", notes, seen_delay);
+    if (j.has("dead_time_samples")) {
+      a.delay_samples = int_0_1000(j, "dead_time_samples");
+      if (!j.has("dead_time_s")) j.fail("missing required key (the dead time in seconds, beside dead_time_samples)", "dead_time_s");
+      const double dts = nonneg(j, "dead_time_s");
+      a.dead_time = a.delay_samples * T;
+      if (std::fabs(dts - a.dead_time) > kDeadTimeTolerance * T)
+        j.fail(fmt::format("dead_time_s = {} s is {:.6g} controller samples at sample_time = {} s, not "
+                           "dead_time_samples = {}", dts, dts / T, T, a.delay_samples),
+               "dead_time_s");
+      a.log_delay_samples = a.delay_samples;
+      if (!log_key.empty()) {
+        a.log_delay_samples = int_0_1000(j, log_key);
+        if (T_log == 0.0) sec.fail(fmt::format("missing required key (the log's sample time, for joints/{}/{})", i, log_key), "log_sample_time");
+        const DeadTimeConversion c = convert_dead_time(a.log_delay_samples, T_log, T);
+        if (!c.ok || c.samples != a.delay_samples)
+          j.fail(fmt::format("{} = {} at {} = {} s does not convert to dead_time_samples = {}: {}", log_key,
+                             a.log_delay_samples, ts_key, T_log, a.delay_samples,
+                             c.ok ? fmt::format("it is {} controller samples", c.samples) : c.message),
+                 log_key);
+      } else if (T_log > 0.0 && !same_clock) {
+        j.fail(fmt::format("missing required key (the identified dead time in samples of the log at {} s)", T_log),
+               "log_dead_time_samples");
+      }
+    } else if (!log_key.empty()) {
+      const int n = int_0_1000(j, log_key);
+      if (!same_clock) {
+        const DeadTimeConversion c = convert_dead_time(n, T_log, T);
+        sec.fail(fmt::format(
+                     "sample time {} s of the actuator log differs from the file's sample_time {} s, and joints/{} "
+                     "gives the dead time in log samples only ({} = {}) with no conversion to controller samples "
+                     "(dead_time_s, dead_time_samples); refused: {}. Re-run `teletune identify actuator --tuning` "
+                     "to store it converted",
+                     T_log, T, i, log_key, n,
+                     c.ok ? fmt::format("{} log samples are {} controller samples ({} s)", n, c.samples, c.seconds)
+                          : c.message),
+                 ts_key);
+      }
+      a.delay_samples = a.log_delay_samples = n;
+      a.dead_time = n * T;
+      if (T_log == 0.0 && i == 0)
+        notes.push_back({LoadNote::Kind::kDeprecatedKey,
+                         fmt::format("{} at {}: no log_sample_time: the dead time is taken as controller samples at "
+                                     "sample_time {} s", sec.file(), sec.path(), T)});
+    } else {
+      j.fail("missing required key (the dead time in controller samples)", "dead_time_samples");
+    }
     if (model == "fir") {
       a.taps = j.numbers("taps");
       if (a.taps.empty()) j.fail("expected at least one tap", "taps");
@@ -125,7 +208,25 @@ std::vector<FrictionJoint> read_friction(const JsonView& sec) {
 
 }  // namespace
 
-Tuning tuning_from_json(const Json& doc, const std::string& file) {
+DeadTimeConversion convert_dead_time(int log_samples, double log_sample_time, double sample_time) {
+  DeadTimeConversion c;
+  c.exact = log_samples * log_sample_time / sample_time;
+  const double r = std::round(c.exact);
+  c.ok = std::fabs(c.exact - r) <= kDeadTimeTolerance;
+  if (c.ok) {
+    c.samples = static_cast<int>(r);
+    c.seconds = c.samples * sample_time;
+  } else {
+    c.seconds = log_samples * log_sample_time;
+    c.message = fmt::format("{} log sample{} at T_log = {} s ({:.6g} s) is {:.6g} controller samples at T = {} s, "
+                            "not a whole number (tolerance {} samples)",
+                            log_samples, log_samples == 1 ? "" : "s", log_sample_time, c.seconds, c.exact, sample_time,
+                            kDeadTimeTolerance);
+  }
+  return c;
+}
+
+Tuning tuning_from_json(const Json& doc, const std::string& file, const LoadOptions& opt) {
   check_format(doc, file);
   JsonView v(doc, file);
   v.only_keys({"format", "version", "units", "provenance", "sample_time", "design_delay", "kp", "kf", "master",
@@ -164,17 +265,27 @@ Tuning tuning_from_json(const Json& doc, const std::string& file) {
     t.adaptation.tau_to_l = positive(a, "tau_to_l");
     t.adaptation.tau_to_h = positive(a, "tau_to_h");
   }
-  if (v.has("actuator")) t.actuator = read_actuator(v.at("actuator"));
+  if (v.has("actuator")) t.actuator = read_actuator(v.at("actuator"), t.sample_time, t.notes);
   if (v.has("friction")) t.friction = read_friction(v.at("friction"));
   if (v.has("smc")) {
     v.at("smc").expect_object();
     t.smc = doc["smc"];
   }
   if (v.has("provenance")) t.provenance = doc["provenance"];
+  // The gate (stability_check.hpp): L must be absolutely stable from w = 0 at d + T; H is reported.
+  const StabilityCheck& c = t.stability.emplace(check_stability(t));
+  if (!c.passed()) {
+    if (opt.check_stability) throw UnstableTuningError(c, stability_message(c, c.L, file, true));
+    t.notes.push_back({LoadNote::Kind::kStability, stability_message(c, c.L, file, false) +
+                                                       "; loaded unchecked (LoadOptions::check_stability = false)"});
+  }
+  if (!c.H.stable_from_zero) t.notes.push_back({LoadNote::Kind::kStability, stability_message(c, c.H, file, false)});
   return t;
 }
 
-Tuning load_tuning(const std::string& path) { return tuning_from_json(parse_json_file(path), path); }
+Tuning load_tuning(const std::string& path, const LoadOptions& opt) {
+  return tuning_from_json(parse_json_file(path), path, opt);
+}
 
 Json tuning_to_json(const Tuning& t) {
   Json j;
@@ -199,7 +310,9 @@ Json tuning_to_json(const Tuning& t) {
   if (!t.actuator.empty()) {
     Json arr = Json::array();
     for (const auto& a : t.actuator) {
-      Json e{{"joint", a.joint}, {"delay_samples", a.delay_samples}};
+      // dead_time_s is derived from the controller samples (the canonical value) on writing.
+      Json e{{"joint", a.joint}, {"dead_time_s", a.delay_samples * t.sample_time}, {"dead_time_samples", a.delay_samples}};
+      if (a.log_sample_time > 0) e["log_dead_time_samples"] = a.log_delay_samples;
       if (a.model == "fir") e["taps"] = a.taps;
       else {
         e["numerator"] = a.numerator;
@@ -208,6 +321,7 @@ Json tuning_to_json(const Tuning& t) {
       arr.push_back(e);
     }
     j["actuator"] = {{"model", t.actuator.front().model}, {"joints", arr}};
+    if (t.actuator.front().log_sample_time > 0) j["actuator"]["log_sample_time"] = t.actuator.front().log_sample_time;
   }
   if (!t.friction.empty()) {
     Json arr = Json::array();
