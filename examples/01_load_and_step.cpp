@@ -4,6 +4,9 @@
 //
 // The file needs an "smc" section with a master entry (write one with `teletune smc-gains`).
 // Without arguments the example builds an in-memory tuning with a demo "smc" section instead.
+// Loading is a gate: a file whose profile L is not absolutely stable from w = 0 at d + T (the
+// check of `teletune check-config`) is refused with that check's message and exit 4; bad content
+// exits 3. The loader's notes (profile H's report, deprecated keys) are printed on stderr.
 // The loop closes the master controller on a simulated 1-DOF device m x'' + b x' = f_m + f_h
 // (m = 1 kg, b = 2 N s/m; the demo's estimates are 20 % and 30 % high, Table 3.1) pushed by a
 // 1 N operator force, and prints x, the force and Sigma every 0.25 s. Construction may allocate;
@@ -15,6 +18,7 @@
 
 #include "teletune/control_io/factory.hpp"
 #include "teletune/control_io/tuning.hpp"
+#include "teletune/core/error.hpp"
 
 namespace tf = teletune::tuning_file;
 namespace tc = teletune::control;
@@ -38,7 +42,8 @@ int main(int argc, char** argv) {
     const std::string file = argc > 1 ? argv[1] : "(demo)";
     tf::FactoryOptions opt;
     if (argc > 2 && std::string(argv[2]) == "H") opt.slave_profile = tf::SlaveProfileChoice::kH;
-    const tf::Tuning t = argc > 1 ? tf::load_tuning(file) : demo_tuning();
+    const tf::Tuning t = argc > 1 ? tf::load_tuning(file) : demo_tuning();  // refuses an unstable L
+    for (const auto& note : t.notes) std::fprintf(stderr, "note: %s\n", note.message.c_str());
     tf::Controllers c = tf::build_controllers(t, file, opt);  // 1. load and construct
     if (!c.master) {
       std::fprintf(stderr, "%s has no smc.master entry: run teletune smc-gains first\n", file.c_str());
@@ -64,6 +69,9 @@ int main(int argc, char** argv) {
     // the target impedance settles at x = fh / km
     if (t.master.km > 0) std::printf("final x = %.5f m (target impedance: fh/km = %.5f m)\n", x, fh / t.master.km);
     return 0;
+  } catch (const teletune::Error& e) {  // exit code as the CLI's: 3 bad content, 4 refused (unstable L)
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return static_cast<int>(e.code());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 3;

@@ -1,4 +1,5 @@
 // teletune identify actuator | synth actuator: the actuator input filter of thesis 6.3.1.
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "teletune/control_io/tuning.hpp"
 #include "teletune/control_io/tuning_file.hpp"
 #include "teletune/core/atomic_file.hpp"
 #include "teletune/core/csv.hpp"
@@ -140,12 +142,14 @@ struct IdentifyActuatorCmd {
   bool json = false, spectrum_only = false;
   unsigned threads = 0;
   std::string curve_file, plot_file, model = "second", tuning_in, out_file;
+  std::optional<double> T_ctrl;  // the --tuning file's controller sample time [s]
 
   struct JointRun {
     int joint = 0;  // 0: no --joints
     ActuatorChannel channel;
     ActuatorIdentResult result;
     std::optional<ValidationFits> validation;
+    std::optional<tuning_file::DeadTimeConversion> dead_time;  // to controller samples (with --tuning)
   };
 
   static constexpr std::size_t kProgressRows = 1000000;
@@ -192,6 +196,23 @@ struct IdentifyActuatorCmd {
     tb.tolerance = time_tolerance;
 
     ActuatorLog log = read_actuator_log(log_file, cols, tb, opt.welch.segment_length, threads);
+    // The tuning file's controller sample time T: the dead time is stored in controller samples.
+    if (!tuning_in.empty()) {
+      const Json doc = parse_json_file(tuning_in);
+      tuning_file::check_format(doc, tuning_in);
+      JsonView v(doc, tuning_in);
+      if (!v.has("sample_time"))
+        v.fail("missing required key (the controller sample time the dead time is converted to)", "sample_time");
+      T_ctrl = v.number("sample_time");
+      if (!(*T_ctrl > 0)) v.fail(fmt::format("expected a number > 0, got {}", *T_ctrl), "sample_time");
+      if (chosen == ActuatorModel::kFir &&
+          std::abs(log.sample_time - *T_ctrl) > tuning_file::kSampleTimeRelTolerance * std::max(log.sample_time, *T_ctrl))
+        throw InputError(InputLocation(log_file),
+                         fmt::format("sample time {:.6g} s differs from {}'s sample_time {:.6g} s: FIR taps are per "
+                                     "log sample and do not hold at the controller's sample time; use --model first "
+                                     "or second",
+                                     log.sample_time, tuning_in, *T_ctrl));
+    }
     std::optional<ActuatorLog> vlog;
     if (!validate_file.empty()) {
       vlog = read_actuator_log(validate_file, cols, tb, 2, threads);
@@ -228,10 +249,20 @@ struct IdentifyActuatorCmd {
       runs.push_back(std::move(r));
     }
 
+    if (T_ctrl && !spectrum_only)
+      for (auto& r : runs) r.dead_time = tuning_file::convert_dead_time(r.result.delay_samples, log.sample_time, *T_ctrl);
     if (json)
       print_json(runs, log);
     else
       print_summary(runs, log);
+    for (const auto& r : runs)  // refused before any file is written
+      if (r.dead_time && !r.dead_time->ok)
+        throw InputError(InputLocation(log_file),
+                         fmt::format("{}dead time {}; refused: not written to {} (the dead time must be a whole "
+                                     "number of the tuning file's samples: identify from a log at the controller's "
+                                     "sample time, or set the dead time with --delay)",
+                                     r.joint ? fmt::format("joint {}: ", r.joint) : std::string(), r.dead_time->message,
+                                     out_file));
     std::vector<std::string> inputs;
     for (const auto& f : {log_file, validate_file, tuning_in})
       if (!f.empty()) inputs.push_back(f);
@@ -254,7 +285,13 @@ struct IdentifyActuatorCmd {
                   {"overlap_samples", opt.welch.overlap_samples()},
                   {"segments", a.spectrum.segments}};
     if (spectrum_only) return j;
-    j["delay_samples"] = a.delay_samples;
+    j["delay_samples"] = a.delay_samples;  // log samples
+    j["dead_time_s"] = a.delay_samples * a.sample_time;
+    if (r.dead_time) {  // with --tuning: in controller samples at the file's sample time
+      j["controller_sample_time"] = *T_ctrl;
+      j["dead_time_samples"] = r.dead_time->ok ? Json(r.dead_time->samples) : Json(nullptr);
+      j["dead_time_controller_samples_exact"] = r.dead_time->exact;
+    }
     j["delay_search_sse"] = vec_json(a.delay_sse);
     j["fir"] = fir_json(a.fir);
     j["first_order"] = first_json(a.first);
@@ -296,8 +333,14 @@ struct IdentifyActuatorCmd {
                  window_name(opt.welch.window), opt.welch.segment_length, opt.welch.overlap_samples(),
                  a.spectrum.segments);
       if (spectrum_only) continue;
-      fmt::print("  dead time     {} sample{} ({:.4g} s)\n", a.delay_samples, a.delay_samples == 1 ? "" : "s",
+      fmt::print("  dead time     {} sample{} ({:.4g} s)", a.delay_samples, a.delay_samples == 1 ? "" : "s",
                  a.delay_samples * a.sample_time);
+      if (r.dead_time && r.dead_time->ok)
+        fmt::print(" = {} controller sample{} at T = {:.6g} s", r.dead_time->samples,
+                   r.dead_time->samples == 1 ? "" : "s", *T_ctrl);
+      else if (r.dead_time)
+        fmt::print(" = {:.6g} controller samples at T = {:.6g} s: not a whole number", r.dead_time->exact, *T_ctrl);
+      fmt::print("\n");
       std::string taps;
       for (double h : a.fir.model.taps) taps += fmt::format("{}{:.4g}", taps.empty() ? "" : ", ", h);
       auto vfit = [&](double v) { return r.validation ? fmt::format(", validation {:.2f} %", v) : std::string(); };
@@ -390,7 +433,11 @@ struct IdentifyActuatorCmd {
     if (r.joint) j["joint"] = r.joint;
     j["input"] = r.channel.input_column;
     j["output"] = r.channel.output_column;
-    j["delay_samples"] = a.delay_samples;
+    // The dead time with its units: seconds, controller samples at the tuning file's sample_time
+    // (only with --tuning: a model file has no controller), and log samples at log_sample_time.
+    j["dead_time_s"] = r.dead_time ? r.dead_time->seconds : a.delay_samples * a.sample_time;
+    if (r.dead_time) j["dead_time_samples"] = r.dead_time->samples;
+    j["log_dead_time_samples"] = a.delay_samples;
     Json body = m == ActuatorModel::kFir           ? fir_json(a.fir)
                 : m == ActuatorModel::kFirstOrder ? first_json(a.first)
                                                   : second_json(a.second);
@@ -404,10 +451,10 @@ struct IdentifyActuatorCmd {
     sec["model"] = m == ActuatorModel::kFir ? "fir" : m == ActuatorModel::kFirstOrder ? "first_order" : "second_order";
     sec["description"] =
         m == ActuatorModel::kFir
-            ? "tau[k] = sum_i taps[i] tau_fw[k - delay_samples - i]"
-            : "tau = G(s) tau_fw delayed by delay_samples, G = numerator/denominator (descending powers of s), "
-              "ZOH at sample_time";
-    sec["sample_time"] = log.sample_time;
+            ? "tau[k] = sum_i taps[i] tau_fw[k - log_dead_time_samples - i] at log_sample_time"
+            : "tau = G(s) tau_fw delayed by dead_time_s (dead_time_samples controller samples at the file's "
+              "sample_time), G = numerator/denominator (descending powers of s), ZOH at the sample time";
+    sec["log_sample_time"] = log.sample_time;
     sec["method"] = kMethod;
     Json arr = Json::array();
     for (const auto& r : runs) arr.push_back(model_json(r, m));

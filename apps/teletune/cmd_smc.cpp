@@ -3,6 +3,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -35,6 +36,7 @@ struct DesignInputs {
   double alpha_star = 0.5;
   double integral_limit = std::numeric_limits<double>::infinity();
   int delay_samples = -1;  // < 0: not predictive
+  bool delay_from_actuator = false;  // predictive, D = the actuator section's dead time [controller samples]
   int diff_order = 0;      // 0: no velocity differentiator
   double diff_lipschitz = std::numeric_limits<double>::quiet_NaN();
 };
@@ -74,14 +76,40 @@ struct SmcGainsCmd {
       if (given(n.name)) r.*n.field = o.*n.field;
     if (given("law")) r.law = o.law;
     if (given("delay-samples")) r.delay_samples = o.delay_samples;
+    if (given("delay-from-actuator")) r.delay_from_actuator = o.delay_from_actuator;
     if (given("diff-order")) r.diff_order = o.diff_order;
     if (given("diff-lipschitz")) r.diff_lipschitz = o.diff_lipschitz;
     return r;
   }
 
-  SmcDevice design(const std::string& dev, Json& report) const {
-    const DesignInputs in = resolve(dev);
+  // The actuator section's dead time in controller samples (the loader converted it from the
+  // log's samples: ActuatorJoint::delay_samples is at the file's sample_time). Every joint must
+  // agree: a 1-DOF device has one actuator delay.
+  std::optional<int> actuator_dead_time(const tuning_file::Tuning& t) const {
+    if (t.actuator.empty()) return std::nullopt;
+    const int D = t.actuator.front().delay_samples;
+    for (const auto& a : t.actuator)
+      if (a.delay_samples != D)
+        throw UsageError(fmt::format("{}: the actuator section's joints have different dead times ({} and {} "
+                                     "controller samples): give --delay-samples", in_file, D, a.delay_samples));
+    return D;
+  }
+
+  SmcDevice design(const std::string& dev, Json& report, const tuning_file::Tuning& t) const {
+    DesignInputs in = resolve(dev);
     auto bad = [&](const std::string& what) { throw UsageError(fmt::format("{}: {}", dev, what)); };
+    const std::optional<int> dead_time = actuator_dead_time(t);
+    if (in.delay_from_actuator) {
+      if (in.delay_samples >= 0) bad("give --delay-samples or --delay-from-actuator, not both");
+      if (!dead_time)
+        bad(fmt::format("--delay-from-actuator: {} has no \"actuator\" section (run teletune identify actuator "
+                        "--tuning first)", in_file));
+      in.delay_samples = *dead_time;
+    } else if (in.delay_samples >= 0 && dead_time && in.delay_samples != *dead_time && !quiet) {
+      std::cerr << fmt::format("teletune smc-gains: warning: {}: predictive delay {} samples differs from the "
+                               "actuator section's dead time {} controller samples ({:.6g} s at T = {:.6g} s)\n",
+                               dev, in.delay_samples, *dead_time, *dead_time * t.sample_time, t.sample_time);
+    }
     const auto law = tuning_file::smc_law_from_string(in.law);
     if (!law) bad(fmt::format("--law must be sign, saturation, sigmoid, super_twisting or suboptimal, got '{}'", in.law));
     if (!(in.m_hat > 0) || !std::isfinite(in.m_hat)) bad("--m-hat (or --" + dev + "-m-hat) is required and must be > 0 kg");
@@ -110,6 +138,10 @@ struct SmcGainsCmd {
       bad("--diff-lipschitz needs --diff-order");
     }
     Json dj{{"tool", "teletune smc-gains"}, {"safety_factor", safety}};
+    if (in.delay_from_actuator)
+      dj["predictive_delay"] = fmt::format("D = {} controller samples: the actuator section's dead time ({:.6g} s at "
+                                           "T = {:.6g} s)",
+                                           in.delay_samples, in.delay_samples * t.sample_time, t.sample_time);
     const double C = in.rho_rate, zm = in.zeta_min;
     if (tuning_file::is_first_order(d.law)) {
       if (d.law != SmcLaw::kSign && !(in.phi > 0)) bad("--phi must be > 0");
@@ -154,10 +186,15 @@ struct SmcGainsCmd {
       }
       if (devs.empty()) throw UsageError("--devices: expected master and/or slave");
     }
+    // Loaded through the gate: gains are designed only for a file whose profile L may run.
     const tuning_file::Tuning t = tuning_file::load_tuning(in_file);
+    if (!quiet)
+      for (const auto& n : t.notes)
+        if (n.kind == tuning_file::LoadNote::Kind::kDeprecatedKey)
+          std::cerr << "teletune smc-gains: warning: " << n.message << "\n";
     tuning_file::SmcSection sec = tuning_file::smc_section(t, in_file);  // keeps a device not redesigned
     Json report = Json::object();
-    for (const auto& d : devs) (d == "master" ? sec.master : sec.slave) = design(d, report);
+    for (const auto& d : devs) (d == "master" ? sec.master : sec.slave) = design(d, report, t);
     const auto checks = tuning_file::check_smc_gains(sec);
     tuning_file::add_section(in_file, out_file, "smc", tuning_file::smc_section_to_json(sec), command_line());
     if (json) {
@@ -209,6 +246,10 @@ void register_smc_commands(CLI::App& root, Registry& reg) {
     a->add_option(fmt::format("--{}delay-samples", dev), in.delay_samples,
                   fmt::format("Predictive SMC (5.6) against D samples of actuator delay, 0..{}",
                               tuning_file::kMaxPredictiveDelay))
+        ->group(group);
+    a->add_flag(fmt::format("--{}delay-from-actuator", dev), in.delay_from_actuator,
+                "Predictive SMC (5.6) with D = the actuator section's dead time, in controller samples at the "
+                "file's sample_time (as converted by identify actuator)")
         ->group(group);
     a->add_option(fmt::format("--{}diff-order", dev), in.diff_order,
                   "Levant differentiator (appendix A) estimating the velocity from the position: order 1..5")

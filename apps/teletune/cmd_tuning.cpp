@@ -13,6 +13,7 @@
 #include "commands.hpp"
 #include "system_options.hpp"
 #include "teletune/control_io/smc_section.hpp"
+#include "teletune/control_io/stability_check.hpp"
 #include "teletune/control_io/tuning.hpp"
 #include "teletune/control_io/tuning_file.hpp"
 #include "teletune/core/atomic_file.hpp"
@@ -168,7 +169,8 @@ struct TuneCmd {
       const network::StabilityBand b = network::analyze_pff(q);
       if (b.early_crossing || b.w1 > 0)
         fmt::print("  warning          with the sample time counted (d + T = {:.6g} s, as check-config does) the\n"
-                   "                   optimum has an early crossing: use --ks-margin < 1 (the thesis's \"<<\" in 4.19)\n",
+                   "                   optimum has an early crossing: use --ks-margin < 1 (the thesis's \"<<\" in 4.19);\n"
+                   "                   check-config and the runtime loader (load_tuning) refuse such a file\n",
                    q.d);
     }
     fmt::print("Profiles (4.3): transparency over [{}, {}] rad/s for Ze = {} + {}/s, target {} dB\n", po.wlo, po.whi,
@@ -253,27 +255,17 @@ struct CheckConfigCmd {
   bool json = false;
 
   int run() {
-    tuning_file::Tuning t = tuning_file::load_tuning(file);
+    // Loaded unchecked, then judged by the loader's own verdict (t.stability, computed by
+    // tuning_file::check_stability(): the very function that makes load_tuning() refuse a file).
+    tuning_file::Tuning t = tuning_file::load_tuning(file, {.check_stability = false});
     const tuning_file::SmcSection smc = tuning_file::smc_section(t, file);  // schema errors: exit 3
     const std::vector<tuning_file::SmcGainCheck> checks = tuning_file::check_smc_gains(smc);
-    // Sampled-data model: each one-way path gains the zero-order hold's T/2 at the sender plus up
-    // to T/2 of sampling latency at the receiver, so the analysis uses d_eff = d + T.
-    const double d_eff = t.design_delay + t.sample_time;
-    auto analyse = [&](const tuning_file::SlaveProfile& s) {
-      network::PffParams p;
-      p.mm = t.master.mm;
-      p.bm = t.master.bm;
-      p.km = t.master.km;
-      p.ms = s.ms;
-      p.bs = s.bs;
-      p.ks = s.ks;
-      p.kp = t.kp;
-      p.kf = t.kf;
-      p.d = d_eff;
-      return network::analyze_pff(p);
-    };
-    const network::StabilityBand L = analyse(t.L), H = analyse(t.H);
-    auto stable0 = [](const network::StabilityBand& b) { return !b.early_crossing && b.w1 == 0.0; };
+    for (const auto& n : t.notes)
+      if (n.kind == tuning_file::LoadNote::Kind::kDeprecatedKey) std::cerr << "teletune check-config: warning: " << n.message << "\n";
+    const tuning_file::StabilityCheck& sc = *t.stability;
+    const double d_eff = sc.d_eff;
+    const network::StabilityBand &L = sc.L.band, &H = sc.H.band;
+    auto stable0 = [](const tuning_file::ProfileStability& p) { return p.stable_from_zero; };
     if (json) {
       Json j;
       j["file"] = file;
@@ -281,9 +273,13 @@ struct CheckConfigCmd {
       j["delay_model"] = "d_eff = design_delay + sample_time";
       j["d_eff"] = d_eff;
       j["L"] = band_json(L);
-      j["L"]["absolutely_stable_from_zero"] = stable0(L);
+      j["L"]["absolutely_stable_from_zero"] = stable0(sc.L);
+      j["L"]["reason"] = sc.L.reason;
       j["H"] = band_json(H);
-      j["H"]["absolutely_stable_from_zero"] = stable0(H);
+      j["H"]["absolutely_stable_from_zero"] = stable0(sc.H);
+      j["H"]["reason"] = sc.H.reason;
+      j["verdict"] = sc.passed() ? std::string("loadable: profile L absolutely stable from w = 0 at d + T")
+                                 : tuning_file::stability_message(sc, sc.L, file, true);
       j["sections"] = {{"actuator", !t.actuator.empty()}, {"friction", !t.friction.empty()}, {"smc", !t.smc.is_null()}};
       Json sc = Json::array();
       for (const auto& c : checks)
@@ -297,13 +293,14 @@ struct CheckConfigCmd {
       fmt::print("{}: schema ok (format {} version {})\n", file, tuning_file::kFormatName, tuning_file::kFormatVersion);
       fmt::print("  delay model      d_eff = design delay {} s + sample time {} s = {:.6g} s\n", t.design_delay,
                  t.sample_time, d_eff);
-      auto line = [&](const char* n, const network::StabilityBand& b) {
-        fmt::print("  profile {}        {}: band [{}, {}] rad/s{}\n", n,
-                   stable0(b) ? "absolutely stable from w = 0" : "NOT absolutely stable from w = 0", num(b.w1),
+      auto line = [&](const tuning_file::ProfileStability& p) {
+        const network::StabilityBand& b = p.band;
+        fmt::print("  profile {}        {}: band [{}, {}] rad/s{}\n", p.name,
+                   stable0(p) ? "absolutely stable from w = 0" : "NOT absolutely stable from w = 0", num(b.w1),
                    num(b.w2), b.early_crossing ? " (early crossing)" : "");
       };
-      line("L", L);
-      line("H", H);
+      line(sc.L);
+      line(sc.H);
       fmt::print("  sections         actuator: {}, friction: {}, smc: {}\n", t.actuator.empty() ? "no" : "yes",
                  t.friction.empty() ? "no" : "yes", t.smc.is_null() ? "no" : "yes");
       if (!checks.empty())
@@ -315,7 +312,12 @@ struct CheckConfigCmd {
         if (!c.note.empty()) fmt::print("           note: {}\n", c.note);
       }
     }
-    return stable0(L) ? 0 : static_cast<int>(ExitCode::kNegativeVerdict);
+    if (!sc.passed()) {
+      // The loader's message, word for word: what load_tuning() / load_controllers() would refuse.
+      std::cerr << "teletune check-config: " << tuning_file::stability_message(sc, sc.L, file, true) << "\n";
+      return static_cast<int>(ExitCode::kNegativeVerdict);
+    }
+    return 0;
   }
 };
 

@@ -8,10 +8,12 @@
 //   "sample_time", "design_delay", "kp", "kf",
 //   "master": {mm, bm, km}, "profiles": {"L": {ms, bs, ks}, "H": {ms, bs, ks, scale}},
 //   "switching": {...}, "adaptation": {...},
-//   "actuator": {...}   (identify actuator), "friction": {...} (identify friction),
+//   "actuator": {...}   (identify actuator; dead time in controller samples at "sample_time",
+//                        docs/tuning-file.md), "friction": {...} (identify friction),
 //   "smc": {...}        (controller gains)
-// Sections written by later steps are added with add_section(); the loader (tuning_loader.hpp)
-// reads the whole file into typed structs.
+// Sections written by later steps are added with add_section(); the loader (tuning.hpp) reads
+// the whole file into typed structs and refuses one whose profile L is not absolutely stable at
+// d + T (stability_check.hpp).
 #include <string>
 #include <vector>
 
