@@ -83,15 +83,13 @@ struct SmcGainsCmd {
   }
 
   // The actuator section's dead time in controller samples (the loader converted it from the
-  // log's samples: ActuatorJoint::delay_samples is at the file's sample_time). Every joint must
-  // agree: a 1-DOF device has one actuator delay.
-  std::optional<int> actuator_dead_time(const tuning_file::Tuning& t) const {
+  // log's samples: ActuatorJoint::delay_samples is at the file's sample_time); nullopt without a
+  // section or when its joints disagree (a 1-DOF device has one actuator delay).
+  static std::optional<int> actuator_dead_time(const tuning_file::Tuning& t) {
     if (t.actuator.empty()) return std::nullopt;
     const int D = t.actuator.front().delay_samples;
     for (const auto& a : t.actuator)
-      if (a.delay_samples != D)
-        throw UsageError(fmt::format("{}: the actuator section's joints have different dead times ({} and {} "
-                                     "controller samples): give --delay-samples", in_file, D, a.delay_samples));
+      if (a.delay_samples != D) return std::nullopt;
     return D;
   }
 
@@ -101,9 +99,12 @@ struct SmcGainsCmd {
     const std::optional<int> dead_time = actuator_dead_time(t);
     if (in.delay_from_actuator) {
       if (in.delay_samples >= 0) bad("give --delay-samples or --delay-from-actuator, not both");
-      if (!dead_time)
+      if (t.actuator.empty())
         bad(fmt::format("--delay-from-actuator: {} has no \"actuator\" section (run teletune identify actuator "
                         "--tuning first)", in_file));
+      if (!dead_time)
+        bad(fmt::format("--delay-from-actuator: the joints of {}'s actuator section have different dead times: "
+                        "give --delay-samples", in_file));
       in.delay_samples = *dead_time;
     } else if (in.delay_samples >= 0 && dead_time && in.delay_samples != *dead_time && !quiet) {
       std::cerr << fmt::format("teletune smc-gains: warning: {}: predictive delay {} samples differs from the "

@@ -68,6 +68,11 @@ import json
 s = json.load(open("t1ms_smc.json"))["smc"]
 assert s["slave"]["predictive"]["delay_samples"] == 4, s["slave"]
 assert "predictive" not in s["master"]'
+# an explicit predictive delay in log samples (2) is warned about: the section says 4 controller samples
+expect_exit 0 "$TT" smc-gains --tuning t1ms_act.json -o t1ms_smc2.json --m-hat 1.2 --b-hat 2.6 --slave-delay-samples 2
+expect_grep 'warning: slave: predictive delay 2 samples differs from the actuator section'"'"'s dead time 4 controller samples (0.004 s at T = 0.001 s)' err.txt
+expect_exit 2 "$TT" smc-gains --tuning good.json -o x.json --m-hat 1.2 --delay-from-actuator
+expect_grep 'has no "actuator" section' err.txt
 # a 3 ms log with 1 sample of dead time into a 2 ms file is 1.5 controller samples: refused
 expect_exit 0 "$TT" synth actuator --filter f2 --seed 3 --duration 20 --sample-time 0.003 --delay 1 -o log3ms.csv
 expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --ks-margin 0.5 --global-evals 2000 --sample-time 0.002 -q -o t2ms.json
