@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 
 #include <unistd.h>
@@ -254,8 +255,9 @@ TEST(CsvFast, CellSyntaxAndMessagesAsBefore) {
             f + "m3.csv:3:2: 2 fields where the header has 3 (truncated row or wrong delimiter?)");
   EXPECT_EQ(bad("m4.csv", "a;b;c\n1;2;3\n1,5;2;3\n", {"a"}),
             f + "m4.csv:3:1 (column 'a'): expected a number, got '1,5'");
-  EXPECT_EQ(bad("m5.csv", "a,b\n1,  \n", {"b"}), f + "m5.csv:2:2 (column 'b'): empty cell: expected a number");
-  EXPECT_EQ(bad("m6.csv", "a,b\n1,-inf\n", {"b"}), f + "m6.csv:2:2 (column 'b'): non-finite value '-inf'");
+  EXPECT_EQ(bad("m5.csv", "a,b\n1,  \n", {"b"}), f + "m5.csv:2:2 (column 'b'): empty cell: expected a number (missing values: --nan drop removes such rows, --nan interpolate fills them)");
+  EXPECT_EQ(bad("m6.csv", "a,b\n1,-inf\n", {"b"}), f + "m6.csv:2:2 (column 'b'): non-finite value '-inf'" +
+                                                      " (missing values: --nan drop removes such rows, --nan interpolate fills them)");
   EXPECT_EQ(bad("m7.csv", "a,b\n1,1e400\n", {"b"}), f + "m7.csv:2:2 (column 'b'): expected a number, got '1e400'");
   EXPECT_EQ(bad("m8.csv", "a,b\n1,1.5e\n", {"b"}), f + "m8.csv:2:2 (column 'b'): expected a number, got '1.5e'");
   EXPECT_EQ(bad("m9.csv", "a,b\n1,0x10\n", {"b"}), f + "m9.csv:2:2 (column 'b'): expected a number, got '0x10'");
@@ -375,4 +377,157 @@ TEST(CsvParallel, ErrorInAWorkersPartNamesItsTrueLine) {
     // A column left of the bad one is parsed fine in both.
     EXPECT_EQ(read_error(p, {"a"}, many), "no error");
   }
+}
+
+// ---- real logs: empty-named columns and missing values -------------------------------------
+
+namespace {
+struct NoteCapture {
+  std::vector<std::string> notes;
+  NoteCapture() {
+    set_csv_note_hook([this](const std::string&, const std::string& n) { notes.push_back(n); });
+  }
+  ~NoteCapture() { set_csv_note_hook({}); }
+  bool has(const std::string& s) const {
+    for (const auto& n : notes)
+      if (n.find(s) != std::string::npos) return true;
+    return false;
+  }
+};
+CsvReadOptions with_policy(NonFinitePolicy p, std::string by = {}, unsigned threads = 1) {
+  CsvReadOptions o;
+  o.nonfinite = p;
+  o.interpolate_by = std::move(by);
+  o.threads = threads;
+  return o;
+}
+std::string error_text(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return {};
+}
+}  // namespace
+
+TEST(CsvRealLogs, TrailingEmptyNamedColumnsAreIgnoredWithANote) {
+  NoteCapture nc;
+  // A spreadsheet export: the header ends in two empty names, rows with or without the fields.
+  auto p = write_tmp("r1.csv", "t,x,,\n0,1,,\n1,2\n2,3,\n");
+  CsvReader r(p);
+  EXPECT_FALSE(r.has_column(""));
+  CsvTable t = r.read({"t", "x"});
+  ASSERT_EQ(t.rows(), 3u);
+  EXPECT_DOUBLE_EQ(t.column("x")[2], 3.0);
+  EXPECT_TRUE(nc.has("ignored 2 trailing column(s) with an empty name")) << (nc.notes.empty() ? "" : nc.notes[0]);
+  // Still an error: too many fields, or fewer than the named columns.
+  EXPECT_NE(error_text([&] { read_csv_columns(write_tmp("r2.csv", "t,x,,\n0,1,,,\n"), {"x"}); }).find("too many"),
+            std::string::npos);
+  EXPECT_NE(error_text([&] { read_csv_columns(write_tmp("r3.csv", "t,x,,\n0\n"), {"t"}); }).find("1 fields"),
+            std::string::npos);
+}
+
+TEST(CsvRealLogs, InnerEmptyNamedColumnMustBeBlank) {
+  NoteCapture nc;
+  CsvTable t = read_csv_columns(write_tmp("r4.csv", "t,,x\n0,,1\n1, ,2\n"), {"x"});
+  ASSERT_EQ(t.rows(), 2u);
+  EXPECT_DOUBLE_EQ(t.column("x")[1], 2.0);
+  EXPECT_TRUE(nc.has("their cells must be blank"));
+  const std::string e = error_text([&] { read_csv_columns(write_tmp("r5.csv", "t,,x\n0,,1\n1,7,2\n"), {"x"}); });
+  EXPECT_NE(e.find("r5.csv:3:2"), std::string::npos) << e;
+  EXPECT_NE(e.find("holds data ('7')"), std::string::npos) << e;
+  EXPECT_NE(error_text([&] { CsvReader(write_tmp("r6.csv", ",,\n1,2,3\n")); }).find("every column name"),
+            std::string::npos);
+}
+
+TEST(CsvRealLogs, MissingValuesAreAnErrorWithLineAndHintByDefault) {
+  const std::string e = error_text([&] { read_csv_columns(write_tmp("m1.csv", "a,b\n1,2\n3,nan\n"), {"b"}); });
+  EXPECT_NE(e.find("m1.csv:3:2"), std::string::npos) << e;
+  EXPECT_NE(e.find("--nan drop"), std::string::npos) << e;
+  const std::string e2 = error_text([&] { read_csv_columns(write_tmp("m2.csv", "a,b\n1,\n"), {"b"}); });
+  EXPECT_NE(e2.find("empty cell"), std::string::npos) << e2;
+  // kAllow keeps NaN but an empty cell stays an error
+  CsvTable t = read_csv_columns(write_tmp("m3.csv", "a,b\n1,nan\n"), {"b"}, with_policy(NonFinitePolicy::kAllow));
+  EXPECT_TRUE(std::isnan(t.column("b")[0]));
+  EXPECT_THROW(read_csv_columns(write_tmp("m4.csv", "a,b\n1,\n"), {"b"}, with_policy(NonFinitePolicy::kAllow)),
+               InputError);
+}
+
+TEST(CsvRealLogs, DropRemovesRowsAndCountsThem) {
+  NoteCapture nc;
+  auto p = write_tmp("d1.csv", "t,x,y,z\n0,1,2,oops\n1,,3,0\n2,nan,4,0\n3,4,inf,0\n4,5,6,0\n");
+  // z is not read: its bad cell does not matter
+  CsvTable t = read_csv_columns(p, {"t", "x", "y"}, with_policy(NonFinitePolicy::kDrop));
+  ASSERT_EQ(t.rows(), 2u);
+  EXPECT_EQ(t.line_of_row, (std::vector<std::size_t>{2, 6}));
+  EXPECT_DOUBLE_EQ(t.column("x")[1], 5.0);
+  EXPECT_EQ(t.missing.rows_with_missing, 3u);
+  EXPECT_EQ(t.missing.rows_dropped, 3u);
+  EXPECT_EQ(t.missing.first_line, 3u);
+  EXPECT_TRUE(nc.has("dropped 3 of 5 data rows"));
+  // a non-numeric cell is still an error, whatever the policy
+  EXPECT_THROW(read_csv_columns(p, {"z"}, with_policy(NonFinitePolicy::kDrop)), InputError);
+  // nothing left
+  EXPECT_NE(error_text([&] {
+              read_csv_columns(write_tmp("d2.csv", "a\nnan\n\n"), {"a"}, with_policy(NonFinitePolicy::kDrop));
+            }).find("no data row is left"),
+            std::string::npos);
+}
+
+TEST(CsvRealLogs, InterpolateIsExactOnALineInTimeAndDropsEdges) {
+  // y = 2 t + 1 on jittered time stamps with random gaps: linear interpolation in t recovers it
+  // exactly (closed form), in the row index it does not.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> jitter(0.5, 1.5);
+  std::bernoulli_distribution gap(0.2);
+  std::string csv = "time,y\n";
+  std::vector<double> tt;
+  double t = 0;
+  for (int i = 0; i < 400; ++i) {
+    t += jitter(rng);
+    tt.push_back(t);
+    const bool g = i > 0 && i < 399 && gap(rng);
+    csv += fmt::format("{},{}\n", t, g ? std::string(i % 2 ? "" : "NaN") : fmt::format("{}", 2 * t + 1));
+  }
+  const auto p = write_tmp("i1.csv", csv);
+  CsvTable a = read_csv_columns(p, {"time", "y"}, with_policy(NonFinitePolicy::kInterpolate, "time"));
+  ASSERT_EQ(a.rows(), 400u);
+  EXPECT_GT(a.missing.cells_interpolated, 40u);
+  EXPECT_EQ(a.missing.rows_dropped, 0u);
+  for (std::size_t i = 0; i < a.rows(); ++i) EXPECT_NEAR(a.column("y")[i], 2 * tt[i] + 1, 1e-9 * (2 * tt[i] + 1));
+  CsvTable b = read_csv_columns(p, {"time", "y"}, with_policy(NonFinitePolicy::kInterpolate));
+  double worst = 0;
+  for (std::size_t i = 0; i < b.rows(); ++i) worst = std::max(worst, std::fabs(b.column("y")[i] - (2 * tt[i] + 1)));
+  EXPECT_GT(worst, 1e-3);  // the row index is not time on a jittered log
+  // edges: no neighbour on one side -> dropped
+  CsvTable c = read_csv_columns(write_tmp("i2.csv", "t,x\n0,\n1,1\n2,\n3,3\n4,nan\n"), {"t", "x"},
+                                with_policy(NonFinitePolicy::kInterpolate, "t"));
+  ASSERT_EQ(c.rows(), 3u);
+  EXPECT_DOUBLE_EQ(c.column("x")[1], 2.0);
+  EXPECT_EQ(c.missing.rows_dropped, 2u);
+  EXPECT_EQ(c.missing.cells_interpolated, 1u);
+  EXPECT_EQ(c.line_of_row, (std::vector<std::size_t>{3, 4, 5}));
+}
+
+TEST(CsvRealLogs, MissingValuesSameForAnyThreadCount) {
+  std::string csv = "t,x,,\n";
+  for (int i = 0; i < 200000; ++i) csv += i % 97 == 5 ? fmt::format("{},,,\n", i) : fmt::format("{},{}.25,,\n", i, i);
+  const auto p = write_tmp("i3.csv", csv);
+  CsvTable a = read_csv_columns(p, {"t", "x"}, with_policy(NonFinitePolicy::kInterpolate, "t", 1));
+  CsvTable b = read_csv_columns(p, {"t", "x"}, with_policy(NonFinitePolicy::kInterpolate, "t", 4));
+  EXPECT_EQ(a.columns, b.columns);
+  EXPECT_EQ(a.line_of_row, b.line_of_row);
+  EXPECT_EQ(a.missing.cells_interpolated, b.missing.cells_interpolated);
+  EXPECT_EQ(a.missing.cells_interpolated, 2062u);  // rows i = 5 + 97 k < 200000
+  EXPECT_DOUBLE_EQ(a.column("x")[5], 5.25);
+}
+
+TEST(CsvRealLogs, PolicyNames) {
+  NonFinitePolicy p{};
+  for (const char* s : {"error", "allow", "drop", "interpolate"}) {
+    ASSERT_TRUE(nonfinite_policy_from_string(s, p));
+    EXPECT_STREQ(to_string(p), s);
+  }
+  EXPECT_FALSE(nonfinite_policy_from_string("skip", p));
 }

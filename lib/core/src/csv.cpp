@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <limits>
 #include <memory>
 #include <thread>
 #include <unordered_set>
@@ -24,6 +25,14 @@
 
 namespace teletune {
 namespace {
+
+CsvNoteHook& note_hook() {
+  static CsvNoteHook hook;
+  return hook;
+}
+void emit_note(const std::string& file, const std::string& msg) {
+  if (note_hook()) note_hook()(file, msg);
+}
 
 struct FileCloser {
   void operator()(std::FILE* f) const { std::fclose(f); }
@@ -223,12 +232,30 @@ CsvReader::CsvReader(std::string path, CsvReadOptions options)
   if (!found) throw InputError({path_}, "empty file: expected a header line of column names");
   data_offset_ = offset;
   std::unordered_set<std::string> seen;
+  std::size_t named = header_.size();  // 1 + index of the last named column
+  while (named > 0 && header_[named - 1].empty()) --named;
+  if (named == 0) throw InputError({path_, header_line_}, "every column name in the header is empty");
+  min_fields_ = named;
+  blank_only_.assign(header_.size(), 0);
+  std::size_t inner_empty = 0;
   for (std::size_t k = 0; k < header_.size(); ++k) {
-    if (header_[k].empty())
-      throw InputError({path_, header_line_, k + 1}, "empty column name in the header");
+    if (header_[k].empty()) {
+      // Trailing ones are skipped; an inner one is accepted while its cells are blank.
+      if (k < named) {
+        blank_only_[k] = 1;
+        ++inner_empty;
+      }
+      continue;
+    }
     if (!seen.insert(header_[k]).second)
       throw InputError({path_, header_line_, k + 1, header_[k]}, "duplicated column name in the header");
   }
+  if (named < header_.size())
+    emit_note(path_, fmt::format("ignored {} trailing column(s) with an empty name in the header (line {})",
+                     header_.size() - named, header_line_));
+  if (inner_empty > 0)
+    emit_note(path_, fmt::format("ignored {} column(s) with an empty name in the header (line {}); their cells "
+                     "must be blank", inner_empty, header_line_));
   if (header_.size() == 1 && opt_.delimiter == 0) {
     double dummy;
     if (parse_number(header_[0], dummy))
@@ -237,14 +264,15 @@ CsvReader::CsvReader(std::string path, CsvReadOptions options)
 }
 
 bool CsvReader::has_column(std::string_view name) const {
-  return std::find(header_.begin(), header_.end(), name) != header_.end();
+  return !name.empty() && std::find(header_.begin(), header_.end(), name) != header_.end();
 }
 
 std::size_t CsvReader::column_index(std::string_view name) const {
-  auto it = std::find(header_.begin(), header_.end(), name);
+  auto it = name.empty() ? header_.end() : std::find(header_.begin(), header_.end(), name);
   if (it == header_.end()) {
     std::string avail;
-    for (std::size_t k = 0; k < header_.size() && k < 40; ++k) avail += (k ? ", " : "") + header_[k];
+    for (std::size_t k = 0, shown = 0; k < header_.size() && shown < 40; ++k)
+      if (!header_[k].empty()) avail += (shown++ ? ", " : "") + header_[k];
     if (header_.size() > 40) avail += ", ...";
     throw InputError({path_, header_line_},
                      fmt::format("no column named '{}' (columns: {})", name, avail));
@@ -259,6 +287,77 @@ CsvProgressHook& progress_hook() {
   return hook;
 }
 
+/// How cells are accepted (from CsvReadOptions and the header).
+struct ParseRules {
+  bool accept_nonfinite = false;  // nan/inf cells kept
+  bool missing_ok = false;        // empty cells read as NaN
+  NonFinitePolicy policy = NonFinitePolicy::kError;
+  std::size_t min_fields = 0;
+  const std::vector<char>* blank_only = nullptr;
+};
+
+/// kDrop / kInterpolate on a table read with NaN for every missing cell.
+void resolve_missing(CsvTable& t, NonFinitePolicy policy, const std::string& interpolate_by) {
+  const std::size_t n = t.rows(), nc = t.columns.size();
+  std::vector<char> bad(n, 0);
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < nc && !bad[i]; ++k) bad[i] = !std::isfinite(t.columns[k][i]);
+    if (bad[i] && count++ == 0) t.missing.first_line = t.line_of_row[i];
+  }
+  t.missing.rows_with_missing = count;
+  if (count == 0) return;
+  std::vector<char> drop(n, 0);
+  if (policy == NonFinitePolicy::kDrop) {
+    drop = bad;
+  } else {
+    // Abscissa: the named column if read (its own gaps are dropped rows), else the row index.
+    const std::vector<double>* xcol = nullptr;
+    for (std::size_t k = 0; k < nc; ++k)
+      if (!interpolate_by.empty() && t.names[k] == interpolate_by) xcol = &t.columns[k];
+    if (xcol)
+      for (std::size_t i = 0; i < n; ++i) drop[i] = !std::isfinite((*xcol)[i]);
+    auto x_at = [&](std::size_t i) { return xcol ? (*xcol)[i] : static_cast<double>(i); };
+    for (std::size_t k = 0; k < nc; ++k) {
+      std::vector<double>& c = t.columns[k];
+      if (&c == xcol) continue;
+      std::size_t prev = n;  // last valid row (n: none yet)
+      for (std::size_t i = 0; i < n; ++i) {
+        if (drop[i]) continue;
+        if (std::isfinite(c[i])) {
+          prev = i;
+          continue;
+        }
+        std::size_t next = i + 1;
+        while (next < n && (drop[next] || !std::isfinite(c[next]))) ++next;
+        if (prev == n || next == n) {  // a gap at an edge: no neighbour on one side
+          for (std::size_t j = i; j < next; ++j)
+            if (!std::isfinite(c[j])) drop[j] = 1;
+        } else {
+          const double x0 = x_at(prev), x1 = x_at(next), y0 = c[prev], y1 = c[next];
+          for (std::size_t j = i; j < next; ++j) {
+            if (drop[j]) continue;
+            const double a = x1 != x0 ? (x_at(j) - x0) / (x1 - x0) : 0.0;
+            c[j] = y0 + a * (y1 - y0);
+            ++t.missing.cells_interpolated;
+          }
+        }
+        i = next - 1;
+      }
+    }
+  }
+  std::size_t w = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (drop[i]) continue;
+    for (auto& c : t.columns) c[w] = c[i];
+    t.line_of_row[w] = t.line_of_row[i];
+    ++w;
+  }
+  t.missing.rows_dropped = n - w;
+  for (auto& c : t.columns) c.resize(w);
+  t.line_of_row.resize(w);
+}
+
 constexpr std::size_t kChunk = 4u << 20;     // bytes per read(2)
 constexpr std::size_t kMaxLine = 1u << 20;   // longest data line accepted
 constexpr std::size_t kProgressStep = 16u << 20;
@@ -268,13 +367,16 @@ constexpr std::size_t kProgressStep = 16u << 20;
 class RowParser {
  public:
   RowParser(const std::string& path, const std::vector<std::string>& header, char delim,
-            bool allow_nonfinite, const std::vector<int>& slot, CsvTable& t)
-      : path_(path), header_(header), delim_(delim), allow_nonfinite_(allow_nonfinite), t_(t),
-        ncols_(header.size()) {
+            const ParseRules& rules, const std::vector<int>& slot, CsvTable& t)
+      : path_(path), header_(header), delim_(delim), allow_nonfinite_(rules.accept_nonfinite),
+        missing_ok_(rules.missing_ok), policy_(rules.policy), t_(t), ncols_(header.size()),
+        min_fields_(rules.min_fields), blank_only_(*rules.blank_only) {
     dest_.assign(ncols_, nullptr);
     for (std::size_t c = 0; c < ncols_; ++c)
       if (slot[c] >= 0) {
         dest_[c] = &t.columns[static_cast<std::size_t>(slot[c])];
+        last_selected_ = c + 1;
+      } else if (blank_only_[c]) {
         last_selected_ = c + 1;
       }
   }
@@ -297,7 +399,7 @@ class RowParser {
         // No selected column left: only count the remaining fields.
         std::size_t n = col + 1 + static_cast<std::size_t>(std::count(f, e, delim_));
         if (n > ncols_) too_many_fields();
-        if (n < ncols_) wrong_count(n);
+        if (n < min_fields_) wrong_count(n);
         break;
       }
       const char* fe;
@@ -308,10 +410,12 @@ class RowParser {
       } else {
         fe = static_cast<const char*>(std::memchr(f, delim_, static_cast<std::size_t>(e - f)));
         if (!fe) fe = e;
+        if (blank_only_[col] && !trim(std::string_view(f, static_cast<std::size_t>(fe - f))).empty())
+          unnamed_data(col, std::string_view(f, static_cast<std::size_t>(fe - f)));
       }
       ++col;
       if (fe == e) {
-        if (col != ncols_) wrong_count(col);
+        if (col < min_fields_ || col > ncols_) wrong_count(col);
         break;
       }
       f = fe + 1;
@@ -338,16 +442,27 @@ class RowParser {
 
   [[gnu::noinline]] double slow_cell(std::string_view cell, std::size_t col) const {
     double v;
+    std::string_view shown = trim(cell);
+    if (shown.empty() && missing_ok_) return std::numeric_limits<double>::quiet_NaN();
     if (!parse_number(cell, v)) {
-      std::string_view shown = trim(cell);
       throw InputError({path_, lineno, col + 1, header_[col]},
-                       shown.empty() ? std::string("empty cell: expected a number")
+                       shown.empty() ? std::string("empty cell: expected a number") + missing_hint()
                                      : fmt::format("expected a number, got '{}'", shown.substr(0, 40)));
     }
     if (!std::isfinite(v) && !allow_nonfinite_)
       throw InputError({path_, lineno, col + 1, header_[col]},
-                       fmt::format("non-finite value '{}'", trim(cell)));
+                       fmt::format("non-finite value '{}'{}", shown, missing_hint()));
     return v;
+  }
+  std::string missing_hint() const {
+    return policy_ == NonFinitePolicy::kError
+               ? " (missing values: --nan drop removes such rows, --nan interpolate fills them)"
+               : std::string();
+  }
+  [[noreturn, gnu::noinline]] void unnamed_data(std::size_t col, std::string_view cell) const {
+    throw InputError({path_, lineno, col + 1},
+                     fmt::format("column {} has an empty name in the header but holds data ('{}'): "
+                                 "name it in the header", col + 1, trim(cell).substr(0, 40)));
   }
 
   [[noreturn, gnu::noinline]] void too_many_fields() const {
@@ -363,9 +478,13 @@ class RowParser {
   const std::vector<std::string>& header_;
   const char delim_;
   const bool allow_nonfinite_;
+  const bool missing_ok_;
+  const NonFinitePolicy policy_;
   CsvTable& t_;
   const std::size_t ncols_;
-  std::size_t last_selected_ = 0;  // 1 + index of the last selected file column (0: none)
+  const std::size_t min_fields_;
+  const std::vector<char>& blank_only_;
+  std::size_t last_selected_ = 0;  // 1 + index of the last selected or blank-checked column
   std::vector<std::vector<double>*> dest_;  // per file column: output column or null
 };
 
@@ -414,12 +533,12 @@ inline const char* parse_lines(RowParser& rp, const char* pos, const char* end) 
 class ParallelLines {
  public:
   ParallelLines(unsigned threads, const std::string& path, const std::vector<std::string>& header,
-                char delim, bool allow_nonfinite, const std::vector<int>& slot, std::size_t ncols_out)
-      : path_(path), header_(header), delim_(delim), allow_nonfinite_(allow_nonfinite), slot_(slot),
+                char delim, const ParseRules& rules, const std::vector<int>& slot, std::size_t ncols_out)
+      : path_(path), header_(header), delim_(delim), rules_(rules), slot_(slot),
         tables_(threads > 1 ? threads - 1 : 0) {
     for (auto& t : tables_) {
       t.columns.resize(ncols_out);
-      parsers_.push_back(std::make_unique<RowParser>(path, header, delim, allow_nonfinite, slot, t));
+      parsers_.push_back(std::make_unique<RowParser>(path, header, delim, rules, slot, t));
     }
   }
   unsigned threads() const { return static_cast<unsigned>(tables_.size()) + 1; }
@@ -462,7 +581,7 @@ class ParallelLines {
       if (err[i]) {
         CsvTable scratch;
         scratch.columns.resize(out.columns.size());
-        RowParser again(path_, header_, delim_, allow_nonfinite_, slot_, scratch);
+        RowParser again(path_, header_, delim_, rules_, slot_, scratch);
         again.lineno = base;
         parse_lines(again, cut[i], cut[i + 1]);  // throws the error with its true line
         std::rethrow_exception(err[i]);
@@ -479,7 +598,7 @@ class ParallelLines {
   const std::string& path_;
   const std::vector<std::string>& header_;
   char delim_;
-  bool allow_nonfinite_;
+  ParseRules rules_;
   const std::vector<int>& slot_;
   std::vector<CsvTable> tables_;  // sized once: the parsers keep pointers into their columns
   std::vector<std::unique_ptr<RowParser>> parsers_;
@@ -488,11 +607,29 @@ class ParallelLines {
 }  // namespace
 
 CsvTable CsvReader::read(const std::vector<std::string>& names) {
+  const NonFinitePolicy policy = opt_.allow_nonfinite ? NonFinitePolicy::kAllow : opt_.nonfinite;
+  auto finish_missing = [this](CsvTable& t, NonFinitePolicy pol) {
+    resolve_missing(t, pol, opt_.interpolate_by);
+    const MissingValues& m = t.missing;
+    if (m.rows_with_missing == 0) return;
+    if (pol == NonFinitePolicy::kDrop)
+      emit_note(path_, fmt::format("--nan drop: dropped {} of {} data rows with a missing or non-finite value "
+                                   "(first at line {})", m.rows_dropped, t.rows() + m.rows_dropped, m.first_line));
+    else
+      emit_note(path_, fmt::format("--nan interpolate: {} rows had a missing or non-finite value (first at line "
+                                   "{}): {} cells interpolated linearly in {}, {} rows at the edges dropped",
+                                   m.rows_with_missing, m.first_line, m.cells_interpolated,
+                                   opt_.interpolate_by.empty() ? std::string("the row index") : opt_.interpolate_by,
+                                   m.rows_dropped));
+    if (t.rows() == 0) throw InputError({path_}, "no data row is left after removing the rows with missing values");
+  };
   if (mat_) {
     std::vector<std::size_t> index;
     index.reserve(names.size());
     for (const auto& n : names) index.push_back(column_index(n));
-    CsvTable t = mat_->read(index, names, opt_.allow_nonfinite);
+    CsvTable t = mat_->read(index, names, policy != NonFinitePolicy::kError);
+    if (policy == NonFinitePolicy::kDrop || policy == NonFinitePolicy::kInterpolate)
+      finish_missing(t, policy);
     std::function<void(std::size_t, std::size_t)> progress = opt_.progress;
     if (!progress && progress_hook())
       progress = [this](std::size_t done, std::size_t all) { progress_hook()(path_, done, all); };
@@ -541,7 +678,13 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
   if (!progress && progress_hook())
     progress = [this](std::size_t done, std::size_t all) { progress_hook()(path_, done, all); };
 
-  RowParser rp(path_, header_, delim_, opt_.allow_nonfinite, slot, t);
+  ParseRules rules;
+  rules.accept_nonfinite = policy != NonFinitePolicy::kError;
+  rules.missing_ok = policy == NonFinitePolicy::kDrop || policy == NonFinitePolicy::kInterpolate;
+  rules.policy = policy;
+  rules.min_fields = min_fields_;
+  rules.blank_only = &blank_only_;
+  RowParser rp(path_, header_, delim_, rules, slot, t);
   rp.lineno = header_line_;
   const unsigned threads =
       opt_.threads > 0 ? opt_.threads : std::max(1u, std::thread::hardware_concurrency());
@@ -552,8 +695,7 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
                                                  : std::min<std::size_t>(per_read, 64u << 10);
   std::unique_ptr<ParallelLines> parallel;
   if (threads > 1 && chunk >= 2 * kParallelMin)
-    parallel = std::make_unique<ParallelLines>(threads, path_, header_, delim_, opt_.allow_nonfinite,
-                                               slot, t.columns.size());
+    parallel = std::make_unique<ParallelLines>(threads, path_, header_, delim_, rules, slot, t.columns.size());
   std::vector<char> buf(2 * chunk);
   std::size_t have = 0;  // bytes of a pending partial line at buf start
   std::size_t bytes = data_offset_;
@@ -611,10 +753,31 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
   }
   if (progress) progress(bytes, total);
   for (auto [dst, src] : dup) t.columns[dst] = t.columns[src];
+  if (rules.missing_ok) finish_missing(t, policy);
   return t;
 }
 
 void set_csv_progress_hook(CsvProgressHook hook) { progress_hook() = std::move(hook); }
+void set_csv_note_hook(CsvNoteHook hook) { note_hook() = std::move(hook); }
+
+const char* to_string(NonFinitePolicy p) noexcept {
+  switch (p) {
+    case NonFinitePolicy::kError: return "error";
+    case NonFinitePolicy::kAllow: return "allow";
+    case NonFinitePolicy::kDrop: return "drop";
+    case NonFinitePolicy::kInterpolate: return "interpolate";
+  }
+  return "?";
+}
+bool nonfinite_policy_from_string(std::string_view s, NonFinitePolicy& p) noexcept {
+  for (NonFinitePolicy v : {NonFinitePolicy::kError, NonFinitePolicy::kAllow, NonFinitePolicy::kDrop,
+                            NonFinitePolicy::kInterpolate})
+    if (s == to_string(v)) {
+      p = v;
+      return true;
+    }
+  return false;
+}
 
 CsvTable read_csv_columns(const std::string& path, const std::vector<std::string>& names,
                           CsvReadOptions options) {

@@ -4,9 +4,20 @@
 // The reader parses the header, then streams the file in fixed-size chunks and keeps only the
 // columns asked for: memory is bounded by (rows x selected columns), never by the file size.
 // Accepted: UTF-8 BOM, CRLF or LF line ends, '#' comment lines before the header, blank lines,
-// delimiter ',' ';' or tab (detected from the header line unless given). Rejected with an
-// InputError naming file, line and column: empty or duplicated header names, a row with the
-// wrong number of fields, an empty or non-numeric cell, and (unless allowed) NaN/inf.
+// delimiter ',' ';' or tab (detected from the header line unless given). Columns with an empty
+// name are ignored (with a note) when they trail the named ones (e.g. "t,x,,": rows may then
+// have the named fields only, or all of them) or when every cell of theirs is blank; an
+// empty-named column holding data is an error. Rejected with an InputError naming file, line and
+// column: duplicated header names, a row with the wrong number of fields, a non-numeric cell,
+// and, under NonFinitePolicy::kError (the default), an empty cell or NaN/inf.
+//
+// Missing values (NonFinitePolicy): kError refuses them with the line, column and a hint;
+// kAllow keeps NaN/inf cells as they are (an empty cell is still an error); kDrop reads empty and
+// non-finite cells of the selected columns as missing and removes every row that has one;
+// kInterpolate fills each gap linearly between the nearest valid rows of that column (abscissa:
+// the column `interpolate_by` when it is read, else the row index) and drops the rows of leading
+// or trailing gaps, which have no valid neighbour on one side. CsvTable::missing counts what was
+// done; a note says it (set_csv_note_hook).
 //
 // A path ending in ".mat" (any case) is read as a MATLAB MAT-file instead (MAT5 or 7.3/HDF5, via
 // matio): its variables become the columns (numeric vectors by variable name, an N x C matrix
@@ -27,14 +38,32 @@ namespace detail {
 class MatLog;
 }
 
+/// What a missing (empty) or non-finite cell of a selected column does (see the file comment).
+enum class NonFinitePolicy : int { kError = 0, kAllow = 1, kDrop = 2, kInterpolate = 3 };
+const char* to_string(NonFinitePolicy p) noexcept;
+/// "error", "allow", "drop", "interpolate"; false for anything else.
+bool nonfinite_policy_from_string(std::string_view s, NonFinitePolicy& p) noexcept;
+
 struct CsvReadOptions {
   char delimiter = 0;            ///< 0 = detect from the header line among , ; and tab
-  bool allow_nonfinite = false;  ///< accept nan/inf cells (otherwise an error)
+  bool allow_nonfinite = false;  ///< same as nonfinite = kAllow (kept for existing callers)
+  NonFinitePolicy nonfinite = NonFinitePolicy::kError;
+  /// kInterpolate: abscissa column (e.g. the time column) when it is among the columns read;
+  /// empty or not read = the row index. Rows where it is itself missing are dropped.
+  std::string interpolate_by;
   /// Parsing threads for large files (reads of 1 MiB or more are cut at line ends, one part per
   /// thread); 0 = all cores. The values, rows and error messages are the same for any count.
   unsigned threads = 0;
   /// Called every ~16 MiB with (bytes read, total bytes); may be empty.
   std::function<void(std::size_t, std::size_t)> progress;
+};
+
+/// What the reader did with missing values (NonFinitePolicy kDrop / kInterpolate).
+struct MissingValues {
+  std::size_t rows_with_missing = 0;   ///< data rows with an empty or non-finite selected cell
+  std::size_t rows_dropped = 0;        ///< rows removed (kDrop: all of those; kInterpolate: edges)
+  std::size_t cells_interpolated = 0;  ///< cells filled by linear interpolation
+  std::size_t first_line = 0;          ///< file line of the first such row (0: none)
 };
 
 /// Selected columns of a CSV file, column-major.
@@ -43,6 +72,7 @@ struct CsvTable {
   std::vector<std::string> names;           ///< in the order requested
   std::vector<std::vector<double>> columns; ///< columns[k][row]
   std::vector<std::size_t> line_of_row;     ///< 1-based file line of each data row (.mat: row index)
+  MissingValues missing;                    ///< counts of the NonFinitePolicy's work
   std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
   const std::vector<double>& column(std::string_view name) const;
 };
@@ -67,6 +97,8 @@ class CsvReader {
   std::size_t header_line_ = 0;
   std::size_t data_offset_ = 0;  // byte offset of the first data line
   std::shared_ptr<const detail::MatLog> mat_;  // set for a .mat file: all its columns, read at open
+  std::vector<char> blank_only_;  // per file column: empty name, must hold blank cells only
+  std::size_t min_fields_ = 0;    // fields a row may stop at (trailing empty-named columns omitted)
 };
 
 /// Progress reporter for readers whose CsvReadOptions::progress is empty, called with (file,
@@ -75,6 +107,12 @@ class CsvReader {
 /// while files are being read.
 using CsvProgressHook = std::function<void(const std::string&, std::size_t, std::size_t)>;
 void set_csv_progress_hook(CsvProgressHook hook);
+
+/// Receiver of the reader's notes (ignored columns, dropped or interpolated rows), called with
+/// (file, note). Library code never prints: the CLI installs one that writes to stderr. Empty by
+/// default; not thread-safe to set while files are being read.
+using CsvNoteHook = std::function<void(const std::string&, const std::string&)>;
+void set_csv_note_hook(CsvNoteHook hook);
 
 /// Convenience: read the named columns of a file.
 CsvTable read_csv_columns(const std::string& path, const std::vector<std::string>& names,
