@@ -131,7 +131,8 @@ Json second_json(const ContinuousSummary& s) {
 
 // ------------------------------------------------------------------------- identify actuator
 struct IdentifyActuatorCmd {
-  std::string log_file, input_col, output_col, time_col = "time", joints_spec, validate_file;
+  std::string log_file, input_col, output_col, time_col, joints_spec, validate_file;
+  NonFinitePolicy nan = NonFinitePolicy::kError;
   std::optional<double> sample_time;
   double time_tolerance = 0.01;
   ActuatorIdentOptions opt;
@@ -191,10 +192,10 @@ struct IdentifyActuatorCmd {
     tb.sample_time = sample_time.value_or(0.0);
     tb.tolerance = time_tolerance;
 
-    ActuatorLog log = read_actuator_log(log_file, cols, tb, opt.welch.segment_length, threads);
+    ActuatorLog log = read_actuator_log(log_file, cols, tb, opt.welch.segment_length, threads, nan);
     std::optional<ActuatorLog> vlog;
     if (!validate_file.empty()) {
-      vlog = read_actuator_log(validate_file, cols, tb, 2, threads);
+      vlog = read_actuator_log(validate_file, cols, tb, 2, threads, nan);
       if (std::abs(vlog->sample_time - log.sample_time) > time_tolerance * log.sample_time)
         throw InputError(InputLocation(validate_file, 0, 0, tb.column),
                          fmt::format("sample time {:.6g} s differs from the estimation log's {:.6g} s",
@@ -514,7 +515,9 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
     a->add_option("--log", cmd->log_file, "Input log: CSV with a header row of column names, or MATLAB .mat (see README)")->required();
     a->add_option("--input", cmd->input_col, "Input column (feed-forward torque tau_fw); may contain {i}")->required();
     a->add_option("--output", cmd->output_col, "Output column (applied torque tau); may contain {i}")->required();
-    auto* t = a->add_option("--time", cmd->time_col, "Time column in s (default 'time'); must increase regularly");
+    auto* t = a->add_option("--time", cmd->time_col,
+                            "Time column in s (default 'time', else 't'); must increase regularly");
+    add_nan_option(a, cmd->nan);
     a->add_option("--sample-time", cmd->sample_time, "Sample time T in s (then no time column is read)")->excludes(t);
     a->add_option("--time-tolerance", cmd->time_tolerance,
                   "Allowed relative deviation of a time step from the median step (default 0.01)");

@@ -106,7 +106,8 @@ std::vector<std::size_t> decimate(std::size_t n, std::size_t max_points) {
 
 // ------------------------------------------------------------------------- identify friction
 struct IdentifyFrictionCmd {
-  std::string log_file, q_col = "q", qd_col = "qd", qdd_col = "qdd", tau_col = "tau", time_col = "t";
+  std::string log_file, q_col = "q", qd_col = "qd", qdd_col = "qdd", tau_col = "tau", time_col;
+  NonFinitePolicy nan = NonFinitePolicy::kError;
   std::string gravity_col, model_torque_col, inertia_spec, joints_spec, elastic_file, validate_file;
   std::string differentiate = "levant", loss = "huber";
   std::optional<double> sample_time;
@@ -157,7 +158,11 @@ struct IdentifyFrictionCmd {
   Log read_log(const std::string& file, const std::vector<double>& inertia) const {
     CsvReadOptions ro;
     ro.threads = threads;
+    ro.nonfinite = nan;
     CsvReader reader(file, ro);
+    // One default time column for every command: 'time', else 't' (a {i} pattern is used as given).
+    const std::string tcol = !time_col.empty() ? time_col : reader.has_column("time") ? "time" : "t";
+    if (!sample_time) reader.set_interpolate_by(col(tcol, joints.front()));
     Log L;
     L.file = file;
     const bool explicit_qd = app->count("--qd") > 0, explicit_qdd = app->count("--qdd") > 0;
@@ -173,7 +178,7 @@ struct IdentifyFrictionCmd {
       if (have_qdd) names.push_back(col(qdd_col, j));
       if (!gravity_col.empty()) names.push_back(col(gravity_col, j));
       if (!model_torque_col.empty()) names.push_back(col(model_torque_col, j));
-      if ((!have_qd || !have_qdd || fit_lugre) && !sample_time) names.push_back(col(time_col, j));
+      if ((!have_qd || !have_qdd || fit_lugre) && !sample_time) names.push_back(col(tcol, j));
     }
     std::sort(names.begin(), names.end());
     names.erase(std::unique(names.begin(), names.end()), names.end());
@@ -182,7 +187,7 @@ struct IdentifyFrictionCmd {
     // A column that only one joint reads as q, qd or qdd is moved out of the table, not copied.
     std::map<std::string, int> uses;
     for (int j : joints)
-      for (const std::string* c : {&q_col, &qd_col, &qdd_col, &tau_col, &gravity_col, &model_torque_col, &time_col})
+      for (const std::string* c : {&q_col, &qd_col, &qdd_col, &tau_col, &gravity_col, &model_torque_col, &tcol})
         ++uses[col(*c, j)];
     auto take = [&](const std::string& name) -> std::vector<double> {
       (void)t.column(name);  // throws if it was not read
@@ -200,11 +205,11 @@ struct IdentifyFrictionCmd {
       std::vector<double> qdd;
       double dt = sample_time.value_or(0.0);
       if ((need_dt || fit_lugre) && !sample_time) {
-        const auto& tc = t.column(col(time_col, j));
+        const auto& tc = t.column(col(tcol, j));
         std::vector<double> steps;
         for (std::size_t i = 1; i < tc.size(); ++i) {
           if (!(tc[i] > tc[i - 1]))
-            throw InputError(InputLocation(file, t.line_of_row[i], 0, col(time_col, j)),
+            throw InputError(InputLocation(file, t.line_of_row[i], 0, col(tcol, j)),
                              "time does not increase (needed to differentiate position)");
           steps.push_back(tc[i] - tc[i - 1]);
         }
@@ -673,7 +678,8 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
     a->add_option("--qd", cmd->qd_col, "Velocity column [rad/s] (default qd; estimated from q if absent)");
     a->add_option("--qdd", cmd->qdd_col, "Acceleration column [rad/s^2] (default qdd; estimated if absent)");
     a->add_option("--tau", cmd->tau_col, "Applied torque column [N m] (default tau)");
-    a->add_option("--time", cmd->time_col, "Time column [s] for differentiation (default t)");
+    a->add_option("--time", cmd->time_col, "Time column [s] for differentiation (default 'time', else 't')");
+    add_nan_option(a, cmd->nan);
     a->add_option("--sample-time", cmd->sample_time, "Sample time [s] for differentiation (no time column read)");
     a->add_option("--threads", cmd->threads,
                   "Threads for reading the log (default: all cores; the result is identical for any count)")

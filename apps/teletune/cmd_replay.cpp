@@ -46,7 +46,8 @@ std::vector<std::size_t> decimate(std::size_t n, std::size_t max_points) {
 
 struct ReplayCmd {
   std::string log_file, tuning_in, out_file, plot_file, profile = "L";
-  std::string col_t = "t", col_xm = "x_m", col_vm = "v_m", col_fh = "f_h", col_xs = "x_s", col_vs = "v_s",
+  NonFinitePolicy nan = NonFinitePolicy::kError;
+  std::string col_t, col_xm = "x_m", col_vm = "v_m", col_fh = "f_h", col_xs = "x_s", col_vs = "v_s",
               col_fe = "f_e", col_us = "u_s";
   std::string observers = "total,nc,two_sided", switch_on = "slave";
   std::optional<double> sample_time, delay, kp, E0, mm, km, ms, ks, energy_threshold, recover_fraction, dwell;
@@ -154,7 +155,11 @@ struct ReplayCmd {
     }
 
     // --- the log
-    CsvReader reader(log_file);
+    CsvReadOptions ro;
+    ro.nonfinite = nan;
+    CsvReader reader(log_file, ro);
+    if (col_t.empty()) col_t = reader.has_column("time") ? "time" : "t";  // one default: 'time', else 't'
+    reader.set_interpolate_by(col_t);
     const bool momentum_wanted = cfg.slave_mass > 0;
     const bool want_us = momentum_wanted || app->count("--u-s") > 0;
     std::vector<std::pair<std::string, const char*>> cols = {{col_t, "--time"}, {col_xm, "--x-m"}, {col_vm, "--v-m"},
@@ -444,7 +449,8 @@ void register_replay_commands(CLI::App& root, Registry& reg) {
       "  teletune replay --log run.csv --x-m xm --v-m vm --f-h fh --x-s xs --v-s vs --f-e fe --u-s fs \\\n"
       "      --delay 0.2 --sample-time 0.004 --slave-mass 1.2 --slave-damping 2.6 --json -o series.csv");
   a->add_option("--log", cmd->log_file, "Logged run: CSV with a header row, or MATLAB .mat (see README)")->required();
-  a->add_option("--time", cmd->col_t, "Time column [s] (default t)");
+  a->add_option("--time", cmd->col_t, "Time column [s] (default 'time', else 't')");
+  add_nan_option(a, cmd->nan);
   a->add_option("--x-m", cmd->col_xm, "Master position column [m] (default x_m)");
   a->add_option("--v-m", cmd->col_vm, "Master velocity column [m/s] (default v_m)");
   a->add_option("--f-h", cmd->col_fh, "Operator force column [N] (default f_h)");

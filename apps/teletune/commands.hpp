@@ -32,6 +32,16 @@ CLI::App* command_group(CLI::App& root, const std::string& name, const std::stri
 /// checked before any work, so a typo costs nothing.
 void check_plot_extension(const std::string& path);
 
+}  // namespace teletune::cli
+namespace teletune {
+enum class NonFinitePolicy : int;
+}
+namespace teletune::cli {
+/// --nan error|drop|interpolate of every command reading a log (CsvReadOptions::nonfinite).
+CLI::Option* add_nan_option(CLI::App* a, NonFinitePolicy& policy);
+/// The CSV reader's notes (ignored columns, dropped/interpolated rows) go to stderr.
+void install_csv_note_printer();
+
 void register_network_commands(CLI::App& root, Registry& reg);  // stability transparency passivity sweep
 void register_tuning_commands(CLI::App& root, Registry& reg);   // tune check-config
 void register_smc_commands(CLI::App& root, Registry& reg);      // smc-gains

@@ -120,5 +120,6 @@ int main(int argc, char** argv) {
     teletune::cli::g_command_line += argv[i];
   }
   teletune::install_interrupt_handlers();
+  teletune::cli::install_csv_note_printer();
   return teletune::cli::run_cli(argc, argv);
 }

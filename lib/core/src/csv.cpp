@@ -280,6 +280,15 @@ std::size_t CsvReader::column_index(std::string_view name) const {
   return static_cast<std::size_t>(it - header_.begin());
 }
 
+std::string CsvReader::time_column(std::string_view requested) const {
+  if (!requested.empty()) return header_[column_index(requested)];
+  for (const char* name : {"time", "t"})
+    if (has_column(name)) return name;
+  throw InputError({path_, header_line_},
+                   "no time column: neither 'time' nor 't' is in the header (name it with --time, or give "
+                   "--sample-time where the command has it)");
+}
+
 namespace {
 
 CsvProgressHook& progress_hook() {

@@ -164,13 +164,20 @@ ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector
 
 ActuatorLog read_actuator_log(const std::string& path,
                               const std::vector<std::pair<std::string, std::string>>& columns,
-                              const TimeBase& time, std::size_t min_rows, unsigned threads) {
+                              const TimeBase& time_in, std::size_t min_rows, unsigned threads,
+                              NonFinitePolicy nan) {
   CsvReadOptions ro;
   ro.threads = threads;
+  ro.nonfinite = nan;
   CsvReader reader(path, ro);
   std::vector<std::string> names;
-  const bool use_time_column = !(time.sample_time > 0);
-  if (use_time_column) names.push_back(time.column);
+  const bool use_time_column = !(time_in.sample_time > 0);
+  TimeBase time = time_in;
+  if (use_time_column) {
+    time.column = reader.time_column(time_in.column);
+    names.push_back(time.column);
+    reader.set_interpolate_by(time.column);  // --nan interpolate: linear in time
+  }
   for (const auto& [in, out] : columns) {
     names.push_back(in);
     names.push_back(out);
@@ -208,8 +215,11 @@ ActuatorLog read_actuator_log(const std::string& path,
       if (std::abs(dt - ref) > time.tolerance * ref)
         throw InputError(col_loc(time.column, t.line_of_row[k]),
                          fmt::format("irregular sampling: time step {:.6g} s, the median step is "
-                                     "{:.6g} s (tolerance {:g} %); resample the log first",
-                                     dt, ref, 100 * time.tolerance));
+                                     "{:.6g} s (tolerance {:g} %); resample the log first{}",
+                                     dt, ref, 100 * time.tolerance,
+                                     t.missing.rows_dropped > 0
+                                         ? " (--nan drop removed rows; --nan interpolate keeps the grid)"
+                                         : ""));
     }
     log.sample_time = (tc.back() - tc.front()) / static_cast<double>(tc.size() - 1);
   } else {

@@ -86,6 +86,11 @@ class CsvReader {
   bool has_column(std::string_view name) const;
   /// Index of a column; throws InputError listing the available columns.
   std::size_t column_index(std::string_view name) const;
+  /// The time column: `requested` if not empty (it must exist), else "time", else "t" (the one
+  /// default of every command). InputError naming the header line when none is there.
+  std::string time_column(std::string_view requested = {}) const;
+  /// CsvReadOptions::interpolate_by, once the header has told which column is time.
+  void set_interpolate_by(std::string column) { opt_.interpolate_by = std::move(column); }
   /// Streams the data rows and returns only the named columns.
   CsvTable read(const std::vector<std::string>& names);
 

@@ -15,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "teletune/core/csv.hpp"
 #include "teletune/ident/fir.hpp"
 #include "teletune/ident/spectral.hpp"
 #include "teletune/ident/tf_fit.hpp"
@@ -85,7 +86,7 @@ ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector
 /// Where the sample time comes from: a time column (checked to increase at a regular step) or
 /// a given value (then no time column is read).
 struct TimeBase {
-  std::string column = "time";
+  std::string column;          ///< empty: "time", else "t" (CsvReader::time_column)
   double sample_time = 0;   ///< s; > 0 overrides the column
   double tolerance = 0.01;  ///< allowed relative deviation of each time step from the mean step
 };
@@ -109,6 +110,7 @@ struct ActuatorLog {
 /// `threads`: CSV parsing threads (0 = all cores; the result is the same for any count).
 ActuatorLog read_actuator_log(const std::string& path,
                               const std::vector<std::pair<std::string, std::string>>& columns,
-                              const TimeBase& time, std::size_t min_rows, unsigned threads = 0);
+                              const TimeBase& time, std::size_t min_rows, unsigned threads = 0,
+                              NonFinitePolicy nan = NonFinitePolicy::kError);
 
 }  // namespace teletune::ident
