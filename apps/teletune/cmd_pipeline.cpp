@@ -142,6 +142,7 @@ class Pipeline {
     } catch (...) {
       std::error_code ec;
       fs::remove_all(work_, ec);
+      forget_temporary_output(work_);
       throw;
     }
   }
@@ -223,7 +224,9 @@ class Pipeline {
     work_ = fs::path(report).string() + fmt::format(".partial-{}", ::getpid());
     std::error_code ec;
     fs::remove_all(work_, ec);
-    fs::create_directories(fs::path(work_) / "steps", ec);
+    // Registered: an interrupt that does not unwind (the CLI's watchdog) removes the folder too.
+    create_temporary_output(work_, [&] { fs::create_directories(fs::path(work_) / "steps", ec); });
+    if (ec) forget_temporary_output(work_);
     if (ec) throw UsageError(fmt::format("cannot create the report folder '{}': {}", work_, ec.message()));
   }
   std::string in_work(const std::string& rel) const { return (fs::path(work_) / rel).string(); }
@@ -663,8 +666,10 @@ class Pipeline {
     write_file_atomically(in_work("report.md"), markdown(rc, seconds));
     write_file_atomically(in_work(kReportMarker), "teletune pipeline report folder (replaced by the next run)\n");
     std::error_code ec;
-    if (fs::exists(report)) fs::remove_all(report, ec);
-    fs::rename(work_, report, ec);
+    publish_temporary_output(work_, [&] {
+      if (fs::exists(report)) fs::remove_all(report, ec);
+      fs::rename(work_, report, ec);
+    });
     if (ec) throw ComputationError(fmt::format("cannot move the report into '{}': {}", report, ec.message()));
     if (json) {
       Json s{{"output", rc == 0 ? Json(output) : Json()}, {"report", (fs::path(report) / "report.md").string()},

@@ -40,7 +40,7 @@ constexpr const char* kFooter = R"(Exit codes (all subcommands):
   2  bad command line (unknown option, bad or out-of-range value)
   3  bad file content (CSV, JSON)
   4  ran correctly but the verdict is negative (e.g. unstable)
-  128+N  interrupted by signal N (130 for Ctrl-C)
+  128+N  interrupted by signal N (130 for Ctrl-C, 143 for SIGTERM), within 100 ms
 Units are SI throughout: kg, N s/m, N/m, s, rad/s. Run 'teletune <command> --help' for details.)";
 }
 
@@ -81,7 +81,7 @@ int run_cli(int argc, char** argv) {
       try {
         return c.run();
       } catch (const Interrupted& e) {
-        std::cerr << "teletune: interrupted by signal " << e.signal() << "\n";
+        report_interrupted(e.signal());
         return 128 + e.signal();
       } catch (const Error& e) {
         std::cerr << "teletune " << c.app->get_name() << ": error: " << e.what() << "\n";
@@ -119,6 +119,8 @@ int main(int argc, char** argv) {
     if (i) teletune::cli::g_command_line += ' ';
     teletune::cli::g_command_line += argv[i];
   }
-  teletune::install_interrupt_handlers();
+  // First thing: from here on SIGINT/SIGTERM end every command within the watchdog's grace period
+  // (25 ms) plus the clean-up, with exit 128 + N and no temporary output left.
+  teletune::install_interrupt_watchdog();
   return teletune::cli::run_cli(argc, argv);
 }

@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "teletune/core/atomic_file.hpp"
 #include "teletune/core/error.hpp"
 
 namespace teletune::plot {
@@ -163,6 +164,7 @@ void save(const std::vector<Panel>& panels, const std::string& path, int width_p
   else throw UsageError(fmt::format("--plot {}: unknown plot format '{}' (expected .png or .svg)", path, ext));
   if (panels.empty()) throw UsageError("nothing to plot");
   std::string tmp = fmt::format("{}.tmp-{}{}", path, static_cast<long>(::getpid()), ext);
+  create_temporary_output(tmp);  // removed by the CLI's interrupt watchdog if it ends the process
   plsstrm(0);
   plsdev(dev);
   plsfnam(tmp.c_str());
@@ -178,9 +180,12 @@ void save(const std::vector<Panel>& panels, const std::string& path, int width_p
   std::error_code ec;
   if (!std::filesystem::exists(tmp, ec) || std::filesystem::file_size(tmp, ec) == 0) {
     std::remove(tmp.c_str());
+    forget_temporary_output(tmp);
     throw Error(ExitCode::kComputationFailure, fmt::format("plotting failed: {} was not written", path));
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+  bool renamed = false;
+  publish_temporary_output(tmp, [&] { renamed = std::rename(tmp.c_str(), path.c_str()) == 0; });
+  if (!renamed) {
     std::remove(tmp.c_str());
     throw Error(ExitCode::kComputationFailure, fmt::format("cannot write plot {}", path));
   }

@@ -1,6 +1,7 @@
 #pragma once
 // Errors and the exit codes the CLI maps them to. Library code throws these (never exits or
 // prints); apps/teletune catches them once and returns the code.
+#include <chrono>
 #include <cstddef>
 #include <stdexcept>
 #include <string>
@@ -74,9 +75,20 @@ class Interrupted : public std::runtime_error {
 
 /// Install SIGINT/SIGTERM handlers that only set a flag; long loops call check_interrupted().
 void install_interrupt_handlers();
-/// Signal number received so far (0 if none).
+/// The CLI's guarantee that SIGINT/SIGTERM end the process promptly, whether or not the running
+/// code polls the flag. Installs the flag handlers above, which also wake a watchdog thread. The
+/// watchdog gives the program `grace` to stop by itself (a loop calling check_interrupted() throws
+/// Interrupted, and the CLI returns 128 + N after unwinding), then removes every registered
+/// temporary output (remove_temporary_outputs in atomic_file.hpp), prints the message of
+/// report_interrupted() and ends the process with _exit(128 + N). For a program's main() (the
+/// teletune CLI), once; library users (tests, examples, lib/control) never get a watchdog.
+void install_interrupt_watchdog(std::chrono::milliseconds grace = std::chrono::milliseconds(25));
+/// Signal number received so far (0 if none; the first one if several arrived).
 int interrupt_signal() noexcept;
 /// Throws Interrupted if a signal arrived.
 void check_interrupted();
+/// Prints "teletune: interrupted by signal N (SIGxxx)" on stderr, once per process: the CLI's
+/// catch of Interrupted and the watchdog both call it, whichever comes first prints.
+void report_interrupted(int signal) noexcept;
 
 }  // namespace teletune
