@@ -86,9 +86,14 @@ void remove_temporary_outputs(bool keep_locked) noexcept {
   r.mutex.lock();
   // Newest first: files inside a recorded folder go before the folder.
   while (!r.paths.empty()) {
-    std::error_code ec;
     try {
-      fs::remove_all(r.paths.back(), ec);
+      // A folder can gain a file while it is being emptied (a plot library creating its output
+      // without the lock): try again a few times.
+      for (int attempt = 0; attempt < 3; ++attempt) {
+        std::error_code ec;
+        fs::remove_all(r.paths.back(), ec);
+        if (!ec) break;
+      }
     } catch (...) {  // bad_alloc building a path: remove what can be removed
     }
     r.paths.pop_back();
