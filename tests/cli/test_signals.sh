@@ -16,10 +16,18 @@ interrupt() {
   rm -f int.out int.err
   "$@" >int.out 2>int.err &
   local pid=$!
+  # Mid-run means past start-up: on a loaded machine loading the binary can take longer than the
+  # wait below, and a signal before main() installs its handlers kills the process outright (which
+  # the shell also reports as 128 + N). Wait until the handlers show in /proc (SigCgt bits 2, 15).
+  local i cgt=0
+  for i in $(seq 1 400); do
+    cgt=$(awk '/^SigCgt:/ { print $2 }' "/proc/$pid/status" 2>/dev/null || echo 0)
+    (( (16#${cgt:-0} & 0x4002) == 0x4002 )) && break
+    sleep 0.025
+  done
   case $ready in
     after:*) sleep "${ready#after:}" ;;
     grep:*)
-      local i
       for i in $(seq 1 1200); do
         grep -q -- "${ready#grep:}" int.err && break
         kill -0 "$pid" 2>/dev/null || break
