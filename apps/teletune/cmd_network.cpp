@@ -57,7 +57,8 @@ struct StabilityCmd {
       j["w2"] = json_number(b.w2);
       j["w2_envelope"] = json_number(b.w2_envelope);
       j["w_envelope_low"] = json_number(b.w_envelope_low);
-      j["envelope_conservative"] = b.envelope_conservative;
+      // An envelope that never reaches 0 certifies no band: conservative or not is undefined (null).
+      j["envelope_conservative"] = std::isfinite(b.w2_envelope) ? Json(b.envelope_conservative) : Json(nullptr);
       j["band"] = to_string(b.band);
       j["ks_bound"] = json_number(b.ks_bound);
       j["early_crossing"] = b.early_crossing;
@@ -73,7 +74,9 @@ struct StabilityCmd {
       fmt::print("  w1                   {} rad/s{}\n", fmt_w(b.w1), b.early_crossing ? "  (initial unstable region)" : "");
       fmt::print("  w2                   {} rad/s\n", b.band == Band::kUnbounded ? "unbounded" : fmt_w(b.w2));
       fmt::print("  w2_envelope (4.22)   {} rad/s   envelope conservative: {}\n", fmt_w(b.w2_envelope),
-                 b.envelope_conservative ? "yes" : "NO (the actual band ends first)");
+                 !std::isfinite(b.w2_envelope) ? "not applicable (the envelope never reaches 0: it certifies no band)"
+                 : b.envelope_conservative     ? "yes"
+                                               : "NO (the actual band ends first)");
       fmt::print("  ks_bound (4.19)      {} N/m   (ks = {:.6g} N/m: {})\n", fmt_w(b.ks_bound), p.ks,
                  p.ks <= b.ks_bound ? "within" : "ABOVE the bound");
       fmt::print("  early_crossing       {}\n", b.early_crossing ? "yes: Lambda < 0 just after w = 0" : "no");
@@ -141,7 +144,7 @@ struct StabilityCmd {
       j["w1"] = json_number(r.w1);
       j["w2"] = json_number(r.w2);
       j["w2_envelope"] = json_number(r.w2_envelope);
-      j["envelope_conservative"] = r.envelope_conservative;
+      j["envelope_conservative"] = std::isfinite(r.w2_envelope) ? Json(r.envelope_conservative) : Json(nullptr);
       j["band"] = to_string(r.band);
       j["ks_bound"] = nullptr;
       j["early_crossing"] = nullptr;
@@ -155,7 +158,9 @@ struct StabilityCmd {
       fmt::print("  w2                   {} rad/s{}\n", fmt_w(r.w2),
                  r.band == Band::kUnbounded ? fmt::format(" (no crossing up to wmax = {:.6g})", r.wmax) : "");
       fmt::print("  w2_envelope          {} rad/s   envelope conservative: {}\n", fmt_w(r.w2_envelope),
-                 r.envelope_conservative ? "yes" : "NO");
+                 !std::isfinite(r.w2_envelope) ? "not applicable (the envelope never reaches 0: it certifies no band)"
+                 : r.envelope_conservative     ? "yes"
+                                               : "NO");
       fmt::print("  scanned              [{:.6g}, {:.6g}] rad/s\n", r.wmin, r.wmax);
     }
     if (!curve_file.empty() || !plot_file.empty()) {
@@ -455,7 +460,7 @@ struct SweepCmd {
                                b.ks_bound})
                 num(v, ',');
               buf += b.early_crossing ? "1," : "0,";
-              buf += b.envelope_conservative ? "1," : "0,";
+              buf += !std::isfinite(b.w2_envelope) ? "," : b.envelope_conservative ? "1," : "0,";
               buf += network::to_string(b.band);
             } else {
               Json j = pff_to_json(p);
@@ -464,7 +469,8 @@ struct SweepCmd {
               j["w2_envelope"] = json_number(b.w2_envelope);
               j["ks_bound"] = json_number(b.ks_bound);
               j["early_crossing"] = b.early_crossing;
-              j["envelope_conservative"] = b.envelope_conservative;
+              j["envelope_conservative"] =
+                  std::isfinite(b.w2_envelope) ? Json(b.envelope_conservative) : Json(nullptr);
               j["band"] = network::to_string(b.band);
               buf += j.dump();
             }

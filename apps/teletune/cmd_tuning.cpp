@@ -39,10 +39,10 @@ Json band_json(const network::StabilityBand& b) {
 
 struct TuneCmd {
   TuneOptions o;
-  std::string objective = "envelope", method = "constrained";
+  std::string objective = "robust", method = "constrained", fidelity = "delayed";
   std::string out_file, delays, format, band = "0.1:10";
   ProfileOptions po;
-  double scale = 0;
+  double scale = std::numeric_limits<double>::quiet_NaN();
   double sample_time = 0.004;
   tuning_file::SwitchingParams sw;
   tuning_file::AdaptationParams ad;
@@ -50,16 +50,20 @@ struct TuneCmd {
   bool json = false, quiet = false;
 
   void resolve() {
-    if (objective == "envelope") o.objective = Objective::kEnvelope;
+    if (objective == "robust") o.objective = Objective::kRobust;
+    else if (objective == "envelope") o.objective = Objective::kEnvelope;
     else if (objective == "actual") o.objective = Objective::kActual;
-    else throw UsageError(fmt::format("--objective must be envelope or actual, got '{}'", objective));
+    else throw UsageError(fmt::format("--objective must be robust, envelope or actual, got '{}'", objective));
+    if (fidelity == "delayed") po.fidelity = FidelityModel::kDelayed;
+    else if (fidelity == "delay-free") po.fidelity = FidelityModel::kDelayFree;
+    else throw UsageError(fmt::format("--fidelity must be delayed or delay-free, got '{}'", fidelity));
     if (method == "constrained") o.method = Method::kConstrained;
     else if (method == "substitute") o.method = Method::kSubstitute;
     else throw UsageError(fmt::format("--method must be constrained or substitute, got '{}'", method));
     if (auto c = band.find(':'); c == std::string::npos ||
                                  std::sscanf(band.c_str(), "%lf:%lf", &po.wlo, &po.whi) != 2)
       throw UsageError(fmt::format("--band '{}': expected WLO:WHI in rad/s", band));
-    if (scale != 0) po.scale = scale;
+    if (!std::isnan(scale)) po.scale = scale;
     if (!(sample_time > 0 && sample_time <= 1)) throw UsageError("--sample-time must be in (0, 1] s");
     if (!(sw.energy_threshold > 0)) throw UsageError("--switch-energy must be > 0 J");
     if (!(sw.recover_fraction >= 0 && sw.recover_fraction <= 1)) throw UsageError("--switch-recover must be in [0, 1]");
@@ -67,6 +71,7 @@ struct TuneCmd {
     if (!(ad.e_dead >= 0) || !(ad.e_span > 0) || !(ad.tau_to_l > 0) || !(ad.tau_to_h > 0))
       throw UsageError("--adapt-dead must be >= 0 J; --adapt-span, --adapt-tau-l, --adapt-tau-h must be > 0");
     if (std::string e = o.validate(); !e.empty()) throw UsageError(e);
+    if (std::string e = po.validate(); !e.empty()) throw UsageError(e);
   }
 
   int run() {
@@ -74,7 +79,9 @@ struct TuneCmd {
     if (!delays.empty()) return run_delays();
     TuneResult r = tune(o);
     ProfilesResult pr = make_profiles(r.params, po);
-    const bool ok = r.stable_from_zero && pr.target_met;
+    // H missing its fidelity target is a warning (H is still the best within the limits), not exit 4.
+    const bool ok = r.stable_from_zero;
+    if (!pr.target_met) warn_fidelity(pr);
     if (json) {
       std::cout << result_json(r, pr).dump(2) << "\n";
     } else {
@@ -104,8 +111,21 @@ struct TuneCmd {
       }
     }
     if (!r.stable_from_zero) return static_cast<int>(ExitCode::kNegativeVerdict);
-    if (!pr.target_met) return static_cast<int>(ExitCode::kNegativeVerdict);
     return 0;
+  }
+
+  void warn_fidelity(const ProfilesResult& pr) const {
+    if (pr.user_scale)
+      std::cerr << fmt::format("teletune tune: WARNING: profile H = L x {:.6g} (--scale) misses the force-fidelity "
+                               "target: |Kt/kf| deviates by {:.3g} dB > {} dB over [{}, {}] rad/s\n",
+                               pr.scale, pr.metrics_H.kt_deviation_db, po.tolerance_db, po.wlo, po.whi);
+    else
+      std::cerr << fmt::format(
+          "teletune tune: WARNING: the force-fidelity target ({} dB over [{}, {}] rad/s) is OUT OF REACH within the "
+          "limits: it needs S = {} but {} allows S <= {:.6g}. Profile H is the best within the limits, S = {:.6g}, "
+          "with |Kt/kf| deviating by {:.3g} dB (JSON profiles.H.target_met = false).\n",
+          po.tolerance_db, po.wlo, po.whi, num(pr.scale_required), pr.limited_by, pr.scale_cap, pr.scale,
+          pr.metrics_H.kt_deviation_db);
   }
 
   Json result_json(const TuneResult& r, const ProfilesResult& pr) const {
@@ -120,12 +140,20 @@ struct TuneCmd {
     j["w2_envelope"] = json_number(r.w2_envelope);
     j["ks_bound"] = json_number(r.ks_bound);
     j["verdict"] = {{"absolutely_stable_from_zero", r.stable_from_zero}, {"message", r.verdict},
-                    {"actual", band_json(r.check)}};
+                    {"actual", band_json(r.check)},
+                    {"stable_after_rounding_to_6_digits", r.stable_after_rounding}};
+    if (o.objective == Objective::kRobust)
+      j["verdict"]["margin"] = {{"gain_margin", o.margin}, {"w2", json_number(r.margin_w2)},
+                                {"actual", band_json(r.check_margin)},
+                                {"note", "kp kf raised by the margin: absolutely stable on [0, w2] (envelope root of "
+                                         "the raised problem, actual curve positive up to it)"}};
     Json runs = Json::array();
     for (const auto& x : r.runs)
       runs.push_back({{"optimiser", x.name}, {"w2", json_number(x.w2)}, {"evaluations", x.evaluations},
                       {"status", x.status}});
     j["optimisation"] = {{"objective", to_string(o.objective)}, {"method", to_string(o.method)},
+                         {"margin", o.objective == Objective::kRobust ? Json(o.margin) : Json(nullptr)},
+                         {"curve_constraint_active", r.curve_constraint_active},
                          {"alpha", o.method == Method::kSubstitute ? Json(o.alpha) : Json(nullptr)},
                          {"ks_margin", o.ks_margin},
                          {"bounds", {{"bm_max", o.bm_max}, {"ms_min", o.ms_min}, {"bs_max", o.bs_max}}},
@@ -139,10 +167,20 @@ struct TuneCmd {
     };
     j["profiles"] = {{"L", prof(pr.metrics_L, pr.L, 1.0)}, {"H", prof(pr.metrics_H, pr.H, pr.scale)}};
     j["profiles"]["H"]["target_met"] = pr.target_met;
+    j["profiles"]["H"]["scale_required"] = json_number(pr.scale_required);
+    j["profiles"]["H"]["scale_cap"] = pr.scale_cap;
+    j["profiles"]["H"]["limited_by"] = pr.limited_by;
+    j["profiles"]["H"]["scale_from_user"] = pr.user_scale;
+    j["profiles"]["H"]["kt_worst_w"] = pr.metrics_H.kt_worst_w;
     j["analysis"] = {{"transparency_band", {po.wlo, po.whi}}, {"tolerance_db", po.tolerance_db},
+                     {"fidelity_model", to_string(po.fidelity)},
+                     {"fidelity_target", "|20 log10 |Kt/kf|| <= tolerance_db over the band (4.31)"},
                      {"environment", {{"be", po.env.be}, {"ke", po.env.ke}}},
                      {"L", j["profiles"]["L"]}, {"H", j["profiles"]["H"]},
-                     {"note", "transparency without delay (4.3); stability at the design delay"}};
+                     {"note", po.fidelity == FidelityModel::kDelayed
+                                  ? "Kt (4.31) with e^{-sd} at the design delay; Zt and Z-width without delay (4.3); "
+                                    "stability at the design delay"
+                                  : "Kt (4.31), Zt and Z-width without delay (4.3); stability at the design delay"}};
     return j;
   }
 
@@ -162,6 +200,11 @@ struct TuneCmd {
       fmt::print("  optimiser        {}: w2 = {:.10g}, {} evaluations, {}\n", x.name, x.w2, x.evaluations, x.status);
     fmt::print("  total            {} evaluations, {:.3g} s\n", r.evaluations, r.seconds);
     fmt::print("  verdict          {}\n", r.verdict);
+    if (o.objective == Objective::kRobust)
+      fmt::print("  margin           {:g} % on kp kf: band [0, {:.6g}] rad/s kept with it{}\n", 100 * o.margin,
+                 r.margin_w2, r.curve_constraint_active ? " (actual-curve constraint active)" : "");
+    fmt::print("  rounding         the design as printed (6 significant digits) is {}\n",
+               r.stable_after_rounding ? "still absolutely stable from w = 0" : "NOT absolutely stable from w = 0");
     {
       network::PffParams q = r.params;
       q.d = o.d + sample_time;
@@ -171,8 +214,9 @@ struct TuneCmd {
                    "                   optimum has an early crossing: use --ks-margin < 1 (the thesis's \"<<\" in 4.19)\n",
                    q.d);
     }
-    fmt::print("Profiles (4.3): transparency over [{}, {}] rad/s for Ze = {} + {}/s, target {} dB\n", po.wlo, po.whi,
-               po.env.be, po.env.ke, po.tolerance_db);
+    fmt::print("Profiles (4.3): force fidelity |Kt/kf| (4.31, {}) within {} dB over [{}, {}] rad/s for Ze = {} + {}/s\n",
+               po.fidelity == FidelityModel::kDelayed ? "with e^{-sd} at the design delay" : "delay-free",
+               po.tolerance_db, po.wlo, po.whi, po.env.be, po.env.ke);
     auto line = [&](const char* n, const network::PffParams& p, const ProfileMetrics& m, double s) {
       fmt::print("  {}  x{:<9.4g} ms {:<10.5g} bs {:<10.5g} ks {:<10.5g} |Zt/kpkfZe| {:6.2f} dB  |Kt/kf| {:6.2f} dB  "
                  "Z-width {:.4g}  band [{}, {}] rad/s\n",
@@ -180,11 +224,13 @@ struct TuneCmd {
     };
     line("L", pr.L, pr.metrics_L, 1.0);
     line("H", pr.H, pr.metrics_H, pr.scale);
+    fmt::print("  H scale          {}: required S = {}, allowed S <= {:.6g} ({})\n",
+               pr.user_scale ? "from --scale" : "smallest meeting the target", num(pr.scale_required), pr.scale_cap,
+               pr.limited_by);
     if (!pr.target_met)
-      fmt::print("  H: NO factor up to --scale-max {} meets the {} dB target (best {:.3g} dB)\n", po.scale_max,
-                 po.tolerance_db, pr.metrics_H.zt_deviation_db);
-    else
-      fmt::print("  H is not meant to be stable under delay in contact (4.5): its band is reported, not judged.\n");
+      fmt::print("  WARNING          H misses the {} dB fidelity target: {:.3g} dB at S = {:.6g} (best within the "
+                 "limits)\n", po.tolerance_db, pr.metrics_H.kt_deviation_db, pr.scale);
+    fmt::print("  H is not meant to be stable under delay in contact (4.5): its band is reported, not judged.\n");
   }
 
   int run_delays() {
@@ -325,9 +371,13 @@ void register_tuning_commands(CLI::App& root, Registry& reg) {
   {
     auto cmd = std::make_shared<TuneCmd>();
     CLI::App* a = root.add_subcommand("tune", "Maximise the stable band under delay (4.23) and build profiles L and H");
-    a->footer("Profile L is the optimum; profile H keeps L's slave poles, scaled so that |Zt/(kp kf Ze)| stays within\n"
-              "--tolerance-db over --band. Exit 4 if the optimum is not absolutely stable from w = 0 at this delay,\n"
-              "or no factor up to --scale-max meets the transparency target (no tuning file is written then).\n"
+    a->footer("Objective robust (default): the widest envelope band with a gain margin (--margin) on kp kf, the\n"
+              "actual curve at that gain kept positive from w = 0 (a constraint). envelope / actual: the thesis's (4.23).\n"
+              "Profile L is the optimum; profile H = L with (ms, bs, ks) scaled by the smallest S for which the force\n"
+              "fidelity |Kt/kf| (4.31) stays within --tolerance-db over --band, capped by --ks-max, --ms-max,\n"
+              "--force-max/--penetration-max and --scale-max. Exit 4 (no file) if L is not absolutely stable from\n"
+              "w = 0 at this delay. A fidelity target out of reach within the limits is a WARNING (exit 0): H is then\n"
+              "the best factor within them, and profiles.H.target_met is false.\n"
               "Example:\n  teletune tune --kp 1 --kf 0.3 --delay 0.1 --bm-max 4 --ms-min 1 -o tuning.json");
     auto& o = cmd->o;
     a->add_option("--kp", o.kp, "Position scaling kp [-]")->required()->group("Problem");
@@ -337,19 +387,32 @@ void register_tuning_commands(CLI::App& root, Registry& reg) {
     a->add_option("--ms-min", o.ms_min, "Lower bound on slave mass [kg] (default 1)")->group("Problem");
     a->add_option("--bs-max", o.bs_max, "Upper bound on slave damping [N s/m] (default 1e4)")->group("Problem");
     a->add_option("--ks-margin", o.ks_margin, "A: require ks <= A * bound (4.19), 0 < A <= 1 (default 1)")->group("Problem");
-    a->add_option("--objective", cmd->objective, "envelope (delay-robust w2 of 4.22, default) or actual")->group("Problem");
+    a->add_option("--objective", cmd->objective,
+                  "robust (default: envelope band with a gain margin, stable from 0), envelope (4.22) or actual")
+        ->group("Problem");
+    a->add_option("--margin", o.margin, "robust: gain margin m on kp kf, 0 < m <= 1 (default 0.01)")->group("Problem");
     a->add_option("--method", cmd->method, "constrained (4.23, default) or substitute (4.24)")->group("Problem");
     a->add_option("--alpha", o.alpha, "Substitution fraction of (4.24): ks = alpha * bound (default 0.5)")->group("Problem");
-    a->add_option("--global-evals", o.global_evaluations, "GN_ISRES evaluation budget (default 20000)")->group("Problem");
+    a->add_option("--global-evals", o.global_evaluations,
+                  "GN_ISRES cross-check: largest budget in all (default 20000)")->group("Problem");
+    a->add_option("--global-evals-min", o.global_min_evaluations,
+                  "GN_ISRES cross-check: first round; larger rounds only while it improves (default 2000)")
+        ->group("Problem");
     a->add_option("--seed", o.seed, "Random seed of the global optimiser (default 1)")->group("Problem");
     a->add_option("--mm", o.mm, "Master mass [kg] (default 1; carried into the output)")->group("Master");
     a->add_option("--km", o.km, "Master stiffness [N/m] (default 0; carried into the output)")->group("Master");
     a->add_option("--band", cmd->band, "Transparency band WLO:WHI [rad/s] (default 0.1:10)")->group("Profiles");
-    a->add_option("--tolerance-db", cmd->po.tolerance_db, "Allowed |Zt/(kp kf Ze)| deviation [dB] (default 1)")->group("Profiles");
+    a->add_option("--tolerance-db", cmd->po.tolerance_db, "Allowed |Kt/kf| deviation of profile H [dB] (default 1)")->group("Profiles");
+    a->add_option("--fidelity", cmd->fidelity, "Kt model: delayed (e^{-sd} at --delay, default) or delay-free (4.3)")
+        ->group("Profiles");
+    a->add_option("--ks-max", cmd->po.ks_max, "Largest slave stiffness of H [N/m]")->group("Profiles");
+    a->add_option("--ms-max", cmd->po.ms_max, "Largest slave mass of H [kg]")->group("Profiles");
+    a->add_option("--force-max", cmd->po.force_max, "Actuator force limit [N] (with --penetration-max: ks <= F/x)")->group("Profiles");
+    a->add_option("--penetration-max", cmd->po.penetration_max, "Largest expected penetration [m]")->group("Profiles");
     a->add_option("--be", cmd->po.env.be, "Environment damping [N s/m] (default 100)")->group("Profiles");
     a->add_option("--ke", cmd->po.env.ke, "Environment stiffness [N/m] (default 6e5)")->group("Profiles");
-    a->add_option("--scale", cmd->scale, "Use this factor for profile H instead of searching")->group("Profiles");
-    a->add_option("--scale-max", cmd->po.scale_max, "Largest factor searched (default 1e9)")->group("Profiles");
+    a->add_option("--scale", cmd->scale, "Profile H = L scaled by exactly this factor (no search)")->group("Profiles");
+    a->add_option("--scale-max", cmd->po.scale_max, "Largest factor allowed (default 1e9)")->group("Profiles");
     a->add_option("--switch-energy", cmd->sw.energy_threshold, "Two-state threshold Ebar [J] (default 0.05)")->group("Switching");
     a->add_option("--switch-recover", cmd->sw.recover_fraction, "L -> H when trend >= -f Ebar (default 0.5)")->group("Switching");
     a->add_option("--switch-dwell", cmd->sw.dwell, "Minimum time between switches [s] (default 0.2)")->group("Switching");
