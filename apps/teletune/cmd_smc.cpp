@@ -10,6 +10,7 @@
 #include "commands.hpp"
 #include "teletune/control/smc.hpp"
 #include "teletune/control/suboptimal.hpp"
+#include "teletune/control/super_twisting.hpp"
 #include "teletune/control_io/smc_section.hpp"
 #include "teletune/control_io/tuning.hpp"
 #include "teletune/control_io/tuning_file.hpp"
@@ -121,10 +122,11 @@ struct SmcGainsCmd {
       dj["bound_K"] = b;
     } else if (d.law == SmcLaw::kSuperTwisting) {
       if (!(C > 0)) bad("super_twisting needs --rho-rate > 0 (the bound C on the perturbation's rate)");
-      d.k2 = safety * tuning_file::sta_k2_bound(C, zm);
-      const double b1 = tuning_file::sta_k1_bound(d.k2, C, zm);
+      d.k2 = safety * control::sta_k2_bound(C, zm);
+      const double b1 = control::sta_k1_bound(d.k2, C, zm, in.zeta_max);
       d.k1 = safety * b1;
-      dj["rule"] = "k2 = safety_factor x C/zeta_min; k1 = safety_factor x its bound at that k2 (Levant 1998)";
+      dj["rule"] = "k2 = safety_factor x C/zeta_min; k1 = safety_factor x its bound at that k2 (Levant 1993, "
+                   "zeta_min and zeta_max)";
       dj["bound_k2"] = C / zm;
       dj["bound_k1"] = b1;
     } else {
@@ -187,8 +189,8 @@ void register_smc_commands(CLI::App& root, Registry& reg) {
   cmd->app = a;
   a->footer(
       "First-order laws: K = safety x bound (3.48) = [mu + eta_max + max(zeta_max - 1, 1 - zeta_min) veq_max] /\n"
-      "zeta_min. super_twisting: k2 = safety x C/zeta_min, k1 = safety x sqrt(4 C (zeta_min k2 + C)/(zeta_min k2 - C))\n"
-      "/ zeta_min (Levant's sufficient conditions). suboptimal: u_max = safety x bound (3.58) with H0 = C,\n"
+      "zeta_min. super_twisting: k2 = safety x C/zeta_min, k1 = safety x sqrt(4 C (zeta_max k2 + C)/(zeta_min k2 - C))\n"
+      "/ zeta_min (Levant 1993's sufficient conditions). suboptimal: u_max = safety x bound (3.58) with H0 = C,\n"
       "P1 = zeta_min, P2 = zeta_max. Every --X applies to both devices; --master-X / --slave-X override it.\n"
       "A device not in --devices keeps its entry from the input file. Example:\n"
       "  teletune smc-gains --tuning tuning.json -o tuning_smc.json --m-hat 1.2 --b-hat 2.6 --zeta-min 0.8 \\\n"

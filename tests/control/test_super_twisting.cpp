@@ -3,6 +3,7 @@
 
 #include "plants_1dof.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -66,6 +67,55 @@ TEST(SuperTwisting, GainConditions) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("law.k2"), std::string::npos);
   }
+}
+
+// Levant 1993 with an uncertain control gain: both zeta_min and zeta_max enter the k1 bound.
+TEST(SuperTwisting, GainConditionsWithGainUncertaintyUseBothBounds) {
+  const double C = 8, k2 = 12, zm = 0.8, zM = 1.25;
+  // boundary k1^2 = 4 C (zM k2 + C) / (zm^2 (zm k2 - C)) = 4*8*23/(0.64*1.6) = 718.75
+  const double k1b = std::sqrt(4 * C * (zM * k2 + C) / (zm * zm * (zm * k2 - C)));
+  EXPECT_NEAR(k1b * k1b, 718.75, 1e-9);
+  EXPECT_NEAR(tc::sta_k1_bound(k2, C, zm, zM), k1b, 1e-12 * k1b);
+  EXPECT_EQ(tc::sta_gain_conditions(k1b * (1 - 1e-9), k2, C, zm, zM), tc::StaGainCheck::kK1TooSmall);
+  EXPECT_EQ(tc::sta_gain_conditions(k1b * (1 + 1e-9), k2, C, zm, zM), tc::StaGainCheck::kOk);
+  // the old form (zeta_min in place of zeta_max) accepted gains below this bound
+  const double k1_old = std::sqrt(4 * C * (zm * k2 + C) / (zm * zm * (zm * k2 - C)));
+  EXPECT_LT(k1_old, k1b);
+  EXPECT_EQ(tc::sta_gain_conditions(0.5 * (k1_old + k1b), k2, C, zm, zM), tc::StaGainCheck::kK1TooSmall);
+  // the bound grows with zeta_max and with 1/zeta_min; zeta = 1 gives Levant 1998's
+  EXPECT_GT(tc::sta_k1_bound(k2, C, zm, 2 * zM), k1b);
+  EXPECT_GT(tc::sta_k1_bound(k2, C, 0.9 * zm, zM), k1b);
+  EXPECT_NEAR(tc::sta_k1_bound(12, 8, 1, 1), std::sqrt(160.0), 1e-12);
+  // k2 bound: zeta_min k2 > C
+  EXPECT_EQ(tc::sta_gain_conditions(100, C / zm, C, zm, zM), tc::StaGainCheck::kK2TooSmall);
+  EXPECT_NEAR(tc::sta_k2_bound(C, zm), C / zm, 0);
+  EXPECT_TRUE(std::isnan(tc::sta_k1_bound(C / zm, C, zm, zM)));
+  // invalid gain bounds
+  EXPECT_EQ(tc::sta_gain_conditions(10, 12, 8, 0.0, 1.0), tc::StaGainCheck::kInvalidInput);
+  EXPECT_EQ(tc::sta_gain_conditions(10, 12, 8, 1.2, 1.0), tc::StaGainCheck::kInvalidInput);
+  EXPECT_EQ(tc::sta_gain_conditions(10, 12, 8, 0.8, NAN), tc::StaGainCheck::kInvalidInput);
+}
+
+// Brute force on Sigma' = zeta(t) u + rho(t): with gains meeting the two-sided condition the
+// super-twisting law reaches Sigma = 0 for adversarial zeta(t) in [zeta_min, zeta_max] (switched
+// with the sign of Sigma nu, the worst case) and |rho'| <= C (rho' = C sgn(Sigma), pushing away).
+TEST(SuperTwisting, ConvergesForWorstCaseGainInsideTheBounds) {
+  const double C = 2, zm = 0.5, zM = 2.0, dt = 1e-5;
+  const double k2 = 1.5 * tc::sta_k2_bound(C, zm);
+  const double k1 = 1.05 * tc::sta_k1_bound(k2, C, zm, zM);
+  ASSERT_EQ(tc::sta_gain_conditions(k1, k2, C, zm, zM), tc::StaGainCheck::kOk);
+  tc::SuperTwisting st({k1, k2}, dt, "test");
+  double sigma = 1.0, rho = 0.0, tail = 0;
+  for (int i = 0; i < 2000000; ++i) {  // 20 s
+    const double u = st.step(sigma);
+    const double zeta = (sigma * st.integral() > 0) ? zM : zm;
+    const double sg = sigma > 0 ? 1.0 : -1.0;
+    rho += C * sg * dt;
+    rho = std::clamp(rho, -1.0, 1.0);
+    sigma += (zeta * u + rho) * dt;
+    if (i > 1800000) tail = std::max(tail, std::fabs(sigma));
+  }
+  EXPECT_LT(tail, 1e-4);
 }
 
 // Table 3.1 master, 5 N operator step. rho = eta + (zeta - 1) v_eq has |rho'| <= C ~ 8 away

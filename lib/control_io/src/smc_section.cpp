@@ -185,15 +185,16 @@ void check_device(const std::string& name, const SmcDevice& d, std::vector<SmcGa
   } else if (d.law == SmcLaw::kSuperTwisting) {
     // Reuse the library's condition for the verdict; the bounds are for the report.
     const double zm = q.zeta_min, C = q.rho_rate_max;
-    const control::StaGainCheck r = control::sta_gain_conditions(zm * d.k1, zm * d.k2, C);
-    const char* form_tail = "Levant 1998 for Sigma' = zeta u + rho, |rho'| <= C, zeta >= zeta_min";
+    const control::StaGainCheck r = control::sta_gain_conditions(d.k1, d.k2, C, zm, q.zeta_max);
+    const char* form_tail = "Levant 1993 for Sigma' = zeta u + rho, |rho'| <= C, zeta_min <= zeta <= zeta_max";
     SmcGainCheck c2 = make_check(name, "sta_k2", fmt::format("zeta_min k2 > C ({})", form_tail), "k2", d.k2,
                                  sta_k2_bound(C, zm),
                                  r != control::StaGainCheck::kInvalidInput && r != control::StaGainCheck::kK2TooSmall);
     SmcGainCheck c1 = make_check(name, "sta_k1",
-                                 fmt::format("(zeta_min k1)^2 >= 4 C (zeta_min k2 + C) / (zeta_min k2 - C) ({})",
+                                 fmt::format("(zeta_min k1)^2 >= 4 C (zeta_max k2 + C) / (zeta_min k2 - C) ({})",
                                              form_tail),
-                                 "k1", d.k1, sta_k1_bound(d.k2, C, zm), r == control::StaGainCheck::kOk);
+                                 "k1", d.k1, control::sta_k1_bound(d.k2, C, zm, q.zeta_max),
+                                 r == control::StaGainCheck::kOk);
     if (!c2.holds) c1.note = "undefined while zeta_min k2 > C fails";
     if (!pred.empty()) {
       c2.note += (c2.note.empty() ? "" : "; ") + pred;

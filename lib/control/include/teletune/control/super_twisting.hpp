@@ -14,16 +14,39 @@ namespace teletune::control {
 enum class StaGainCheck : int { kOk = 0, kInvalidInput = 1, kK2TooSmall = 2, kK1TooSmall = 3 };
 
 /// Sufficient finite-time convergence conditions of the super-twisting algorithm for
-/// Sigma' = u + rho(t), |rho'| <= C (Levant 1998, "Robust exact differentiation via sliding mode
-/// technique", Automatica 34(3); the same inequalities as (A.5) with lambda_1 = k2/C,
-/// lambda_0 = k1/sqrt(C)):  k2 > C  and  k1^2 >= 4 C (k2 + C) / (k2 - C).
-/// With a control gain zeta != 1 (Sigma' = zeta u + rho), pass k1 zeta_min, k2 zeta_min.
-inline StaGainCheck sta_gain_conditions(double k1, double k2, double C) noexcept {
-  if (!all_finite(k1, k2, C) || k1 < 0.0 || k2 < 0.0 || C < 0.0)
+///   Sigma' = zeta(t) u + rho(t),   0 < zeta_min <= zeta(t) <= zeta_max,   |rho'| <= C,
+/// i.e. Sigma'' in [-C, C] + [zeta_min, zeta_max] u' (Levant 1993, "Sliding order and sliding
+/// accuracy in sliding mode control", Int. J. Control 58(6), condition for the super-twisting
+/// algorithm with K_m = zeta_min, K_M = zeta_max, alpha = k2, lambda = k1):
+///   zeta_min k2 > C   and   k1^2 >= 4 C (zeta_max k2 + C) / (zeta_min^2 (zeta_min k2 - C)).
+/// Both bounds of the gain enter k1's bound: on the twisting of the trajectory the worst case in
+/// the phase plane takes zeta_max where the integral term pushes outwards and zeta_min where the
+/// proportional term must pull back (Levant's majorant curve). With zeta_min = zeta_max = 1 this is
+/// the inequality of Levant 1998 (Automatica 34(3), the same as (A.5) with lambda_1 = k2/C,
+/// lambda_0 = k1/sqrt(C)): k2 > C and k1^2 >= 4 C (k2 + C) / (k2 - C).
+inline StaGainCheck sta_gain_conditions(double k1, double k2, double C, double zeta_min = 1.0,
+                                        double zeta_max = 1.0) noexcept {
+  if (!all_finite(k1, k2, C, zeta_min, zeta_max) || k1 < 0.0 || k2 < 0.0 || C < 0.0 || !(zeta_min > 0.0) ||
+      !(zeta_max >= zeta_min))
     return StaGainCheck::kInvalidInput;
-  if (!(k2 > C)) return StaGainCheck::kK2TooSmall;
-  if (k1 * k1 < 4.0 * C * (k2 + C) / (k2 - C)) return StaGainCheck::kK1TooSmall;
+  if (!(zeta_min * k2 > C)) return StaGainCheck::kK2TooSmall;
+  if (k1 * k1 * zeta_min * zeta_min * (zeta_min * k2 - C) < 4.0 * C * (zeta_max * k2 + C))
+    return StaGainCheck::kK1TooSmall;
   return StaGainCheck::kOk;
+}
+
+/// Smallest k2 of the conditions above (strict: k2 must exceed it): C / zeta_min; NaN if invalid.
+inline double sta_k2_bound(double C, double zeta_min) noexcept {
+  if (!all_finite(C, zeta_min) || C < 0.0 || !(zeta_min > 0.0)) return std::nan("");
+  return C / zeta_min;
+}
+
+/// Smallest k1 of the conditions above for a given k2 > C / zeta_min; NaN otherwise.
+inline double sta_k1_bound(double k2, double C, double zeta_min, double zeta_max) noexcept {
+  const double b2 = sta_k2_bound(C, zeta_min);
+  if (!std::isfinite(b2) || !std::isfinite(k2) || !(k2 > b2) || !std::isfinite(zeta_max) || !(zeta_max >= zeta_min))
+    return std::nan("");
+  return std::sqrt(4.0 * C * (zeta_max * k2 + C) / (zeta_min * zeta_min * (zeta_min * k2 - C)));
 }
 
 struct SuperTwistingConfig {
