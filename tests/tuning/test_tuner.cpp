@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <thread>
 
+#include "teletune/core/error.hpp"
 #include "teletune/core/json.hpp"
 #include "teletune/tuning/profiles.hpp"
 #include "teletune/tuning/tuner.hpp"
@@ -98,6 +100,7 @@ TEST(Tuner, NoFeasibleGridPointBeatsTheOptimum) {
 
 TEST(Tuner, EnvelopeStructureBoundsActiveAndOneDimensionalSearchAgrees) {
   TuneOptions o;  // thesis-like
+  o.objective = Objective::kEnvelope;
   TuneResult r = tune(o);
   ASSERT_EQ(r.active.size(), 3u);
   // Independent 1-D golden-section search in bs with the three bounds active.
@@ -143,6 +146,7 @@ TEST(Tuner, EnvelopeStructureBoundsActiveAndOneDimensionalSearchAgrees) {
 
 TEST(Tuner, SubstitutionIsNoBetterThanTheConstrainedProblem) {
   TuneOptions o;
+  o.objective = Objective::kEnvelope;
   TuneResult c = tune(o);
   o.method = Method::kSubstitute;
   o.alpha = 0.5;
@@ -176,27 +180,236 @@ TEST(Tuner, RejectsBadOptions) {
   EXPECT_NE(o.validate().find("--kf"), std::string::npos);
 }
 
-TEST(Profiles, HighProfileMeetsTransparencyTargetAndKeepsPoles) {
+TEST(Tuner, DefaultsAreValidAndRobust) {
+  TuneOptions o;
+  EXPECT_EQ(o.validate(), "");
+  EXPECT_EQ(o.objective, Objective::kRobust);
+  o.margin = 0;
+  EXPECT_NE(o.validate().find("--margin"), std::string::npos);
+}
+
+// Extreme inputs are refused, naming the option, instead of running an analysis out of range.
+TEST(Tuner, ExtremeInputsRefused) {
+  for (auto set : {+[](TuneOptions& o) { o.d = 1e-300; }, +[](TuneOptions& o) { o.bm_max = 1e300; },
+                   +[](TuneOptions& o) { o.kf = 1e-300; }, +[](TuneOptions& o) { o.ms_min = 1e300; },
+                   +[](TuneOptions& o) { o.bs_max = 1e-300; }, +[](TuneOptions& o) { o.mm = 1e300; }}) {
+    TuneOptions o;
+    set(o);
+    const std::string e = o.validate();
+    EXPECT_NE(e.find("--"), std::string::npos) << e;
+    EXPECT_THROW(tune(o), UsageError);
+  }
+}
+
+// Envelope optimum by an independent 1-D golden search (bm = bm_max, ms = ms_min, ks on the bound).
+double envelope_optimum(const TuneOptions& o) {
+  auto f = [&](double lbs) {
+    network::PffParams p;
+    p.kp = o.kp;
+    p.kf = o.kf;
+    p.d = o.d;
+    p.bm = o.bm_max;
+    p.ms = o.ms_min;
+    p.bs = std::exp(lbs);
+    p.ks = std::sqrt(p.bm * p.bs / (o.d * o.d * o.kp * o.kf));
+    const double w = network::pff_envelope_roots(p).high;
+    return std::isfinite(w) ? w : 0.0;
+  };
+  double best = -7, fb = 0;
+  for (int i = 0; i <= 4000; ++i) {
+    const double x = -7 + 17.0 * i / 4000;
+    if (f(x) > fb) fb = f(x), best = x;
+  }
+  double lo = best - 17.0 / 4000, hi = best + 17.0 / 4000;
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  for (int i = 0; i < 100; ++i) {
+    const double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+    if (f(x1) > f(x2)) hi = x2;
+    else lo = x1;
+  }
+  return f(0.5 * (lo + hi));
+}
+
+// Dense scan of the actual curve: first w > 0 where Lambda < 0 (independent of analyze_pff).
+double first_negative(const network::PffParams& p, double wmax) {
+  const int n = 400000;
+  for (int i = 1; i <= n; ++i) {
+    const double w = wmax * i / n;
+    if (network::pff_lambda(p, w) < 0) return w;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+// Long delays: the default (robust) tune is absolutely stable from w = 0, also after rounding to 6
+// significant digits, with a band within 2 % of the envelope optimum, and its margin holds.
+TEST(Tuner, RobustDefaultAtLongDelaysIsStableAfterRoundingAndNearTheEnvelopeOptimum) {
+  for (double d : {0.1, 1.0, 2.0, 5.0}) {
+    SCOPED_TRACE(::testing::Message() << "d = " << d);
+    TuneOptions o;
+    o.d = d;
+    TuneResult r = tune(o);
+    EXPECT_TRUE(r.stable_from_zero) << r.verdict;
+    EXPECT_TRUE(r.stable_after_rounding);
+    const network::PffParams q = rounded(r.params, 6);
+    const network::StabilityBand b = network::analyze_pff(q);
+    EXPECT_FALSE(b.early_crossing);
+    EXPECT_EQ(b.w1, 0.0);
+    // brute force on the rounded design: no negative Lambda below the certified band
+    EXPECT_GE(first_negative(q, r.margin_w2), r.margin_w2);
+    // the margin: with kp kf raised by it, still positive up to margin_w2 (brute force)
+    network::PffParams m = r.params;
+    m.kf *= 1 + o.margin;
+    EXPECT_GE(first_negative(m, r.margin_w2), r.margin_w2);
+    EXPECT_LT(r.params.ks, network::pff_ks_bound(r.params));  // strictly inside (4.19)
+    const double env = envelope_optimum(o);
+    EXPECT_GE(r.margin_w2, 0.98 * env) << "robust band " << r.margin_w2 << " vs envelope optimum " << env;
+    EXPECT_LE(r.margin_w2, env * (1 + 1e-9));
+    EXPECT_EQ(r.curve_constraint_active, d >= 1.0);
+  }
+}
+
+// The envelope and actual objectives still solve (4.23) exactly: at d = 1 s the envelope optimum
+// has the early crossing the issue describes.
+TEST(Tuner, EnvelopeObjectiveAtOneSecondKeepsTheThesisOptimum) {
+  TuneOptions o;
+  o.d = 1.0;
+  o.objective = Objective::kEnvelope;
+  TuneResult r = tune(o);
+  EXPECT_NEAR(r.w2, envelope_optimum(o), 1e-8 * r.w2);
+  EXPECT_FALSE(r.stable_from_zero);
+  EXPECT_TRUE(r.check.early_crossing);
+}
+
+// The adaptive cross-check spends its first round only when it finds nothing better, and keeps
+// the optimum of the full budget.
+TEST(Tuner, AdaptiveGlobalCrossCheckKeepsTheOptimum) {
+  TuneOptions o;
+  o.objective = Objective::kEnvelope;
+  TuneResult a = tune(o);
+  o.global_min_evaluations = o.global_evaluations;  // the old fixed 20000
+  TuneResult f = tune(o);
+  EXPECT_NEAR(a.w2, f.w2, 1e-9 * f.w2);
+  EXPECT_LT(a.evaluations, f.evaluations);
+}
+
+// Force fidelity (4.31): the closed form of profiles.hpp against lib/network's force_fidelity on
+// the hybrid matrix (with and without the delay).
+TEST(Profiles, ForceFidelityClosedFormMatchesHybridMatrix) {
+  network::PffParams L;  // thesis sensitivity setting
+  L.km = 3;
+  ProfileOptions po;
+  for (FidelityModel fm : {FidelityModel::kDelayed, FidelityModel::kDelayFree}) {
+    po.fidelity = fm;
+    network::PffParams h = L;
+    h.ms *= 7;
+    h.bs *= 7;
+    h.ks *= 7;
+    network::PffParams hd = h;
+    if (fm == FidelityModel::kDelayFree) hd.d = 0;
+    const network::HybridMatrix H = network::HybridMatrix::from_pff(hd);
+    for (double w : {0.1, 0.7, 3.0, 10.0, 55.0}) {
+      const double ref = std::abs(network::force_fidelity(H, po.env, w)) / L.kf;
+      EXPECT_NEAR(kt_over_kf(L, 7.0, po, w), ref, 1e-12 * ref);
+    }
+  }
+}
+
+// Brute force: deviation of L scaled by S over a dense band grid, through the hybrid matrix.
+double brute_dev(const network::PffParams& L, double S, const ProfileOptions& po) {
+  network::PffParams h = L;
+  h.ms *= S;
+  h.bs *= S;
+  h.ks *= S;
+  if (po.fidelity == FidelityModel::kDelayFree) h.d = 0;
+  const network::HybridMatrix H = network::HybridMatrix::from_pff(h);
+  double m = 0;
+  for (int i = 0; i <= 20000; ++i) {
+    const double w = po.wlo * std::pow(po.whi / po.wlo, i / 20000.0);
+    m = std::max(m, std::fabs(20 * std::log10(std::abs(network::force_fidelity(H, po.env, w)) / L.kf)));
+  }
+  return m;
+}
+
+TEST(Profiles, HighProfileIsTheSmallestScaleMeetingTheFidelityTarget) {
+  TuneOptions o;
+  TuneResult r = tune(o);
+  for (FidelityModel fm : {FidelityModel::kDelayed, FidelityModel::kDelayFree}) {
+    SCOPED_TRACE(to_string(fm));
+    ProfileOptions po;
+    po.fidelity = fm;
+    ProfilesResult pr = make_profiles(r.params, po);
+    ASSERT_TRUE(pr.target_met);
+    EXPECT_GT(pr.scale, 1.0);
+    EXPECT_NEAR(pr.scale, pr.scale_required, 0);
+    EXPECT_LE(pr.metrics_H.kt_deviation_db, po.tolerance_db * (1 + 1e-9));
+    EXPECT_LE(brute_dev(r.params, pr.scale, po), po.tolerance_db * (1 + 1e-9));
+    // the smallest: 0.5 % less fails (brute force), and every larger factor on a scan meets it
+    EXPECT_GT(brute_dev(r.params, 0.995 * pr.scale, po), po.tolerance_db);
+    for (double f : {1.01, 1.5, 3.0, 10.0, 1e3}) EXPECT_LE(brute_dev(r.params, f * pr.scale, po), po.tolerance_db);
+    // same poles
+    EXPECT_NEAR(pr.H.bs / pr.H.ms, r.params.bs / r.params.ms, 1e-12);
+    EXPECT_NEAR(pr.H.ks / pr.H.ms, r.params.ks / r.params.ms, 1e-9);
+    EXPECT_GT(pr.metrics_H.z_width, pr.metrics_L.z_width);
+    EXPECT_GT(pr.metrics_L.kt_deviation_db, pr.metrics_H.kt_deviation_db);
+    // a sane factor (the issue's 92 525 came from the Zt target)
+    EXPECT_LT(pr.scale, 100.0);
+  }
+}
+
+TEST(Profiles, PhysicalLimitsCapTheScaleAndTheBestWithinIsReported) {
   TuneOptions o;
   TuneResult r = tune(o);
   ProfileOptions po;
+  const ProfilesResult free = make_profiles(r.params, po);
+  // ks limit below what the target needs: H is at the limit, target not met, fidelity reported
+  po.ks_max = 0.5 * free.H.ks;
+  ProfilesResult c = make_profiles(r.params, po);
+  EXPECT_FALSE(c.target_met);
+  EXPECT_EQ(c.limited_by, "--ks-max");
+  EXPECT_LE(c.H.ks, po.ks_max * (1 + 1e-12));
+  EXPECT_GT(c.metrics_H.kt_deviation_db, po.tolerance_db);
+  EXPECT_NEAR(c.metrics_H.kt_deviation_db, brute_dev(r.params, c.scale, po), 1e-3);
+  // best within the limits: no factor in [1, cap] on a scan does better (brute force)
+  for (int i = 0; i <= 20; ++i) {
+    const double s = std::pow(c.scale_cap, i / 20.0);
+    EXPECT_GE(brute_dev(r.params, s, po), c.metrics_H.kt_deviation_db - 1e-3);
+  }
+  // force limit and penetration: ks <= F / x
+  po = {};
+  po.force_max = 10;
+  po.penetration_max = 0.005;
+  c = make_profiles(r.params, po);
+  EXPECT_LE(c.H.ks, 2000 * (1 + 1e-12));
+  EXPECT_EQ(c.target_met, free.H.ks <= 2000);
+  po = {};
+  po.ms_max = 2 * free.H.ms;  // not binding
+  c = make_profiles(r.params, po);
+  EXPECT_TRUE(c.target_met);
+  EXPECT_NEAR(c.scale, free.scale, 1e-12 * free.scale);
+  // a limit below L itself is a usage error naming it
+  po = {};
+  po.ks_max = 0.5 * r.params.ks;
+  try {
+    make_profiles(r.params, po);
+    FAIL();
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("--ks-max"), std::string::npos);
+  }
+  po = {};
+  po.force_max = 10;  // without --penetration-max
+  EXPECT_THROW(make_profiles(r.params, po), UsageError);
+}
+
+TEST(Profiles, UserScaleGivesExactlyThatProfile) {
+  TuneOptions o;
+  TuneResult r = tune(o);
+  ProfileOptions po;
+  po.scale = 7.5;
   ProfilesResult pr = make_profiles(r.params, po);
-  ASSERT_TRUE(pr.target_met);
-  EXPECT_GT(pr.scale, 1.0);
-  EXPECT_LE(pr.metrics_H.zt_deviation_db, po.tolerance_db + 1e-9);
-  // the smallest such factor: 0.5 % less fails
-  network::PffParams h = r.params;
-  h.ms *= pr.scale * 0.995;
-  h.bs *= pr.scale * 0.995;
-  h.ks *= pr.scale * 0.995;
-  EXPECT_GT(profile_metrics(h, po).zt_deviation_db, po.tolerance_db);
-  // same poles: ms s^2 + bs s + ks scaled
-  EXPECT_NEAR(pr.H.bs / pr.H.ms, r.params.bs / r.params.ms, 1e-12);
-  EXPECT_NEAR(pr.H.ks / pr.H.ms, r.params.ks / r.params.ms, 1e-9);
-  // H is more transparent (Z-width) and less stable (band) than L
-  EXPECT_GT(pr.metrics_H.z_width, pr.metrics_L.z_width);
-  EXPECT_GT(pr.metrics_L.zt_deviation_db, pr.metrics_H.zt_deviation_db);
-  // A target out of reach is reported
-  po.scale_max = 1.5;
-  EXPECT_FALSE(make_profiles(r.params, po).target_met);
+  EXPECT_EQ(pr.scale, 7.5);
+  EXPECT_EQ(pr.H.ms, r.params.ms * 7.5);
+  EXPECT_EQ(pr.H.bs, r.params.bs * 7.5);
+  EXPECT_EQ(pr.H.ks, r.params.ks * 7.5);
+  EXPECT_TRUE(pr.user_scale);
+  EXPECT_EQ(pr.target_met, brute_dev(r.params, 7.5, po) <= po.tolerance_db);
 }
