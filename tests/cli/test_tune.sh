@@ -1,5 +1,5 @@
 # CLI: tune, profiles, tuning file, check-config, --delays table.
-expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --bm-max 4 --ms-min 1 --json
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --bm-max 4 --ms-min 1 --objective envelope --json
 expect_grep '"w2": 14.0501396' out.txt
 expect_grep '"absolutely_stable_from_zero": true' out.txt
 expect_grep 'GN_ISRES' out.txt
@@ -32,10 +32,43 @@ expect_grep 'at /sample_tim: unknown key' err.txt
 echo '{"format": "teletune-tuning", "version": 1' > trunc.json
 expect_exit 3 "$TT" check-config trunc.json
 expect_grep 'trunc.json:2:1: invalid JSON' err.txt
-# transparency target out of reach: exit 4, no file written
-expect_exit 4 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --scale-max 10 -o never.json
-expect_grep 'NO factor' out.txt
-[ ! -e never.json ]
+# default objective robust; long delays write a file that check-config's own analysis accepts at d
+for d in 1 2 5; do
+  expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay $d -o long$d.json -q --json
+  expect_grep '"objective": "robust"' out.txt
+  expect_grep '"stable_after_rounding_to_6_digits": true' out.txt
+  expect_grep '"absolutely_stable_from_zero": true' out.txt
+  [ -s long$d.json ]
+done
+# the thesis's objectives unchanged: exit 4 and no file at d = 1 s
+expect_exit 4 "$TT" tune --kp 1 --kf 0.3 --delay 1 --objective envelope -o never1.json
+[ ! -e never1.json ]
+# fidelity target out of reach within the limits: loud warning, best H written (exit 0)
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --scale-max 10 -o capped.json
+expect_grep 'WARNING' err.txt
+expect_grep 'OUT OF REACH' err.txt
+expect_grep '"target_met": false' capped.json
+expect_grep '"scale": 10' capped.json
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --ks-max 1000 --json
+expect_grep '"limited_by": "--ks-max"' out.txt
+# --scale writes exactly that H
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --scale 12.5 --json
+expect_grep '"scale": 12.5' out.txt
+expect_grep '"scale_from_user": true' out.txt
+# the fidelity target is met by default, with a sane factor
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --json
+expect_grep '"kt_deviation_db": 1.0000\|"kt_deviation_db": 0.9999' out.txt
+expect_exit 2 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --force-max 10
+expect_grep 'penetration-max' err.txt
+expect_exit 2 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --ks-max 1
+expect_grep 'ks-max' err.txt
+# extreme values: refused naming the option (exit 2), no hang
+expect_exit 2 "$TT" tune --kp 1 --kf 0.3 --delay 1e-300
+expect_grep 'delay' err.txt
+expect_exit 2 "$TT" tune --kp 1e300 --kf 0.3 --delay 0.1
+expect_grep 'kp' err.txt
+expect_exit 2 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --bs-max 1e-300
+expect_grep 'bs-max' err.txt
 # bad values: exit 2
 expect_exit 2 "$TT" tune --kp 1 --kf 0.3 --delay 0
 expect_grep 'delay must be > 0' err.txt
