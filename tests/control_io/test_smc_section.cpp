@@ -287,15 +287,15 @@ TEST(SmcGainChecks, FirstOrderBoundUsesBothSidesOfZeta) {
 TEST(SmcGainChecks, SuperTwistingConditions) {
   SmcSection s = one(SmcLaw::kSuperTwisting, 0.8, 1.25, 1.0, 10.0, 0.0, 2.0);
   s.master->k2 = 5.0;
-  s.master->k1 = 6.13;
+  s.master->k1 = 7.19;  // Levant 1993: k1^2 >= 4 C (zeta_max k2 + C) / (zeta_min^2 (zeta_min k2 - C))
   auto v = check_smc_gains(s);
   ASSERT_EQ(v.size(), 2u);
   EXPECT_NEAR(find(v, "master", "sta_k2").bound, 2.5, 1e-12);
   EXPECT_TRUE(find(v, "master", "sta_k2").holds);
-  EXPECT_NEAR(find(v, "master", "sta_k1").bound, std::sqrt(24.0) / 0.8, 1e-12);
+  EXPECT_NEAR(find(v, "master", "sta_k1").bound, std::sqrt(4 * 2.0 * (1.25 * 5 + 2) / (0.64 * (0.8 * 5 - 2))), 1e-12);
   EXPECT_TRUE(find(v, "master", "sta_k1").holds);
   EXPECT_NE(find(v, "master", "sta_k1").form.find("Levant"), std::string::npos);
-  s.master->k1 = 6.12;
+  s.master->k1 = 7.17;
   v = check_smc_gains(s);
   EXPECT_TRUE(find(v, "master", "sta_k2").holds);
   EXPECT_FALSE(find(v, "master", "sta_k1").holds);
