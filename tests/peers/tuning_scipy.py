@@ -241,8 +241,12 @@ def parse_args(argv=None):
     ap.add_argument("--de-tol", type=float, default=0.01, help="DE relative convergence tolerance (scipy default 0.01)")
     ap.add_argument("--tolerance", type=float, default=1e-6, help="agreement of the optimum w2, relative")
     ap.add_argument("--repeat", type=int, default=1, help="time the best (smallest wall) of N runs of each")
-    ap.add_argument("--variants", default=["", "--global-evals 100"], type=lambda v: v.split(";"),
-                    help="';'-separated teletune option sets to time, '' = defaults (default: ';--global-evals 100')")
+    # teletune's default objective is "robust" (a 1 % gain margin, another problem than scipy's);
+    # the like-for-like comparison is the envelope objective with the default (adaptive) budgets.
+    ap.add_argument("--variants", default=["--objective envelope", "--objective envelope --global-evals 100"],
+                    type=lambda v: v.split(";"),
+                    help="';'-separated teletune option sets to time, '' = defaults "
+                         "(default: '--objective envelope;--objective envelope --global-evals 100')")
     ap.add_argument("--json", action="store_true")
     return ap.parse_args(argv)
 
