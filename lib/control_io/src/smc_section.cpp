@@ -188,7 +188,7 @@ void check_device(const std::string& name, const SmcDevice& d, std::vector<SmcGa
     const control::StaGainCheck r = control::sta_gain_conditions(d.k1, d.k2, C, zm, q.zeta_max);
     const char* form_tail = "Levant 1993 for Sigma' = zeta u + rho, |rho'| <= C, zeta_min <= zeta <= zeta_max";
     SmcGainCheck c2 = make_check(name, "sta_k2", fmt::format("zeta_min k2 > C ({})", form_tail), "k2", d.k2,
-                                 sta_k2_bound(C, zm),
+                                 control::sta_k2_bound(C, zm),
                                  r != control::StaGainCheck::kInvalidInput && r != control::StaGainCheck::kK2TooSmall);
     SmcGainCheck c1 = make_check(name, "sta_k1",
                                  fmt::format("(zeta_min k1)^2 >= 4 C (zeta_max k2 + C) / (zeta_min k2 - C) ({})",
@@ -252,18 +252,6 @@ Json smc_section_to_json(const SmcSection& s) {
   if (s.master) j["master"] = device_to_json(*s.master);
   if (s.slave) j["slave"] = device_to_json(*s.slave);
   return j;
-}
-
-double sta_k2_bound(double C, double zeta_min) noexcept {
-  if (!std::isfinite(C) || !std::isfinite(zeta_min) || C < 0 || !(zeta_min > 0)) return kNaN;
-  return C / zeta_min;
-}
-
-double sta_k1_bound(double k2, double C, double zeta_min) noexcept {
-  const double b2 = sta_k2_bound(C, zeta_min);
-  if (!std::isfinite(b2) || !std::isfinite(k2) || !(k2 > b2)) return kNaN;
-  const double k2e = zeta_min * k2;
-  return std::sqrt(4.0 * C * (k2e + C) / (k2e - C)) / zeta_min;
 }
 
 std::vector<SmcGainCheck> check_smc_gains(const SmcSection& s) {

@@ -148,10 +148,4 @@ struct SmcGainCheck {
 /// that smc_section_from_json accepted.
 std::vector<SmcGainCheck> check_smc_gains(const SmcSection& s);
 
-/// Super-twisting gain bounds: the smallest k2 above which zeta_min k2 > C holds (C / zeta_min)
-/// and, for a given k2, the k1 at which (zeta_min k1)^2 = 4 C (zeta_min k2 + C)/(zeta_min k2 - C)
-/// (NaN if k2 does not satisfy the first condition or the inputs are invalid).
-double sta_k2_bound(double C, double zeta_min) noexcept;
-double sta_k1_bound(double k2, double C, double zeta_min) noexcept;
-
 }  // namespace teletune::tuning_file
