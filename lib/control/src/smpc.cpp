@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace teletune::control {
 
@@ -25,25 +27,43 @@ Smpc::Smpc(const SmpcConfig& c) : cfg_(c), qp_(1, c.rows < 0 ? 0 : c.rows) {
   set_box(c.v_low, c.v_high);
 }
 
-void Smpc::set_row(int i, double a, double A_low, double A_high) {
-  if (i < 0 || i >= cfg_.rows) throw std::invalid_argument("Smpc::set_row: row index out of range");
-  if (!std::isfinite(a) || std::isnan(A_low) || std::isnan(A_high) || A_low > A_high)
-    throw std::invalid_argument("Smpc::set_row: need finite a and A_low <= A_high");
+bool Smpc::set_row(int i, double a, double A_low, double A_high) noexcept {
+  if (i < 0 || i >= cfg_.rows || !std::isfinite(a) || std::isnan(A_low) || std::isnan(A_high) || A_low > A_high)
+    return false;
   qp_.A()(i, 0) = a;
   qp_.lbA()(i) = A_low;
   qp_.ubA()(i) = A_high;
+  return true;
 }
 
-void Smpc::set_box(double v_low, double v_high) {
-  if (std::isnan(v_low) || std::isnan(v_high) || v_low > v_high)
-    throw std::invalid_argument("Smpc::set_box: need v_low <= v_high");
+bool Smpc::set_box(double v_low, double v_high) noexcept {
+  if (std::isnan(v_low) || std::isnan(v_high) || v_low > v_high) return false;
   cfg_.v_low = v_low;
   cfg_.v_high = v_high;
+  return true;
+}
+
+bool Smpc::set_target(const ImpedanceTarget& t) noexcept {
+  if (!(t.mbar > 0.0) || !std::isfinite(t.mbar) || !(t.bbar >= 0.0) || !std::isfinite(t.bbar) ||
+      !(t.kbar >= 0.0) || !std::isfinite(t.kbar))
+    return false;
+  if (started_) {  // sigma of the last sample with the new target; Sigma = sigma - lambda kept
+    const double sigma_new = last_in_.de + t.bbar / t.mbar * last_in_.e + t.kbar / t.mbar * last_int_e_ -
+                             last_int_f_ / t.mbar;
+    lambda_ += sigma_new - last_sigma_;
+    last_sigma_ = sigma_new;
+  }
+  cfg_.mbar = t.mbar;
+  cfg_.bbar = t.bbar;
+  cfg_.kbar = t.kbar;
+  return true;
 }
 
 void Smpc::reset() noexcept {
   started_ = false;
   int_e_ = int_f_ = lambda_ = 0.0;
+  last_in_ = SmpcInput{};
+  last_int_e_ = last_int_f_ = last_sigma_ = 0.0;
   qp_.clear_warm_start();
 }
 
@@ -55,8 +75,8 @@ StepStatus Smpc::step(const SmpcInput& in, SmpcOutput& out) noexcept {
   const double mb = cfg_.mbar;
   // (3.27)/(3.35) with the integrals up to the previous sample
   const double sigma = in.de + cfg_.bbar / mb * in.e + cfg_.kbar / mb * int_e_ - int_f_ / mb;
-  if (!started_) lambda_ = sigma;  // ISMC: Sigma(t0) = 0 (3.63)
-  const double Sigma = sigma - lambda_;
+  const double lambda = started_ ? lambda_ : sigma;  // ISMC: Sigma(t0) = 0 (3.63)
+  const double Sigma = sigma - lambda;
   const double v_smc = -cfg_.K * switching(cfg_.switching, Sigma, cfg_.phi);
   // (3.33)/(3.39)
   const double v_imp = in.a_ref + (in.f - cfg_.bbar * in.de - cfg_.kbar * in.e) / mb;
@@ -76,6 +96,10 @@ StepStatus Smpc::step(const SmpcInput& in, SmpcOutput& out) noexcept {
     v_eq = std::clamp(v_imp, lo, hi);
     status = StepStatus::kSaturated;
   }
+  if (!all_finite(v_eq + v_smc, v_imp, sigma)) {  // overflow from finite input: safe output, state kept
+    out = SmpcOutput{};
+    return StepStatus::kNonFiniteInput;
+  }
   out.v = v_eq + v_smc;
   out.v_eq = v_eq;
   out.v_imp = v_imp;
@@ -84,7 +108,12 @@ StepStatus Smpc::step(const SmpcInput& in, SmpcOutput& out) noexcept {
   out.Sigma = Sigma;
   out.qp = r.status;
   // state update
+  last_in_ = in;
+  last_int_e_ = int_e_;
+  last_int_f_ = int_f_;
+  last_sigma_ = sigma;
   started_ = true;
+  lambda_ = lambda;
   int_e_ += cfg_.T * in.e;
   int_f_ += cfg_.T * in.f;
   if (cfg_.adaptive_reaching) lambda_ += cfg_.T * (v_eq - v_imp);  // (3.70)

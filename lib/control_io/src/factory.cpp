@@ -1,5 +1,6 @@
 #include "teletune/control_io/factory.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -105,6 +106,10 @@ control::SlaveImpedanceConfig slave_device_params(const Tuning& t, const SmcDevi
 Controllers build_controllers(const Tuning& t, const std::string& file, const FactoryOptions& opt) {
   if (!(opt.energy_trend_tau > 0.0) || !std::isfinite(opt.energy_trend_tau))
     throw std::invalid_argument("FactoryOptions.energy_trend_tau must be finite and > 0");
+  if (!std::isfinite(opt.contact_force))
+    throw std::invalid_argument("FactoryOptions.contact_force must be finite");
+  if (!(opt.contact_release_time >= 0.0) || !std::isfinite(opt.contact_release_time))
+    throw std::invalid_argument("FactoryOptions.contact_release_time must be finite and >= 0");
   Controllers c;
   c.smc = smc_section(t, file);
   c.slave_profile = opt.slave_profile;
@@ -169,6 +174,23 @@ Controllers build_controllers(const Tuning& t, const std::string& file, const Fa
     c.adaptation = control::ContinuousImpedanceAdaptation(ad);
   } catch (const std::invalid_argument& e) {
     rethrow_as_input(file, "/adaptation", e);
+  }
+  try {
+    control::ImpedanceSchedulerConfig sc;
+    sc.T = T;
+    sc.mode = opt.scheduler_mode;
+    sc.observer = opt.scheduler_observer;
+    sc.two_state = c.two_state.config();
+    sc.continuous = c.adaptation.config();
+    sc.fixed = sp.profile();
+    sc.trend_tau = opt.energy_trend_tau;
+    sc.contact_force = opt.contact_force;
+    sc.contact_release_time = opt.contact_release_time;
+    sc.master_target = {t.master.mm, t.master.bm, t.master.km};
+    sc.kp = t.kp;
+    c.scheduler.emplace(sc);
+  } catch (const std::invalid_argument& e) {
+    rethrow_as_input(file, opt.scheduler_mode == control::AdaptationMode::kContinuous ? "/adaptation" : "/switching", e);
   }
   c.friction.reserve(t.friction.size());
   for (std::size_t i = 0; i < t.friction.size(); ++i) {

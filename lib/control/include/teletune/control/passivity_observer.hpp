@@ -13,6 +13,9 @@
 //   With ideal impedance devices (3.6), (3.10) this equals the left minus the right side of (4.37):
 //   int bbar_m xd_m^2 + int bbar_s xtd_s^2 + int k_f f_e^d xd_m - int k_p f_e xd_m^d (derived by
 //   multiplying (3.6) by xd_m and (3.10) by xtd_s). E_nc >= 0 implies E >= 0 (4.36).
+//   The slave profile (mbar_s, kbar_s) is settable online (set_slave_profile) for variable
+//   impedance; at the slave site the master terms come from the delayed packet (see
+//   impedance_scheduler.hpp).
 // - EnergyTrend (4.4.1): detection on the trend instead of the absolute (drifting) energy: the
 //   drawdown of E below a leaky peak, trend = E - E_ref <= 0, where E_ref follows E upwards at
 //   once and decays towards it with time constant tau. Active when trend < -threshold [J]; once
@@ -175,6 +178,18 @@ class NonConservativePassivityObserver {
     if (!started_) { Ec0_ = Ec_; started_ = true; }
     trend_step();
     return StepStatus::kOk;
+  }
+  /// Online change of the slave profile in E_c (variable impedance, 4.5: the slave's desired
+  /// mass and stiffness after a retarget). E_c uses it from the next step() on, E_c(t0) is kept:
+  /// a change at a nonzero tracking error changes E_c by 1/2 (mbar_s' - mbar_s) xt_s'^2 +
+  /// 1/2 (kbar_s' - kbar_s) xt_s^2, which E_nc counts as energy the switch put into (or took out
+  /// of) the network, since no port supplied it. False (unchanged) for a negative or non-finite
+  /// value. noexcept, allocation-free.
+  bool set_slave_profile(double mbar_s, double kbar_s) noexcept {
+    if (!(mbar_s >= 0.0) || !std::isfinite(mbar_s) || !(kbar_s >= 0.0) || !std::isfinite(kbar_s)) return false;
+    cfg_.mbar_s = mbar_s;
+    cfg_.kbar_s = kbar_s;
+    return true;
   }
   double energy_nc() const noexcept { return po_.energy() - (Ec_ - Ec0_); }   ///< E_nc^m + E_nc^s [J]
   double energy_total() const noexcept { return po_.energy(); }               ///< E^m + E^s [J]

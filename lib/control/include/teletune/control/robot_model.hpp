@@ -14,6 +14,9 @@
 // matrix must satisfy the skew-symmetry of Bdot - 2C (Siciliano's choice) for that observer.
 #include <Eigen/Core>
 #include <Eigen/LU>
+#include <cmath>
+
+#include "teletune/control/common.hpp"
 
 namespace teletune::control {
 
@@ -63,6 +66,48 @@ void inverse_dynamics(const RobotModel<N, NT>& model, const Eigen::Matrix<double
   model.nonlinear_terms(q, qd, tau);
   tau.noalias() += B * v;
   tau += tau_ext;
+}
+
+/// The safe torque of an arm (common.hpp NaN contract): the model's gravity g(q) alone, joint by
+/// joint where it is finite, 0 where it is not (and 0 everywhere when q itself is not finite).
+template <int N, int NT>
+void safe_torque(const RobotModel<N, NT>& model, const Eigen::Matrix<double, N, 1>& q,
+                 Eigen::Matrix<double, N, 1>& tau) noexcept {
+  if (!q.allFinite()) {
+    tau.setZero();
+    return;
+  }
+  model.gravity(q, tau);
+  for (int i = 0; i < N; ++i)
+    if (!std::isfinite(tau(i))) tau(i) = 0.0;
+}
+
+/// Inverse dynamics with the NaN contract: tau = B(q) v + n(q, qd) + tau_ext and kOk when the
+/// inputs and the model's B, n are finite and so is tau; otherwise the safe torque (safe_torque)
+/// with kNonFiniteInput (q, qd, v or tau_ext not finite) or kModelFault (B, n or tau not finite).
+template <int N, int NT>
+StepStatus checked_inverse_dynamics(const RobotModel<N, NT>& model, const Eigen::Matrix<double, N, 1>& q,
+                                    const Eigen::Matrix<double, N, 1>& qd, const Eigen::Matrix<double, N, 1>& v,
+                                    const Eigen::Matrix<double, N, 1>& tau_ext,
+                                    Eigen::Matrix<double, N, 1>& tau) noexcept {
+  if (!q.allFinite() || !qd.allFinite() || !v.allFinite() || !tau_ext.allFinite()) {
+    safe_torque(model, q, tau);
+    return StepStatus::kNonFiniteInput;
+  }
+  Eigen::Matrix<double, N, N> B;
+  model.inertia(q, B);
+  model.nonlinear_terms(q, qd, tau);
+  if (!B.allFinite() || !tau.allFinite()) {
+    safe_torque(model, q, tau);
+    return StepStatus::kModelFault;
+  }
+  tau.noalias() += B * v;
+  tau += tau_ext;
+  if (!tau.allFinite()) {
+    safe_torque(model, q, tau);
+    return StepStatus::kModelFault;
+  }
+  return StepStatus::kOk;
 }
 
 }  // namespace teletune::control

@@ -218,16 +218,28 @@ class SlidingController {
     law_.reset();
     f_ = v_ = veq_ = 0.0;
   }
+  /// Non-finite input, or a force that overflows from finite input: kNonFiniteInput, force 0
+  /// (the 1-DOF safe command), surface and law state as after the last valid step.
   StepStatus step(const Signals& s) noexcept {
     if (!Device::finite(s)) {
       f_ = 0.0;
       return StepStatus::kNonFiniteInput;
     }
+    const SlidingSurface surface0 = surface_;  // committed only if the command is finite
+    const Law law0 = law_;
     const ErrorSample m = Device::map(c_.device, s);
     const bool clipped = surface_.update(m.e, m.ed, m.u_ext);
+    const double v = m.veq + law_.step(surface_.Sigma());
+    const double f = Device::force(c_.device, s, v);
+    if (!all_finite(f, v, m.veq)) {
+      surface_ = surface0;
+      law_ = law0;
+      f_ = 0.0;
+      return StepStatus::kNonFiniteInput;
+    }
     veq_ = m.veq;
-    v_ = veq_ + law_.step(surface_.Sigma());
-    f_ = Device::force(c_.device, s, v_);
+    v_ = v;
+    f_ = f;
     return clipped ? StepStatus::kSaturated : StepStatus::kOk;
   }
   /// Switches the desired impedance online (e.g. slave profile H <-> L, 4.5): the device target

@@ -25,12 +25,15 @@
 // for a redundant task (N < M); with no active constraint the solution tends to the weighted
 // minimum-norm pseudo-inverse solution (5.24) as eps -> 0.
 #include <Eigen/Core>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "teletune/control/common.hpp"
+#include "teletune/control/impedance.hpp"
 #include "teletune/control/qp.hpp"
+#include "teletune/control/smc.hpp"
 #include "teletune/control/switching.hpp"
 
 namespace teletune::control {
@@ -75,13 +78,23 @@ class Smpc {
   const SmpcConfig& config() const noexcept { return cfg_; }
 
   /// Row i of the general constraints: A_low <= a v^eq <= A_high (infinite sides allowed).
-  void set_row(int i, double a, double A_low, double A_high);
-  /// Box on v^eq (or on the total with box_includes_smc).
-  void set_box(double v_low, double v_high);
+  /// Online: noexcept; false (row unchanged) for i outside [0, rows), a non-finite a, a NaN side
+  /// or A_low > A_high.
+  bool set_row(int i, double a, double A_low, double A_high) noexcept;
+  /// Box on v^eq (or on the total with box_includes_smc). Online: noexcept; false (box
+  /// unchanged) for a NaN side or v_low > v_high.
+  bool set_box(double v_low, double v_high) noexcept;
+  /// Online change of the desired impedance mbar, bbar, kbar (variable impedance, 4.5): the
+  /// integrals of e and f are kept and the reaching offset lambda is re-based so that Sigma of the
+  /// last sample, re-evaluated with the new target, is unchanged (bumpless). False (nothing
+  /// changed) for a non-finite or non-positive target. noexcept, allocation-free.
+  bool set_target(const ImpedanceTarget& t) noexcept;
+  ImpedanceTarget target() const noexcept { return {cfg_.mbar, cfg_.bbar, cfg_.kbar}; }
 
   void reset() noexcept;
   /// Kok; kSaturated when a constraint is active or the QP failed (then v^eq is v_imp clipped to
-  /// the box, and out.qp tells why); kNonFiniteInput: out = 0, state untouched.
+  /// the box, and out.qp tells why); kNonFiniteInput (a non-finite input, or a command that
+  /// overflows from finite input): out = 0, state untouched.
   StepStatus step(const SmpcInput& in, SmpcOutput& out) noexcept;
 
  private:
@@ -89,7 +102,82 @@ class Smpc {
   QpSolver qp_;
   bool started_ = false;
   double int_e_ = 0.0, int_f_ = 0.0, lambda_ = 0.0;
+  // the last sample, for the bumpless set_target: its input, the integrals it used, its sigma
+  SmpcInput last_in_{};
+  double last_int_e_ = 0.0, last_int_f_ = 0.0, last_sigma_ = 0.0;
 };
+
+template <class Device>
+struct SmpcControllerConfig {
+  typename Device::Params device;  ///< estimates, desired impedance (the SMPC's target), scales
+  SmpcConfig smpc;                 ///< gains, box, rows; its mbar/bbar/kbar are replaced by device.target
+};
+
+/// A device's sliding-mode MPC with the inverse dynamics of smc.hpp's Device (the 1-DOF master
+/// (3.2) or slave (3.13)): step(signals) -> force, as SlidingController. Safe command on a
+/// non-finite input, or on a force that is not finite: f = 0 with kNonFiniteInput.
+template <class Device>
+class SmpcController {
+ public:
+  using Config = SmpcControllerConfig<Device>;
+  using Signals = typename Device::Signals;
+  explicit SmpcController(const Config& c) : p_(c.device), smpc_(with_target(c)) {
+    Device::validate(c.device, std::string(Device::kName) + "SmpcControllerConfig");
+  }
+  void reset() noexcept {
+    smpc_.reset();
+    out_ = SmpcOutput{};
+    f_ = 0.0;
+  }
+  StepStatus step(const Signals& s) noexcept {
+    // f = f(v = 0) + m_hat v: checking f(v = 0) first keeps the SMPC's state untouched when the
+    // inverse dynamics itself is not finite.
+    if (!Device::finite(s) || !std::isfinite(Device::force(p_, s, 0.0))) return fault();
+    const ErrorSample m = Device::map(p_, s);
+    const StepStatus st = smpc_.step({m.e, m.ed, m.a_ref, -m.u_ext}, out_);
+    if (is_fault(st)) return fault();
+    const double f = Device::force(p_, s, out_.v);
+    if (!std::isfinite(f)) return fault();
+    f_ = f;
+    return st;
+  }
+  /// Bumpless online change of the desired impedance (Smpc::set_target); false: unchanged.
+  bool set_target(const ImpedanceTarget& t) noexcept {
+    if (!smpc_.set_target(t)) return false;
+    p_.target = t;
+    return true;
+  }
+  bool set_box(double v_low, double v_high) noexcept { return smpc_.set_box(v_low, v_high); }
+  bool set_row(int i, double a, double A_low, double A_high) noexcept { return smpc_.set_row(i, a, A_low, A_high); }
+  double force() const noexcept { return f_; }
+  double v() const noexcept { return out_.v; }
+  double v_eq() const noexcept { return out_.v_eq; }
+  double Sigma() const noexcept { return out_.Sigma; }
+  const SmpcOutput& output() const noexcept { return out_; }
+  const Smpc& smpc() const noexcept { return smpc_; }
+  const typename Device::Params& device() const noexcept { return p_; }
+
+ private:
+  static SmpcConfig with_target(const Config& c) {
+    SmpcConfig s = c.smpc;
+    s.mbar = c.device.target.mbar;
+    s.bbar = c.device.target.bbar;
+    s.kbar = c.device.target.kbar;
+    return s;
+  }
+  StepStatus fault() noexcept {
+    f_ = 0.0;
+    out_ = SmpcOutput{};
+    return StepStatus::kNonFiniteInput;
+  }
+  typename Device::Params p_;
+  Smpc smpc_;
+  SmpcOutput out_{};
+  double f_ = 0.0;
+};
+
+using MasterSmpc = SmpcController<MasterDevice>;
+using SlaveSmpc = SmpcController<SlaveDevice>;
 
 struct SmpcQpConfig {
   double eps = 1e-6;  ///< regularisation weight eps of |v|^2 [-] (> 0)
@@ -114,23 +202,36 @@ class SmpcQp {
   const SmpcQpConfig& config() const noexcept { return cfg_; }
   int rows() const noexcept { return cfg_.rows; }
 
-  /// Task weights W (diagonal, > 0).
-  void set_task_weights(const TaskVector& w) {
-    if (!(w.minCoeff() > 0.0)) throw std::invalid_argument("SmpcQp: task weights must be > 0");
+  /// Task weights W (diagonal, finite and > 0). Online: noexcept; false (unchanged) otherwise.
+  bool set_task_weights(const TaskVector& w) noexcept {
+    for (int i = 0; i < N; ++i)
+      if (!(w(i) > 0.0) || !std::isfinite(w(i))) return false;
     W_ = w;
+    return true;
   }
-  void set_box(const JointVector& v_low, const JointVector& v_high) noexcept {
-    qp_.lb() = v_low;
-    qp_.ub() = v_high;
+  /// Box v_low <= v <= v_high (infinite sides allowed). Online: noexcept; false (unchanged) for
+  /// a NaN side or v_low > v_high.
+  bool set_box(const JointVector& v_low, const JointVector& v_high) noexcept {
+    for (int j = 0; j < M; ++j)
+      if (std::isnan(v_low(j)) || std::isnan(v_high(j)) || v_low(j) > v_high(j)) return false;
+    for (int j = 0; j < M; ++j) {
+      qp_.lb()(j) = v_low(j);
+      qp_.ub()(j) = v_high(j);
+    }
+    return true;
   }
-  /// Row i: A_low <= c v <= A_high (A_low == A_high: equality, e.g. (5.42)). noexcept so that
-  /// time-varying constraints can be updated in the loop; i outside [0, rows) is ignored.
+  /// Row i: A_low <= c v <= A_high (A_low == A_high: equality, e.g. (5.42)). Online: noexcept so
+  /// that time-varying constraints can be updated in the loop; false (row unchanged) for i outside
+  /// [0, rows), a non-finite c, a NaN side or A_low > A_high.
   template <class Row>
-  void set_row(int i, const Row& c, double A_low, double A_high) noexcept {
-    if (i < 0 || i >= cfg_.rows) return;
+  bool set_row(int i, const Row& c, double A_low, double A_high) noexcept {
+    if (i < 0 || i >= cfg_.rows || std::isnan(A_low) || std::isnan(A_high) || A_low > A_high) return false;
+    for (int j = 0; j < M; ++j)
+      if (!std::isfinite(c(j))) return false;
     for (int j = 0; j < M; ++j) qp_.A()(i, j) = c(j);
     qp_.lbA()(i) = A_low;
     qp_.ubA()(i) = A_high;
+    return true;
   }
 
   /// Solves (5.25) for v; allocation-free. On failure v is left untouched.

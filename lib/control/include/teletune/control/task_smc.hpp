@@ -63,6 +63,15 @@ struct TaskSmcConfig {
   SmpcQpConfig qp{};              ///< kQp: eps, number of rows, QP options
 };
 
+/// The task impedance of (5.9): what TaskSmc::set_target() changes online.
+template <int N>
+struct TaskImpedance {
+  using TaskVector = Eigen::Matrix<double, N, 1>;
+  TaskVector Mbar = TaskVector::Ones();         ///< desired task inertia [kg] (> 0)
+  TaskVector Dbar = TaskVector::Constant(4.0);  ///< desired task damping [N s/m] (>= 0)
+  TaskVector Kbar = TaskVector::Constant(4.0);  ///< desired task stiffness [N/m] (>= 0)
+};
+
 template <int M, int N>
 struct TaskSmcInput {
   using TaskVector = Eigen::Matrix<double, N, 1>;
@@ -114,11 +123,18 @@ class TaskSmc {
     qd_eq_.setZero();
     sigma_.setZero();
     v_eq_.setZero();
+    last_xt_.setZero();
+    last_xtd_.setZero();
+    last_int_x_.setZero();
+    last_int_h_.setZero();
+    last_S_.setZero();
     started_ = false;
   }
 
   /// v: commanded joint accelerations. kSaturated when the QP failed (v^eq falls back to the
-  /// pseudo-inverse) or the Jacobian is singular; kNonFiniteInput: v = 0, state untouched.
+  /// pseudo-inverse) or the Jacobian is singular; kNonFiniteInput: v = 0, state untouched;
+  /// kModelFault (the model's kinematics, Jacobian or Jdot qd not finite, or a command that is
+  /// not finite): v = 0, state untouched.
   StepStatus step(const TaskSmcInput<M, N>& in, JointVector& v) noexcept {
     if (!finite(in.q) || !finite(in.qd) || !finite(in.x_d) || !finite(in.xd_d) || !finite(in.xdd_d) || !finite(in.h)) {
       v.setZero();
@@ -130,14 +146,16 @@ class TaskSmc {
     model_->forward_kinematics(in.q, x);
     model_->jacobian(in.q, J);
     model_->jacobian_dot_qd(in.q, in.qd, Jdqd);
+    if (!finite(x) || !J.allFinite() || !finite(Jdqd)) {
+      v.setZero();
+      return StepStatus::kModelFault;
+    }
     const TaskVector xt = x - in.x_d;
     const TaskVector xtd = J * in.qd - in.xd_d;
     const TaskVector S = cfg_.Mbar.cwiseProduct(xtd) + cfg_.Dbar.cwiseProduct(xt) + cfg_.Kbar.cwiseProduct(int_x_) - int_h_;  // (5.11)
-    if (!started_) {
-      S0_ = S;  // (5.35)
-      qd_eq_ = in.qd;
-    }
-    const TaskVector St = S - S0_ - lambda_;
+    const TaskVector S0 = started_ ? S0_ : S;  // (5.35)
+    const JointVector qd_eq = started_ ? qd_eq_ : in.qd;
+    const TaskVector St = S - S0 - lambda_;
     // (5.21)
     const Jacobian A = cfg_.Mbar.asDiagonal() * J;
     const TaskVector b = cfg_.Mbar.cwiseProduct(in.xdd_d - Jdqd) + in.h - cfg_.Dbar.cwiseProduct(xtd) - cfg_.Kbar.cwiseProduct(xt);
@@ -164,15 +182,27 @@ class TaskSmc {
       }
     }
     // (5.16), (5.27)
-    sigma_ = J.transpose() * St;
+    JointVector sigma = J.transpose() * St;
     if (cfg_.null_space_surface && !singular) {
-      const JointVector s0 = in.qd - qd_eq_;  // (5.30)
+      const JointVector s0 = in.qd - qd_eq;  // (5.30)
       const JointVector Ps0 = s0 - J.transpose() * JJt_ldlt.solve(J * s0);
-      sigma_ += cfg_.w0 * Ps0;
+      sigma += cfg_.w0 * Ps0;
     }
-    for (int i = 0; i < M; ++i) v(i) = veq(i) - cfg_.K(i) * switching(cfg_.switching, sigma_(i), cfg_.phi);
+    for (int i = 0; i < M; ++i) v(i) = veq(i) - cfg_.K(i) * switching(cfg_.switching, sigma(i), cfg_.phi);
+    if (!finite(v) || !finite(veq) || !finite(sigma) || !finite(S)) {
+      v.setZero();
+      return StepStatus::kModelFault;
+    }
+    sigma_ = sigma;
     v_eq_ = veq;
     // state update
+    last_xt_ = xt;
+    last_xtd_ = xtd;
+    last_int_x_ = int_x_;
+    last_int_h_ = int_h_;
+    last_S_ = S;
+    S0_ = S0;
+    qd_eq_ = qd_eq;
     started_ = true;
     int_x_ += cfg_.T * xt;
     int_h_ += cfg_.T * in.h;
@@ -180,6 +210,61 @@ class TaskSmc {
     qd_eq_ += cfg_.T * veq;
     return status;
   }
+
+  /// step() followed by the inverse dynamics of the model: tau = B v + n + tau_ext (tau_ext = J' h_e
+  /// when compensated, else 0), with the NaN contract of common.hpp: B or n not finite gives
+  /// kModelFault with the safe torque (gravity where finite, else 0) and the state untouched; a
+  /// fault of step() gives its status with the same safe torque.
+  StepStatus step_torque(const TaskSmcInput<M, N>& in, const JointVector& tau_ext, JointVector& tau) noexcept {
+    if (!finite(in.q) || !finite(in.qd) || !finite(tau_ext)) {
+      safe_torque(*model_, in.q, tau);
+      return StepStatus::kNonFiniteInput;
+    }
+    JointMatrix B;
+    JointVector n;
+    model_->inertia(in.q, B);
+    model_->nonlinear_terms(in.q, in.qd, n);
+    if (!B.allFinite() || !finite(n)) {
+      safe_torque(*model_, in.q, tau);
+      return StepStatus::kModelFault;
+    }
+    JointVector v;
+    const StepStatus st = step(in, v);
+    if (is_fault(st)) {
+      safe_torque(*model_, in.q, tau);
+      return st;
+    }
+    tau = n;
+    tau.noalias() += B * v;
+    tau += tau_ext;
+    if (!finite(tau)) {
+      safe_torque(*model_, in.q, tau);
+      return StepStatus::kModelFault;
+    }
+    return st;
+  }
+
+  /// Online change of the task impedance (Mbar, Dbar, Kbar), bumpless: the integrals of x~ and h
+  /// and the reaching term lambda are kept, and S(t0) is re-based so that Stil (hence sigma) of
+  /// the last sample, re-evaluated with the new impedance, is unchanged. False (nothing changed)
+  /// for a non-finite, Mbar <= 0 or negative Dbar/Kbar entry. noexcept, allocation-free.
+  bool set_target(const TaskImpedance<N>& t) noexcept {
+    for (int i = 0; i < N; ++i)
+      if (!(t.Mbar(i) > 0.0) || !std::isfinite(t.Mbar(i)) || !(t.Dbar(i) >= 0.0) || !std::isfinite(t.Dbar(i)) ||
+          !(t.Kbar(i) >= 0.0) || !std::isfinite(t.Kbar(i)))
+        return false;
+    if (started_) {
+      const TaskVector S = t.Mbar.cwiseProduct(last_xtd_) + t.Dbar.cwiseProduct(last_xt_) +
+                           t.Kbar.cwiseProduct(last_int_x_) - last_int_h_;
+      S0_ += S - last_S_;
+      last_S_ = S;
+    }
+    cfg_.Mbar = t.Mbar;
+    cfg_.Dbar = t.Dbar;
+    cfg_.Kbar = t.Kbar;
+    return true;
+  }
+  TaskImpedance<N> target() const noexcept { return {cfg_.Mbar, cfg_.Dbar, cfg_.Kbar}; }
   const JointVector& sigma() const noexcept { return sigma_; }
   const JointVector& v_eq() const noexcept { return v_eq_; }
 
@@ -194,6 +279,7 @@ class TaskSmc {
   const Model* model_;
   SmpcQp<M, N> qp_;
   TaskVector int_x_, int_h_, lambda_, S0_;
+  TaskVector last_xt_, last_xtd_, last_int_x_, last_int_h_, last_S_;  // the last sample (set_target)
   JointVector qd_eq_, sigma_, v_eq_;
   bool started_ = false;
 };

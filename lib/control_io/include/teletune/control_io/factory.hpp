@@ -11,8 +11,8 @@
 // no virtual call, the controller lives inside the struct, and typed access to law-specific state
 // stays possible with std::get_if on controller(). Optional parts (a device without an "smc"
 // entry, the velocity differentiators) are std::optional. Construction validates and may
-// allocate; step() of every member is noexcept and allocation-free (tested by counting
-// operator new).
+// allocate; step() and the online setters (set_target) of every member are noexcept and
+// allocation-free (tested by interposing malloc/free).
 //
 // What comes from where:
 //   master SMC    target {mm, bm, km} of "master", kf, estimate/law/gains of smc.master
@@ -24,17 +24,22 @@
 //                 trend threshold = switching.energy_threshold, trend tau from FactoryOptions
 //   two_state     TwoStateImpedance (Fig. 4.21) from profiles L, H and "switching"
 //   adaptation    ContinuousImpedanceAdaptation from profiles L, H and "adaptation"
+//   scheduler     control::ImpedanceScheduler (variable impedance at run time, 4.5): the slave-site
+//                 passivity observer, contact detection and the two-state ("switching") or
+//                 continuous ("adaptation") law on profiles L, H; mode, observer and contact
+//                 thresholds from FactoryOptions, T = sample_time, master impedance and kp from
+//                 the file; in mode fixed it holds the slave_profile chosen
 //   friction      one feed-forward per joint of "friction" (full (B.4)+(B.7) and simplified (6.13))
-// The slave controller's target is fixed at construction: lib/control's SlidingController has
-// no way to change its target at run time, so two_state/adaptation report the profile to use but
-// do not retarget the slave controller (build a second Controllers with the other profile, or
-// switch between two slave controllers, if the loop needs that).
+// Variable impedance in the loop, at the slave (the scheduler retargets the running slave SMC
+// bumplessly through DeviceSmc::set_target, which keeps its state):
+//   c.scheduler->step(slave_signals, *c.slave);  c.slave->step(slave_signals);  f_s = c.slave->force();
 #include <optional>
 #include <string>
 #include <variant>
 #include <vector>
 
 #include "teletune/control/friction_ff.hpp"
+#include "teletune/control/impedance_scheduler.hpp"
 #include "teletune/control/levant.hpp"
 #include "teletune/control/passivity_observer.hpp"
 #include "teletune/control/predictive_smc.hpp"
@@ -50,8 +55,13 @@ namespace teletune::tuning_file {
 enum class SlaveProfileChoice : int { kL = 0, kH = 1 };
 
 struct FactoryOptions {
-  SlaveProfileChoice slave_profile = SlaveProfileChoice::kL;  ///< target of the slave SMC
+  SlaveProfileChoice slave_profile = SlaveProfileChoice::kL;  ///< target of the slave SMC at construction
   double energy_trend_tau = 1.0;  ///< forgetting time constant of the observers' trend [s], > 0
+  /// The scheduler's law: two_state ("switching"), continuous ("adaptation") or fixed (slave_profile).
+  control::AdaptationMode scheduler_mode = control::AdaptationMode::kTwoState;
+  control::AdaptationObserver scheduler_observer = control::AdaptationObserver::kSlaveReceived;
+  double contact_force = 0.5;         ///< the scheduler's contact threshold on f_e [N]
+  double contact_release_time = 1.0;  ///< f_e below it this long releases the contact [s], >= 0
 };
 
 /// One device's configured sliding controller (law and predictive choice from the file).
@@ -75,6 +85,16 @@ class DeviceSmc {
   }
   void reset() noexcept {
     std::visit([](auto& c) noexcept { c.reset(); }, c_);
+  }
+  /// Online change of the desired impedance (e.g. slave profile L <-> H, 4.5) of whichever of the
+  /// six controllers is held, bumpless and keeping its state (surface integral, law state, the
+  /// predictive controller's buffer of past commands). False (unchanged) for an invalid target.
+  bool set_target(const control::ImpedanceTarget& t) noexcept {
+    return std::visit([&t](auto& c) noexcept { return c.set_target(t); }, c_);
+  }
+  const control::ImpedanceTarget& target() const noexcept {
+    return std::visit(
+        [](const auto& c) noexcept -> const control::ImpedanceTarget& { return c.surface().target(); }, c_);
   }
   double force() const noexcept {  ///< f_m or f_s [N]
     return std::visit([](const auto& c) noexcept { return c.force(); }, c_);
@@ -135,6 +155,7 @@ struct Controllers {
   control::NonConservativePassivityObserver passivity_nc;  ///< (4.33)-(4.37)
   control::TwoStateImpedance two_state;            ///< Fig. 4.21
   control::ContinuousImpedanceAdaptation adaptation;  ///< 4.5.1
+  std::optional<control::ImpedanceScheduler> scheduler;  ///< always built by build_controllers
   std::vector<FrictionFeedForward> friction;       ///< one per joint of "friction"
 };
 
