@@ -1,5 +1,9 @@
 // Controller factory: builds every configured controller from a tuning file, closed-loop steps on
-// 1-DOF plants written here (sigma converges), and step() allocates nothing.
+// 1-DOF plants written here (sigma converges), step() and the online setters allocate nothing
+// (operator new counted here, malloc/free interposed by c_alloc_hooks.hpp), set_target of every
+// DeviceSmc variant, the runtime impedance scheduler, and NaN/inf injection into everything built.
+#include "../control/c_alloc_hooks.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -8,6 +12,8 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <vector>
 #include <new>
 
 #include <unistd.h>
@@ -306,4 +312,217 @@ TEST(Factory, StepDoesNotAllocate) {
       EXPECT_TRUE(std::isfinite(acc)) << law;
     }
   }
+}
+
+namespace {
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+const double kInfinity = std::numeric_limits<double>::infinity();
+const char* kLaws[] = {"sign", "saturation", "sigmoid", "super_twisting", "suboptimal"};
+Tuning all_laws_tuning(const char* law, bool predictive) {
+  Tuning t = base_tuning();
+  t.smc = Json{{"master", device(law)}, {"slave", device(law)}};
+  t.smc["master"]["differentiator"] = {{"order", 3}, {"lipschitz", 10.0}};
+  t.smc["slave"]["differentiator"] = {{"order", 1}, {"lipschitz", 10.0}};
+  if (predictive) {
+    t.smc["master"]["predictive"] = {{"delay_samples", 3}};
+    t.smc["slave"]["predictive"] = {{"delay_samples", 5}};
+  }
+  return t;
+}
+tc::SlaveSignals slave_at(int k) {
+  const double s = std::sin(0.01 * k), co = std::cos(0.01 * k);
+  return {0.01 * co, 0.01 * s, 0.01 * s, 0.01 * co, s, 2.0 + 2.0 * co, 0.1 * s};
+}
+tc::MasterSignals master_at(int k) {
+  const double s = std::sin(0.01 * k), co = std::cos(0.01 * k);
+  return {0.01 * s, 0.01 * co, s, 0.1 * co};
+}
+}  // namespace
+
+TEST(Factory, SchedulerFromTheFile) {
+  Tuning t = base_tuning();
+  t.smc = Json{{"slave", device("saturation")}};
+  FactoryOptions o;
+  o.energy_trend_tau = 0.7;
+  o.contact_force = 0.8;
+  o.contact_release_time = 0.3;
+  o.scheduler_observer = tc::AdaptationObserver::kNonConservative;
+  Controllers c = build_controllers(t, "t.json", o);
+  ASSERT_TRUE(c.scheduler);
+  const tc::ImpedanceSchedulerConfig& sc = c.scheduler->config();
+  EXPECT_EQ(sc.mode, tc::AdaptationMode::kTwoState);
+  EXPECT_EQ(sc.observer, tc::AdaptationObserver::kNonConservative);
+  EXPECT_EQ(sc.T, 0.001);
+  EXPECT_EQ(sc.two_state.H.ks, 200.0);
+  EXPECT_EQ(sc.two_state.L.bs, 10.0);
+  EXPECT_EQ(sc.two_state.E_bar, 0.07);
+  EXPECT_EQ(sc.two_state.dwell, 0.3);
+  EXPECT_EQ(sc.continuous.tau_to_H, 2.0);
+  EXPECT_EQ(sc.fixed.ks, 20.0);  // slave_profile L
+  EXPECT_EQ(sc.trend_tau, 0.7);
+  EXPECT_EQ(sc.contact_force, 0.8);
+  EXPECT_EQ(sc.contact_release_time, 0.3);
+  EXPECT_EQ(sc.master_target.kbar, 4.0);
+  EXPECT_EQ(sc.kp, 1.0);
+  // the first step applies profile H (two_state starts transparent) to the running slave SMC
+  EXPECT_EQ(c.slave->target().kbar, 20.0);
+  c.scheduler->step(slave_at(0), *c.slave);
+  EXPECT_EQ(c.slave->target().kbar, 200.0);
+  EXPECT_EQ(c.slave->target().mbar, 2.0);
+  o.scheduler_mode = tc::AdaptationMode::kFixed;
+  o.slave_profile = SlaveProfileChoice::kH;
+  c = build_controllers(t, "t.json", o);
+  EXPECT_EQ(c.scheduler->config().fixed.ks, 200.0);
+  o.contact_release_time = -1.0;
+  EXPECT_THROW(build_controllers(t, "t.json", o), std::invalid_argument);
+}
+
+// set_target on all six variants of both devices: the controller held changes its target, keeps
+// its state (the surface integral, the predictive delay line), and stays equal to a lib/control
+// controller retargeted the same way.
+TEST(Factory, DeviceSmcSetTargetOnEveryVariant) {
+  const tc::ImpedanceTarget L{1.0, 10.0, 20.0}, bad{0.0, 1.0, 1.0};
+  int variants = 0;
+  for (const char* law : kLaws)
+    for (bool predictive : {false, true}) {
+      Controllers c = build_controllers(all_laws_tuning(law, predictive), "t.json", {SlaveProfileChoice::kH, 1.0});
+      SlaveSmcController twin = *c.slave;
+      for (int k = 0; k < 300; ++k) {
+        c.slave->step(slave_at(k));
+        twin.step(slave_at(k));
+        c.master->step(master_at(k));
+      }
+      const double iota = std::visit([](const auto& x) { return x.surface().integral(); }, c.slave->controller());
+      std::vector<double> line;
+      using P = SlaveSmcController::Predictive<tc::FirstOrderSwitching>;
+      if (const P* p = std::get_if<P>(&c.slave->controller())) {
+        for (int j = 0; j < p->delay_steps(); ++j) line.push_back(p->past_command(j));
+      }
+      EXPECT_FALSE(c.slave->set_target(bad)) << law;
+      ASSERT_TRUE(c.slave->set_target(L)) << law;
+      ASSERT_TRUE(c.master->set_target({1.0, 8.0, 0.0})) << law;
+      EXPECT_EQ(c.slave->target().kbar, 20.0);
+      EXPECT_EQ(c.master->target().bbar, 8.0);
+      EXPECT_EQ(std::visit([](const auto& x) { return x.surface().integral(); }, c.slave->controller()), iota);
+      if (const P* p = std::get_if<P>(&c.slave->controller())) {
+        for (int j = 0; j < p->delay_steps(); ++j) EXPECT_EQ(p->past_command(j), line[static_cast<std::size_t>(j)]);
+      }
+      std::visit([&](auto& x) { ASSERT_TRUE(x.set_target(L)); }, twin.controller());
+      for (int k = 300; k < 400; ++k) {
+        c.slave->step(slave_at(k));
+        twin.step(slave_at(k));
+        ASSERT_EQ(c.slave->force(), twin.force()) << law << (predictive ? " predictive" : "");
+      }
+      ++variants;
+    }
+  EXPECT_EQ(variants, 10);  // 5 laws x {plain, predictive}: the six variant types, all laws
+}
+
+// NaN/inf injection into everything the factory builds: 0 N and kNonFiniteInput from both devices'
+// controllers in all variants, the predictive delay line finite, estimators and observers keep
+// their state, the feed-forward gives 0, the scheduler freezes; all resume with finite output.
+TEST(Factory, NonFiniteInjectionIntoEverythingBuilt) {
+  for (const char* law : kLaws)
+    for (bool predictive : {false, true}) {
+      Controllers c = build_controllers(all_laws_tuning(law, predictive), "t.json");
+      for (int k = 0; k < 200; ++k) {
+        c.scheduler->step(slave_at(k), *c.slave);
+        c.slave->step(slave_at(k));
+        c.master->step(master_at(k));
+        c.master_velocity->step(0.01 * k);
+        c.slave_velocity->step(0.01 * k);
+        c.passivity.step(1.0, 0.1, 0.0, 0.0);
+        c.passivity_nc.step({1.0, 0.1, 0.01, 0.0, 0.0, 0.0, 0.0});
+      }
+      const double z1 = c.master_velocity->estimate(1), E = c.passivity.energy(), Enc = c.passivity_nc.energy_nc(),
+                   Es = c.scheduler->energy();
+      for (double bad : {kNaN, kInfinity, -kInfinity}) {
+        for (int f = 0; f < 7; ++f) {
+          tc::SlaveSignals s = slave_at(200);
+          double* fs[] = {&s.xs, &s.xsd, &s.xm_d, &s.xmd_d, &s.fh_d, &s.fe, &s.fe_dd};
+          *fs[f] = bad;
+          EXPECT_EQ(c.slave->step(s), tc::StepStatus::kNonFiniteInput) << law << " field " << f;
+          EXPECT_EQ(c.slave->force(), 0.0);
+          if (f < 6) {
+            EXPECT_EQ(c.scheduler->step(s, *c.slave), tc::StepStatus::kNonFiniteInput);
+          }
+        }
+        for (int f = 0; f < 4; ++f) {
+          tc::MasterSignals m = master_at(200);
+          double* fm[] = {&m.x, &m.xd, &m.fh, &m.fe_d};
+          *fm[f] = bad;
+          EXPECT_EQ(c.master->step(m), tc::StepStatus::kNonFiniteInput) << law;
+          EXPECT_EQ(c.master->force(), 0.0);
+        }
+        EXPECT_EQ(c.master_velocity->step(bad), tc::StepStatus::kNonFiniteInput);
+        EXPECT_EQ(c.slave_velocity->step(bad), tc::StepStatus::kNonFiniteInput);
+        EXPECT_EQ(c.passivity.step(bad, 0.1, 0.0, 0.0), tc::StepStatus::kNonFiniteInput);
+        EXPECT_EQ(c.passivity_nc.step({1.0, bad, 0.0, 0.0, 0.0, 0.0, 0.0}), tc::StepStatus::kNonFiniteInput);
+        EXPECT_EQ(c.two_state.step(bad, true), tc::StepStatus::kNonFiniteInput);
+        EXPECT_EQ(c.adaptation.step(bad), tc::StepStatus::kNonFiniteInput);
+        EXPECT_EQ(c.friction[0].torque(bad, 1.0), 0.0);
+        EXPECT_EQ(c.friction[0].torque(0.0, bad), 0.0);
+        EXPECT_EQ(c.friction[0].torque_simplified(bad), 0.0);
+      }
+      EXPECT_EQ(c.master_velocity->estimate(1), z1);
+      EXPECT_EQ(c.passivity.energy(), E);
+      EXPECT_EQ(c.passivity_nc.energy_nc(), Enc);
+      EXPECT_EQ(c.scheduler->energy(), Es);
+      using P = SlaveSmcController::Predictive<tc::FirstOrderSwitching>;
+      if (const P* p = std::get_if<P>(&c.slave->controller())) {
+        for (int j = 0; j < p->delay_steps(); ++j) EXPECT_TRUE(std::isfinite(p->past_command(j))) << j;
+      }
+      for (int k = 201; k < 260; ++k) {
+        EXPECT_EQ(c.scheduler->step(slave_at(k), *c.slave), tc::StepStatus::kOk);
+        EXPECT_NE(c.slave->step(slave_at(k)), tc::StepStatus::kNonFiniteInput) << law;
+        EXPECT_NE(c.master->step(master_at(k)), tc::StepStatus::kNonFiniteInput) << law;
+        EXPECT_TRUE(std::isfinite(c.slave->force()) && std::isfinite(c.master->force()));
+      }
+    }
+}
+
+// C level: no malloc/calloc/realloc/free in step(), set_target() or the scheduler's switches of
+// any configuration the factory builds.
+TEST(Factory, NoCAllocationInStepsSettersOrSwitches) {
+  if (!rt_alloc::kActive) GTEST_SKIP() << "malloc is owned by the sanitizer in this build";
+  for (const char* law : kLaws)
+    for (bool predictive : {false, true})
+      for (tc::AdaptationMode mode : {tc::AdaptationMode::kTwoState, tc::AdaptationMode::kContinuous}) {
+        FactoryOptions o;
+        o.scheduler_mode = mode;
+        o.scheduler_observer = predictive ? tc::AdaptationObserver::kNonConservative
+                                          : tc::AdaptationObserver::kSlaveReceived;
+        Tuning t = all_laws_tuning(law, predictive);
+        t.switching.energy_threshold = 1e-4;  // switches often on these signals
+        t.switching.dwell = 0.01;
+        t.adaptation.e_dead = 0.0;
+        t.adaptation.e_span = 1e-3;
+        Controllers c = build_controllers(t, "t.json", o);
+        double acc = 0.0;
+        long n = 0;
+        {
+          rt_alloc::Scope scope;
+          for (int k = 0; k < 2000; ++k) {
+            c.scheduler->step(slave_at(k), *c.slave);
+            c.slave->step(slave_at(k));
+            c.master->step(master_at(k));
+            if (k % 97 == 0) c.master->set_target({1.0, 4.0 + (k % 2), 4.0});
+            c.master_velocity->step(0.01 * std::sin(0.01 * k));
+            c.slave_velocity->step(0.01 * std::cos(0.01 * k));
+            c.passivity.step(1.0, 0.01, 0.2, 0.01);
+            c.passivity_nc.step({1.0, 0.01, 0.01, 0.2, 0.01, 0.001, 0.001});
+            if (k % 101 == 0) c.passivity_nc.set_slave_profile(1.0, 20.0 + (k % 2));
+            acc += c.slave->force() + c.master->force() + c.master_velocity->estimate(1) +
+                   c.friction[0].torque(0.1, 0.01 * k) + c.scheduler->profile().ks;
+          }
+          n = scope.count();
+        }
+        EXPECT_EQ(n, 0) << law << (predictive ? " predictive " : " ") << static_cast<int>(mode);
+        EXPECT_TRUE(std::isfinite(acc));
+        if (mode == tc::AdaptationMode::kTwoState) {
+          EXPECT_GT(c.scheduler->switches(), 0) << law;
+        } else {
+          EXPECT_GT(c.scheduler->time_in_L(), 0.0) << law;
+        }
+      }
 }
