@@ -142,3 +142,80 @@ static void BM_MomentumObserver7(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_MomentumObserver7);
+
+// ---- the factory's DeviceSmc (variant dispatch) and the runtime impedance scheduler ----
+// Worst case of the 1-DOF slave loop: predictive suboptimal SMC with the largest delay line
+// (kMaxPredictiveDelay = 32), stepped after the two-state scheduler, which retargets it on its
+// switches. max_ns is the worst single call (steady_clock around each call).
+#include <algorithm>
+#include <chrono>
+
+#include "teletune/control/impedance_scheduler.hpp"
+#include "teletune/control_io/factory.hpp"
+
+namespace {
+template <class F>
+void timed(benchmark::State& state, F&& f) {
+  double worst = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    const auto t1 = std::chrono::steady_clock::now();
+    worst = std::max(worst, std::chrono::duration<double, std::nano>(t1 - t0).count());
+  }
+  state.counters["max_ns"] = worst;
+}
+teletune::tuning_file::SlaveSmcController device_smc(teletune::tuning_file::SmcLaw law, bool predictive) {
+  teletune::tuning_file::SmcDevice d;
+  d.law = law;
+  if (predictive) d.predictive_delay = teletune::tuning_file::kMaxPredictiveDelay;
+  tc::SlaveImpedanceConfig p;
+  return teletune::tuning_file::SlaveSmcController(d, p, 0.004);
+}
+}  // namespace
+
+static void BM_DeviceSmc(benchmark::State& st) {
+  auto c = device_smc(static_cast<teletune::tuning_file::SmcLaw>(st.range(0)), st.range(1) != 0);
+  Gen g;
+  timed(st, [&] {
+    c.step(slave_sig(g));
+    benchmark::DoNotOptimize(c.force());
+  });
+}
+// law 1 = saturation, 4 = suboptimal; 0 plain, 1 predictive D = 32
+BENCHMARK(BM_DeviceSmc)->Args({1, 0})->Args({1, 1})->Args({4, 0})->Args({4, 1});
+
+static void BM_DeviceSmcSetTarget(benchmark::State& st) {
+  auto c = device_smc(teletune::tuning_file::SmcLaw::kSuboptimal, true);
+  Gen g;
+  for (int k = 0; k < 100; ++k) c.step(slave_sig(g));
+  const tc::ImpedanceTarget H{2.0, 40.0, 200.0}, L{1.0, 10.0, 20.0};
+  bool low = false;
+  timed(st, [&] {
+    low = !low;
+    benchmark::DoNotOptimize(c.set_target(low ? L : H));
+  });
+}
+BENCHMARK(BM_DeviceSmcSetTarget);
+
+static void BM_SchedulerAndSlave(benchmark::State& st) {
+  tc::ImpedanceSchedulerConfig sc;
+  sc.mode = static_cast<tc::AdaptationMode>(st.range(0));
+  sc.observer = tc::AdaptationObserver::kNonConservative;
+  sc.two_state.E_bar = 1e-3;
+  sc.two_state.dwell = 0.0;
+  sc.two_state.restore_requires_no_contact = false;
+  sc.contact_force = -1.0;  // always in contact: the switches happen
+  tc::ImpedanceScheduler s(sc);
+  auto c = device_smc(teletune::tuning_file::SmcLaw::kSuboptimal, true);
+  Gen g;
+  timed(st, [&] {
+    const tc::SlaveSignals x = slave_sig(g);
+    s.step(x, c);
+    c.step(x);
+    benchmark::DoNotOptimize(c.force());
+  });
+  st.counters["switches"] = s.switches();
+}
+// 1 = two_state, 2 = continuous (retargets every sample)
+BENCHMARK(BM_SchedulerAndSlave)->Arg(1)->Arg(2);

@@ -122,4 +122,107 @@ void BM_Tdpc(benchmark::State& state) {
 }
 BENCHMARK(BM_Tdpc);
 
+// ---- operational-space SMC and the worst-case QP ----
+// 7-link planar arm (unit links and inertia), 3-D task: x, y and the end orientation.
+class Planar7 : public RobotModel<7, 3> {
+ public:
+  void inertia(const JointVector& q, JointMatrix& B) const noexcept override {
+    B.setIdentity();
+    for (int i = 0; i + 1 < 7; ++i) B(i, i + 1) = B(i + 1, i) = 0.1 * std::cos(q(i + 1));
+  }
+  void coriolis(const JointVector&, const JointVector& qd, JointMatrix& C) const noexcept override {
+    C.setZero();
+    for (int i = 0; i + 1 < 7; ++i) C(i, i + 1) = 0.05 * qd(i + 1);
+  }
+  void gravity(const JointVector& q, JointVector& g) const noexcept override {
+    double ph = 0.0;
+    for (int i = 0; i < 7; ++i) ph += q(i), g(i) = 9.81 * std::cos(ph) * (7 - i) / 7.0;
+  }
+  void forward_kinematics(const JointVector& q, TaskVector& x) const noexcept override {
+    double ph = 0;
+    x.setZero();
+    for (int i = 0; i < 7; ++i) ph += q(i), x(0) += std::cos(ph), x(1) += std::sin(ph);
+    x(2) = ph;
+  }
+  void jacobian(const JointVector& q, Jacobian& J) const noexcept override {
+    J.setZero();
+    double ph = 0;
+    for (int i = 0; i < 7; ++i) {
+      ph += q(i);
+      for (int j = 0; j <= i; ++j) J(0, j) -= std::sin(ph), J(1, j) += std::cos(ph);
+      J(2, i) = 1.0;
+    }
+  }
+  void jacobian_dot_qd(const JointVector& q, const JointVector& qd, TaskVector& r) const noexcept override {
+    r.setZero();
+    double ph = 0, w = 0;
+    for (int i = 0; i < 7; ++i) ph += q(i), w += qd(i), r(0) -= std::cos(ph) * w * w, r(1) -= std::sin(ph) * w * w;
+  }
+};
+
+// TaskSmc<7, 3> with inverse dynamics (step_torque): pseudo-inverse (arg 0) or QP with a box and
+// 2 rows (arg 1), null-space surface on.
+void BM_TaskSmc7(benchmark::State& state) {
+  Planar7 arm;
+  TaskSmcConfig<7, 3> c;
+  c.mode = state.range(0) ? EquivalentControl::kQp : EquivalentControl::kPseudoInverse;
+  c.null_space_surface = true;
+  c.qp.rows = 2;
+  TaskSmc<7, 3> smc(c, arm);
+  const Eigen::Matrix<double, 7, 1> lo = Eigen::Matrix<double, 7, 1>::Constant(-2.0), hi = -lo;
+  smc.qp().set_box(lo, hi);
+  const Eigen::Matrix<double, 1, 7> r1 = Eigen::Matrix<double, 1, 7>::Ones();
+  Eigen::Matrix<double, 1, 7> r2 = Eigen::Matrix<double, 1, 7>::Zero();
+  r2(0) = 1.0;
+  r2(6) = -1.0;
+  smc.qp().set_row(0, r1, -0.5, 0.5);
+  smc.qp().set_row(1, r2, -0.3, 0.3);
+  TaskSmcInput<7, 3> in;
+  for (int i = 0; i < 7; ++i) in.q(i) = 0.3 - 0.05 * i;
+  Eigen::Matrix<double, 7, 1> tau, zero = Eigen::Matrix<double, 7, 1>::Zero();
+  int k = 0;
+  timed(state, [&] {
+    in.x_d << 3.0 + 0.5 * std::sin(0.01 * k), 3.0, 0.5;  // far target: constraints active
+    ++k;
+    smc.step_torque(in, zero, tau);
+    benchmark::DoNotOptimize(tau.data());
+  });
+}
+BENCHMARK(BM_TaskSmc7)->Arg(0)->Arg(1);
+
+// Worst-case QP of the runtime: 7 variables (a 7-joint arm), box on every variable and 7 general
+// rows, cold start every call (warm start cleared), an unconstrained minimum far outside so that
+// the largest possible active set (7 = n constraints) is reached. counters: active, iterations.
+void BM_QpWorstCaseCold(benchmark::State& state) {
+  QpSolver qp(7, 7);
+  for (int i = 0; i < 7; ++i) {
+    qp.H()(i, i) = 2.0 + i;
+    for (int j = 0; j < i; ++j) qp.H()(i, j) = qp.H()(j, i) = 0.1 * std::cos(1.0 + i + j);
+    qp.lb()(i) = -1.0;
+    qp.ub()(i) = 1.0;
+    for (int j = 0; j < 7; ++j) qp.A()(j, i) = (i == j ? 1.0 : 0.2 * std::sin(1.0 + i * j));
+    qp.lbA()(i) = -0.5;
+    qp.ubA()(i) = 0.5;
+  }
+  int k = 0;
+  long active = 0, iters = 0, calls = 0, max_active = 0, max_iters = 0;
+  timed(state, [&] {
+    for (int i = 0; i < 7; ++i) qp.g()(i) = -40.0 * (i + 1) * (1.0 + 0.1 * std::sin(0.01 * k + i));
+    ++k;
+    qp.clear_warm_start();
+    const QpResult r = qp.solve();
+    active += r.active_count;
+    iters += r.iterations;
+    max_active = std::max<long>(max_active, r.active_count);
+    max_iters = std::max<long>(max_iters, r.iterations);
+    ++calls;
+    benchmark::DoNotOptimize(qp.x().data());
+  });
+  state.counters["active"] = calls ? static_cast<double>(active) / calls : 0.0;
+  state.counters["iterations"] = calls ? static_cast<double>(iters) / calls : 0.0;
+  state.counters["max_active"] = static_cast<double>(max_active);
+  state.counters["max_iterations"] = static_cast<double>(max_iters);
+}
+BENCHMARK(BM_QpWorstCaseCold);
+
 }  // namespace
