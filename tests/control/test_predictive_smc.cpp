@@ -154,8 +154,17 @@ TEST(PredictiveSmc, NonFiniteInputZeroForceStateUntouched) {
   }
   EXPECT_EQ(a.step({NAN, 0.1, 1.0, 0.0}), tc::StepStatus::kNonFiniteInput);
   EXPECT_EQ(a.force(), 0.0);
-  a.step({0.6, 0.1, 1.0, 0.0});  // resumes exactly like a controller that never saw the NaN
+  // surface and law untouched: they resume like a controller that never saw the NaN ...
+  EXPECT_EQ(a.surface().integral(), b.surface().integral());
+  EXPECT_EQ(a.surface().Sigma(), b.surface().Sigma());
+  // ... but the delay line advanced with the 0 N really sent, as the acceleration it means at the
+  // last valid sample (x' = 0.1, f_h = 1): v_safe = -(b_hat x' - f_h) / m_hat
+  const auto& e = c.base.device.estimate;
+  EXPECT_EQ(a.past_command(2), -(e.b_hat * 0.1 - 1.0) / e.m_hat);
+  EXPECT_EQ(a.past_command(0), b.past_command(1));
+  EXPECT_EQ(a.past_command(1), b.past_command(2));
+  a.step({0.6, 0.1, 1.0, 0.0});
   b.step({0.6, 0.1, 1.0, 0.0});
-  EXPECT_EQ(a.force(), b.force());
-  EXPECT_EQ(a.sigma_hat(), b.sigma_hat());
+  EXPECT_TRUE(std::isfinite(a.force()));
+  EXPECT_EQ(a.surface().integral(), b.surface().integral());
 }
