@@ -33,6 +33,7 @@
 #include "teletune/core/error.hpp"
 #include "teletune/core/json.hpp"
 #include "teletune/core/provenance.hpp"
+#include "teletune/sim/scenario.hpp"
 
 namespace teletune::cli {
 namespace {
@@ -101,12 +102,34 @@ std::string join_command(const std::vector<std::string>& args) {
 }
 
 std::string fmt_num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : std::string("none"); }
+/// A computed number (a sum of delays, a sample time) as an option value or in text without float
+/// noise: rounded to 12 significant digits, then written in shortest round-trip form
+/// (0.1 + 0.004 is "0.104", not "0.10400000000000001").
+std::string clean_num(double v) {
+  if (!std::isfinite(v)) return fmt::format("{}", v);
+  return fmt::format("{}", std::stod(fmt::format("{:.12g}", v)));
+}
 
 struct StepRecord {
   std::string name, title, command;
   int exit_code = 0;
   double seconds = 0;
   Json result;  ///< the step's --json output (null if it wrote none)
+  // validation runs only
+  std::string run_label;  ///< "fixed L", "fixed H", "switching"
+  bool gated = true;      ///< an unstable verdict refuses the tuning (false: reported only)
+  double delay = NAN;     ///< the run's network delay d [s]
+  std::vector<std::string> plant;  ///< the identified models in the run's plant
+};
+
+/// Which device of the teleoperation system a log belongs to and in which units it was taken
+/// (manifest keys "device", "kind", "radius" of the actuator and friction sections).
+struct LogDevice {
+  bool given = false;
+  sim::PlantDevice device = sim::PlantDevice::kNone;
+  sim::FrictionKind kind = sim::FrictionKind::kRotary;
+  double radius = 0.0;  ///< [m], rotary logs only
+  std::string path;     ///< manifest JSON path of the section
 };
 
 /// A manifest section (the options of one teletune command).
@@ -136,7 +159,16 @@ class Pipeline {
     refuse_overwrite_of_inputs(output, inputs_, "-o");
     prepare_report_dir();
     try {
-      const int rc = run_steps();
+      int rc = 0;
+      try {
+        rc = run_steps();
+      } catch (const Error& e) {
+        // a refusal (bad manifest content, inconsistent units, a scenario that does not load):
+        // the report says why, then the error ends the pipeline with its own exit code
+        failure_ = fmt::format("refused: {}", e.what());
+        finish_report(static_cast<int>(e.code()), t0, /*print=*/false);
+        throw;
+      }
       finish_report(rc, t0);
       return rc;
     } catch (...) {
@@ -160,6 +192,48 @@ class Pipeline {
     for (const char* k : {"tune", "actuator", "friction", "smc", "validate"})
       if (m.has(k)) m.at(k).expect_object();
   }
+  /// The device keys of a log section: "device" (master, slave or both), "kind" (rotary: a joint,
+  /// torques in N m and angles in rad; linear: N and m) and, for a rotary friction log on the
+  /// linear 1-DOF devices, the transmission "radius" [m] (x = r q, f = tau / r). Inconsistent or
+  /// missing units are refused (InputError, exit 3, naming the manifest path).
+  LogDevice log_device(const Section& sec, bool needs_radius) const {
+    LogDevice d;
+    d.path = sec.path;
+    if (!sec.json) return d;
+    JsonView v(*sec.json, manifest_file, sec.path);
+    const char* what = needs_radius ? "friction" : "actuator";
+    if (!v.has("device"))
+      v.fail(fmt::format("missing \"device\": which device the {} log belongs to (\"master\", \"slave\" or \"both\"), "
+                         "with its \"kind\" (\"rotary\" or \"linear\"){}; see docs/pipeline.md (manifests written before "
+                         "these keys are refused rather than guessed)",
+                         what, needs_radius ? " and, for a rotary log, the transmission \"radius\" [m]" : ""));
+    const std::string dev = v.string("device");
+    if (!sim::plant_device_from_string(dev, d.device) || d.device == sim::PlantDevice::kNone)
+      v.fail(fmt::format("unknown device '{}' (expected master, slave or both)", dev), "device");
+    if (!v.has("kind")) v.fail("missing \"kind\": \"rotary\" (a joint: N m, rad) or \"linear\" (N, m)");
+    const std::string kind = v.string("kind");
+    if (!sim::friction_kind_from_string(kind, d.kind))
+      v.fail(fmt::format("unknown kind '{}' (expected rotary or linear)", kind), "kind");
+    if (d.kind == sim::FrictionKind::kLinear && v.has("radius"))
+      v.fail("a linear log [N, m] has no transmission radius: inconsistent units (give kind \"rotary\" for a joint "
+             "log served through a radius)",
+             "radius");
+    if (d.kind == sim::FrictionKind::kRotary && v.has("radius")) {
+      d.radius = v.number("radius");
+      if (!(d.radius > 0)) v.fail("expected a transmission radius > 0 [m]", "radius");
+    }
+    if (needs_radius && d.kind == sim::FrictionKind::kRotary && !v.has("radius"))
+      v.fail("a rotary friction log [N m, rad] on the linear devices of the teleoperation system [N, m, kg] needs the "
+             "transmission \"radius\" [m] (f = tau / r, x = r q): without it N m would be divided by kg");
+    d.given = true;
+    return d;
+  }
+  static std::string device_label(const LogDevice& d) {
+    std::string s = fmt::format("{} device, {} log", sim::to_string(d.device), sim::to_string(d.kind));
+    if (d.kind == sim::FrictionKind::kRotary && d.radius > 0) s += fmt::format(", r = {} m", clean_num(d.radius));
+    return s;
+  }
+
   Section section(const std::string& key) const {
     auto it = manifest_.find(key);
     if (it == manifest_.end() || it->is_null()) return {nullptr, "/" + key};
@@ -274,6 +348,9 @@ class Pipeline {
   }
 
   int run_steps() {
+    // which device each log belongs to, in which units (refused before any step runs)
+    act_dev_ = log_device(section("actuator"), false);
+    fr_dev_ = log_device(section("friction"), true);
     // 1. tune
     const Section tune = section("tune");
     std::vector<std::string> a = {"tune"};
@@ -281,7 +358,7 @@ class Pipeline {
     if (delay) {
       for (std::size_t i = 0; i + 1 < topts.size(); ++i)
         if (topts[i] == "--delay") topts.erase(topts.begin() + static_cast<long>(i), topts.begin() + static_cast<long>(i) + 2);
-      topts.insert(topts.end(), {"--delay", fmt::format("{}", *delay)});
+      topts.insert(topts.end(), {"--delay", clean_num(*delay)});
     }
     a.insert(a.end(), topts.begin(), topts.end());
     std::string current = in_work("steps/1_tune.json");
@@ -301,7 +378,7 @@ class Pipeline {
                                     "--ms", fmt::format("{}", t0.L.ms), "--bs", fmt::format("{}", t0.L.bs),
                                     "--ks", fmt::format("{}", t0.L.ks), "--kp", fmt::format("{}", t0.kp),
                                     "--kf", fmt::format("{}", t0.kf), "--delay",
-                                    fmt::format("{}", t0.design_delay + t0.sample_time), "--plot",
+                                    clean_num(t0.design_delay + t0.sample_time), "--plot",
                                     in_work("stability_L.png"), "--json"};
       rc = step("stability", "Llewellyn curve of profile L at d + T", s);
       if (rc != 0 && rc != static_cast<int>(ExitCode::kNegativeVerdict)) return fail_step("/tune");
@@ -312,7 +389,8 @@ class Pipeline {
     const Section act = section("actuator");
     if (act.json) {
       std::vector<std::string> s = {"identify", "actuator"};
-      auto o = options_of(act, {"log", "validate"}, {"tuning", "o", "out", "json", "plot", "curve"});
+      auto o = options_of(act, {"log", "validate"}, {"tuning", "o", "out", "json", "plot", "curve"},
+                          {"device", "kind", "radius"});
       s.insert(s.end(), o.begin(), o.end());
       const std::string next = in_work("steps/3_actuator.json");
       s.insert(s.end(), {"--tuning", current, "-o", next, "--json", "--plot", in_work("actuator.png")});
@@ -326,7 +404,8 @@ class Pipeline {
     const Section fr = section("friction");
     if (fr.json) {
       std::vector<std::string> s = {"identify", "friction"};
-      auto o = options_of(fr, {"log", "elastic-log", "validate"}, {"tuning", "o", "out", "json", "plot", "curve"});
+      auto o = options_of(fr, {"log", "elastic-log", "validate"}, {"tuning", "o", "out", "json", "plot", "curve"},
+                          {"device", "kind", "radius"});
       s.insert(s.end(), o.begin(), o.end());
       const std::string next = in_work("steps/4_friction.json");
       s.insert(s.end(), {"--tuning", current, "-o", next, "--json", "--plot", in_work("friction.png")});
@@ -352,55 +431,127 @@ class Pipeline {
     final_tuning_ = current;
 
     // 6. validation in closed loop
+    const int verdict = validate_scenarios(current);
+    if (verdict != 0) return verdict;
+    // the validated tuning file
+    write_file_atomically(output, read_text_file(current), inputs_);
+    return 0;
+  }
+
+  // ---- closed-loop validation -----------------------------------------------------------------
+  /// Every validation scenario runs with the design delay d of the tuning file as its network delay
+  /// and the identified actuator and friction in its plant (a scenario file written into steps/),
+  /// three times: fixed L, fixed H and switching (two-state adaptation between H and L). Fixed L
+  /// and switching are gated (an unstable verdict, including a sustained oscillation, refuses the
+  /// tuning); fixed H is by design not absolutely stable under delay, so its verdict is reported,
+  /// not gated. Without a successful identification of both the actuator and the friction the
+  /// result is "not validated" (exit 4): the plant would not be the robot the logs came from.
+  int validate_scenarios(const std::string& current) {
     const Section val = section("validate");
+    if (!val.json) {
+      failure_ = fmt::format("the manifest has no \"validate\" section ({} /validate): nothing was simulated", manifest_file);
+      return static_cast<int>(ExitCode::kNegativeVerdict);
+    }
+    JsonView v(*val.json, manifest_file, val.path);
+    v.only_keys({"scenarios", "profiles", "duration-scale"});
+    if (v.has("profiles")) {
+      // deprecated: the pipeline always runs fixed L, fixed H and switching
+      for (std::size_t i = 0; i < v.at("profiles").size(); ++i) {
+        const Json& p = val.json->at("profiles").at(i);
+        if (!p.is_string() || (p != "L" && p != "H" && p != "switching"))
+          v.at("profiles").fail("expected \"L\", \"H\" or \"switching\"", std::to_string(i));
+      }
+      std::cerr << fmt::format("teletune pipeline: warning: {} {}/profiles is deprecated and ignored: every scenario "
+                               "runs fixed L, fixed H and switching\n",
+                               manifest_file, val.path);
+    }
+    double scale = duration_scale;
+    if (auto ds = v.optional_number("duration-scale")) {
+      if (!(*ds > 0 && *ds <= 1)) v.fail("expected a number in (0, 1]", "duration-scale");
+      scale *= *ds;
+    }
+    const tuning_file::Tuning tun = tuning_file::load_tuning(current);
+    validation_delay_ = tun.design_delay;
+    // the identified plant, from the steps that succeeded
+    sim::IdentifiedPlantMap map;
+    std::vector<std::string> missing;
+    if (act_dev_.given && !tun.actuator.empty())
+      map.actuator = act_dev_.device;
+    else
+      missing.push_back("the actuator (manifest section /actuator)");
+    if (fr_dev_.given && !tun.friction.empty()) {
+      map.friction = fr_dev_.device;
+      map.friction_kind = fr_dev_.kind;
+      map.friction_radius = fr_dev_.radius;
+    } else {
+      missing.push_back("the friction (manifest section /friction)");
+    }
     int verdict = 0;
-    if (val.json) {
-      JsonView v(*val.json, manifest_file, val.path);
-      v.only_keys({"scenarios", "profiles", "duration-scale"});
-      std::vector<std::string> profiles = {"L"};
-      if (v.has("profiles")) {
-        profiles.clear();
-        for (std::size_t i = 0; i < v.at("profiles").size(); ++i) {
-          const Json& p = val.json->at("profiles").at(i);
-          if (!p.is_string() || (p != "L" && p != "H")) v.at("profiles").fail("expected \"L\" or \"H\"", std::to_string(i));
-          profiles.push_back(p.get<std::string>());
-        }
+    const JsonView sc = v.at("scenarios");
+    for (std::size_t i = 0; i < sc.size(); ++i) {
+      const Json& e = val.json->at("scenarios").at(i);
+      if (!e.is_string()) sc.fail("expected a scenario file", std::to_string(i));
+      fs::path p(e.get<std::string>());
+      if (p.is_relative()) p = base_ / p;
+      if (!fs::is_regular_file(p)) sc.fail(fmt::format("scenario file '{}' not found", p.string()), std::to_string(i));
+      inputs_.push_back(p.string());
+      // the scenario as validated: design delay, identified plant
+      sim::TeleopScenario scen = sim::load_scenario(p.lexically_normal().string());
+      const double file_delay = scen.channel.delay;
+      scen.channel.delay = tun.design_delay;
+      std::vector<std::string> plant;
+      try {
+        plant = sim::apply_identified_plant(scen, tun, map);
+      } catch (const std::invalid_argument& ex) {
+        throw InputError(InputLocation(manifest_file), fmt::format("{}: {}", val.path, ex.what()));
       }
-      double scale = duration_scale;
-      if (auto ds = v.optional_number("duration-scale")) {
-        if (!(*ds > 0 && *ds <= 1)) v.fail("expected a number in (0, 1]", "duration-scale");
-        scale *= *ds;
-      }
-      const JsonView sc = v.at("scenarios");
-      for (std::size_t i = 0; i < sc.size(); ++i) {
-        const Json& e = val.json->at("scenarios").at(i);
-        if (!e.is_string()) sc.fail("expected a scenario file or built-in name", std::to_string(i));
-        std::string name = e.get<std::string>();
-        fs::path p(name);
-        if (p.is_relative()) p = base_ / p;
-        if (!fs::is_regular_file(p)) sc.fail(fmt::format("scenario file '{}' not found", p.string()), std::to_string(i));
-        inputs_.push_back(p.string());
-        for (const auto& prof : profiles) {
-          const std::string stem = p.stem().string() + "_" + prof;
-          std::vector<std::string> s = {"simulate", p.lexically_normal().string(), "--tuning", current, "--profile",
-                                        prof, "--json", "--plot", in_work("sim_" + stem + ".png"),
-                                        "--duration-scale", fmt::format("{}", scale)};
-          rc = step("simulate", fmt::format("closed-loop validation: {} with profile {}", p.filename().string(), prof), s);
-          figures_["sim_" + stem] = "sim_" + stem + ".png";
-          steps_.back().name = "simulate " + stem;
-          if (rc == static_cast<int>(ExitCode::kNegativeVerdict)) {
-            verdict = rc;
-            failure_ = fmt::format("closed-loop validation found the tuning unstable ({} with profile {})",
-                                   p.filename().string(), prof);
-          } else if (rc != 0) {
-            return fail_step(val.path);
-          }
+      if (file_delay != tun.design_delay)
+        plant.insert(plant.begin(), fmt::format("network delay d = {} s, the design delay (the scenario file has {} s)",
+                                                clean_num(tun.design_delay), clean_num(file_delay)));
+      // the identified friction and filter may be stiffer than the file's integrator grid
+      scen.T = tun.sample_time;
+      scen.substeps = std::max(scen.substeps, sim::min_substeps(scen));
+      const std::string stem = p.stem().string();
+      const std::string scen_file = in_work(fmt::format("steps/{}_{}.scenario.json", step_no_ + 1, stem));
+      write_file_atomically(scen_file, sim::scenario_to_json(scen).dump(2) + "\n");
+      struct RunKind {
+        const char *profile, *label, *key;
+        bool gated;
+      };
+      for (const RunKind& k : {RunKind{"L", "fixed L", "L", true}, RunKind{"H", "fixed H", "H", false},
+                               RunKind{"switching", "switching", "switching", true}}) {
+        const std::string fig = "sim_" + stem + "_" + k.key;
+        std::vector<std::string> s = {"simulate", scen_file, "--tuning", current, "--profile", k.profile, "--json",
+                                      "--plot", in_work(fig + ".png"), "--duration-scale", clean_num(scale)};
+        const int rc = step("simulate", fmt::format("closed-loop validation: {}, {}, d = {} s", p.filename().string(),
+                                                    k.label, clean_num(tun.design_delay)),
+                            s);
+        StepRecord& r = steps_.back();
+        r.name = "simulate " + stem + "_" + k.key;
+        r.run_label = k.label;
+        r.gated = k.gated;
+        r.delay = tun.design_delay;
+        r.plant = plant;
+        figures_[fig] = fig + ".png";
+        if (rc == static_cast<int>(ExitCode::kNegativeVerdict)) {
+          if (!k.gated) continue;  // fixed H: reported, not gated
+          if (verdict == 0)
+            failure_ = fmt::format("closed-loop validation found the tuning unstable ({}, {}, d = {} s)",
+                                   p.filename().string(), k.label, clean_num(tun.design_delay));
+          verdict = rc;
+        } else if (rc != 0) {
+          return fail_step(val.path);
         }
       }
     }
     if (verdict != 0) return verdict;
-    // the validated tuning file
-    write_file_atomically(output, read_text_file(current), inputs_);
+    if (!missing.empty()) {
+      std::string m;
+      for (const auto& x : missing) m += (m.empty() ? "" : " and ") + x;
+      failure_ = fmt::format("{} {} not identified, so the validation plant is not the robot the logs came from",
+                             m, missing.size() > 1 ? "were" : "was");
+      return static_cast<int>(ExitCode::kNegativeVerdict);
+    }
     return 0;
   }
 
@@ -444,26 +595,44 @@ class Pipeline {
 
     const std::string devices = s.contains("devices") && s.at("devices").is_string() ? s.at("devices").get<std::string>()
                                                                                      : "master,slave";
+    // Units: the friction log is a joint [N m, rad] served through radius r (kind rotary) or a
+    // linear axis [N, m]; the devices are linear [N, m, kg]: force = torque / r, x''' = r q'''.
+    const bool rotary = fr_dev_.kind == sim::FrictionKind::kRotary;
+    const double r = rotary ? fr_dev_.radius : 1.0;
+    const std::string tq = rotary ? "N m" : "N";
+    auto to_force = [&](double v, const std::string& unit) {
+      return rotary ? fmt::format("{} {} / r = {} m = {} N", fmt_num(v), unit, clean_num(r), fmt_num(v / r))
+                    : fmt::format("{} N", fmt_num(v));
+    };
+    auto on = [](sim::PlantDevice d, const std::string& dev) {
+      return d == sim::PlantDevice::kBoth ||
+             (dev == "master" ? d == sim::PlantDevice::kMaster : d == sim::PlantDevice::kSlave);
+    };
     for (const std::string dev : {"master", "slave"}) {
       if (devices.find(dev) == std::string::npos) continue;
       const auto m_hat = number_for(s, dev, "m-hat");
       if (!m_hat || !(*m_hat > 0)) continue;  // smc-gains reports the missing estimate
       auto add = [&](const std::string& name, double value, const std::string& why) {
-        args.insert(args.end(), {"--" + dev + "-" + name, fmt::format("{}", value)});
+        args.insert(args.end(), {"--" + dev + "-" + name, clean_num(value)});
         derived_.push_back({{"device", dev}, {"option", name}, {"value", value}, {"source", why}});
       };
-      if (residual && !sets(s, dev, "disturbance"))
-        add("disturbance", *residual / *m_hat, fmt::format("{} = {} N (m), / m_hat = {} kg", residual_src,
-                                                           fmt_num(*residual), fmt_num(*m_hat)));
-      if (rate_force && !sets(s, dev, "rho-rate"))
-        add("rho-rate", *rate_force / *m_hat,
-            fmt::format("largest rate of the identified friction feed-forward along {} = {} N/s, / m_hat", signal_src,
-                        fmt_num(*rate_force)));
-      if (lipschitz && sets(s, dev, "diff-order") && !sets(s, dev, "diff-lipschitz"))
-        add("diff-lipschitz", safety * *lipschitz,
-            fmt::format("safety factor {} x sup |x'''| = {} of {} (order-2 differentiator bound)", fmt_num(safety),
-                        fmt_num(*lipschitz), signal_src));
-      if (dev == "slave" && dead_time && s.value("predictive", false) && !sets(s, dev, "delay-samples"))
+      // friction-derived inputs only for the device the friction log belongs to
+      const bool fr_here = fr_dev_.given && on(fr_dev_.device, dev);
+      if (fr_here && residual && !sets(s, dev, "disturbance"))
+        add("disturbance", *residual / r / *m_hat,
+            fmt::format("{} = {} ({}), / m_hat = {} kg", residual_src, to_force(*residual, tq), device_label(fr_dev_),
+                        fmt_num(*m_hat)));
+      if (fr_here && rate_force && !sets(s, dev, "rho-rate"))
+        add("rho-rate", *rate_force / r / *m_hat,
+            fmt::format("largest rate of the identified friction feed-forward along {} = {}/s, / m_hat = {} kg",
+                        signal_src, to_force(*rate_force, tq), fmt_num(*m_hat)));
+      if (fr_here && lipschitz && sets(s, dev, "diff-order") && !sets(s, dev, "diff-lipschitz"))
+        add("diff-lipschitz", safety * *lipschitz * r,
+            fmt::format("safety factor {} x sup |x'''| = {} {} of {}{} (order-2 differentiator bound)", fmt_num(safety),
+                        fmt_num(*lipschitz), rotary ? "rad/s^3" : "m/s^3", signal_src,
+                        rotary ? fmt::format(", x r = {} m", clean_num(r)) : std::string()));
+      if (dev == "slave" && dead_time && act_dev_.given && on(act_dev_.device, dev) && s.value("predictive", false) &&
+          !sets(s, dev, "delay-samples"))
         add("delay-samples", *dead_time, "actuator dead time identified by identify actuator [samples]");
     }
   }
@@ -538,14 +707,16 @@ class Pipeline {
     md += fmt::format("Generated by `{}` ({}) on {} in {:.1f} s. Manifest: `{}`.\n\n", command_line(), version_line(),
                       utc_timestamp(), seconds, manifest_file);
     if (rc == 0) {
-      md += fmt::format("**Result: validated.** The tuning file `{}` was written; every closed-loop validation run "
-                        "was stable.\n\n",
-                        output);
+      md += fmt::format("**Result: validated.** The tuning file `{}` was written: the actuator and the friction were "
+                        "identified and are in the validation plant, and every gated closed-loop validation run (fixed "
+                        "L and switching, at d = {} s) was stable, without sustained oscillation.\n\n",
+                        output, clean_num(validation_delay_));
     } else {
       md += fmt::format("**Result: NOT validated (exit {})**: {}. No tuning file was written; the intermediate "
                         "files of every step that ran are in `steps/`.\n\n",
                         rc, failure_);
     }
+    md += validation_table();
     md += "Every step below is an ordinary teletune command, run with the options of the manifest; copy its "
           "command line to repeat it alone. Its full JSON result is in `steps/`.\n\n";
     int k = 0;
@@ -560,8 +731,10 @@ class Pipeline {
         md += fmt::format("| {} | --{}-{} | {} | {} |\n", d["device"].get<std::string>(), d["device"].get<std::string>(),
                           d["option"].get<std::string>(), fmt_num(d["value"].get<double>()),
                           d["source"].get<std::string>());
-      md += "\nThese are sufficient-condition inputs (Observation 3.1 of the thesis): the disturbance bound is the "
-            "largest friction residual after feed-forward compensation divided by the controller's mass estimate; "
+      md += "\nThese are sufficient-condition inputs (Observation 3.1 of the thesis), derived only for the device the "
+            "friction log belongs to (manifest /friction/device): the disturbance bound is the largest friction "
+            "residual after feed-forward compensation, as a force on the linear device (a joint torque divided by the "
+            "transmission radius), divided by the controller's mass estimate; "
             "the perturbation rate C bounds the rate of the compensated friction along the logged motion (an "
             "order-of-magnitude bound, not a guarantee: give `rho-rate` in the manifest to override it).\n\n";
     }
@@ -644,21 +817,68 @@ class Pipeline {
         md += "\n";
       }
     } else if (r.name.rfind("simulate", 0) == 0) {
-      md += fmt::format("Verdict: **{}** ({}).\n\n", j.value("verdict", ""), j.value("verdict_reason", ""));
-      for (const auto& run : j.value("runs", Json::array())) {
-        const Json m = run.value("metrics", Json::object());
-        md += fmt::format("Tracking RMS {} m, max wall penetration {} m, contact-force overshoot {} N, bounces {}.\n\n",
-                          m["tracking_rms"].is_number() ? fmt_num(m["tracking_rms"].get<double>()) : "-",
-                          m["max_penetration"].is_number() ? fmt_num(m["max_penetration"].get<double>()) : "-",
-                          m["contact_force_overshoot"].is_number() ? fmt_num(m["contact_force_overshoot"].get<double>()) : "-",
-                          m.contains("bounces") ? m["bounces"].dump() : "-");
-      }
-      md += figure(r.name.substr(std::string("simulate ").size()).insert(0, "sim_"), r.title);
+      md += simulate_summary(r);
     }
     return md;
   }
 
-  void finish_report(int rc, std::chrono::steady_clock::time_point t0) {
+  /// One validation run: its delay, plant, verdict (gated or reported) and metrics.
+  std::string simulate_summary(const StepRecord& r) const {
+    const Json& j = r.result;
+    auto num = [](const Json& m, const char* k) {
+      return m.contains(k) && m[k].is_number() ? fmt_num(m[k].get<double>()) : std::string("-");
+    };
+    std::string md;
+    md += fmt::format("Run **{}** at d = {} s (network delay of the validation = the tuning's design delay).", r.run_label,
+                      clean_num(r.delay));
+    md += r.gated ? " Gated: an unstable verdict refuses the tuning.\n\n"
+                  : " Not gated: profile H is by design not absolutely stable under delay; its verdict is reported.\n\n";
+    if (!r.plant.empty()) {
+      md += "Plant beyond the scenario file:\n\n";
+      for (const auto& l : r.plant) md += "- " + l + "\n";
+      md += "\n";
+    }
+    md += fmt::format("Verdict: **{}** ({}).\n\n", j.value("verdict", ""), j.value("verdict_reason", ""));
+    for (const auto& run : j.value("runs", Json::array())) {
+      const Json m = run.value("metrics", Json::object());
+      std::string over = "-";
+      if (m.contains("contact_force_overshoot") && m["contact_force_overshoot"].is_number())
+        over = fmt::format("{} (peak / settled - 1; {} %)", fmt_num(m["contact_force_overshoot"].get<double>()),
+                           fmt_num(100.0 * m["contact_force_overshoot"].get<double>()));
+      md += fmt::format(
+          "Tracking RMS {} m, max wall penetration {} m, peak contact force {} N, settled {} N, contact-force "
+          "overshoot {}, bounces {}; over the contact, std of the sample-to-sample change of the measured contact force "
+          "{} N (true wall force {} N).\n\n",
+          num(m, "tracking_rms"), num(m, "max_penetration"), num(m, "peak_contact_force"),
+          num(m, "settled_contact_force"), over, m.contains("bounces") ? m["bounces"].dump() : "-",
+          num(m, "contact_force_step_std"), num(m, "wall_force_step_std"));
+      if (m.contains("oscillation") && m["oscillation"].is_object()) {
+        const Json& o = m["oscillation"];
+        md += fmt::format("Sustained oscillation of {}: {} Hz, amplitude {} {} (threshold {} {} peak-to-peak), from t = {} "
+                          "s.\n\n",
+                          o.value("signal", ""), fmt_num(o.value("frequency_hz", NAN)), fmt_num(o.value("amplitude", NAN)),
+                          o.value("unit", ""), fmt_num(o.value("threshold_peak_to_peak", NAN)), o.value("unit", ""),
+                          fmt_num(o.value("start", NAN)));
+      }
+    }
+    md += figure(r.name.substr(std::string("simulate ").size()).insert(0, "sim_"), r.title);
+    return md;
+  }
+
+  /// The validation runs as one table (run, delay, verdict, gated) for the top of the report.
+  std::string validation_table() const {
+    std::string md;
+    for (const auto& r : steps_) {
+      if (r.run_label.empty()) continue;
+      if (md.empty()) md = "| validation run | d [s] | verdict | gated |\n|---|---|---|---|\n";
+      md += fmt::format("| {} | {} | {} | {} |\n", r.title.substr(r.title.find(':') + 2), clean_num(r.delay),
+                        r.result.is_object() ? r.result.value("verdict", "?") : fmt::format("exit {}", r.exit_code),
+                        r.gated ? "yes" : "no (reported)");
+    }
+    return md.empty() ? md : md + "\n";
+  }
+
+  void finish_report(int rc, std::chrono::steady_clock::time_point t0, bool print = true) {
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     write_file_atomically(in_work("report.md"), markdown(rc, seconds));
     write_file_atomically(in_work(kReportMarker), "teletune pipeline report folder (replaced by the next run)\n");
@@ -666,6 +886,7 @@ class Pipeline {
     if (fs::exists(report)) fs::remove_all(report, ec);
     fs::rename(work_, report, ec);
     if (ec) throw ComputationError(fmt::format("cannot move the report into '{}': {}", report, ec.message()));
+    if (!print) return;
     if (json) {
       Json s{{"output", rc == 0 ? Json(output) : Json()}, {"report", (fs::path(report) / "report.md").string()},
              {"exit", rc}, {"seconds", seconds}, {"derived", derived_}};
@@ -686,6 +907,8 @@ class Pipeline {
 
   fs::path base_;
   Json manifest_;
+  LogDevice act_dev_, fr_dev_;
+  double validation_delay_ = NAN;
   std::string work_, final_tuning_, failure_;
   std::vector<std::string> inputs_;
   std::vector<StepRecord> steps_;

@@ -20,11 +20,11 @@ namespace teletune::cli {
 namespace {
 
 struct SimulateCmd {
-  std::string scenario, tuning_file, trace_file, plot_file, profile = "L", dump_file;
+  std::string scenario, tuning_file, trace_file, plot_file, profile, dump_file;  // profile "": L, mode kept
   std::string markdown_figure;
   bool list = false, json = false, markdown = false;
   double duration_scale = 1.0;
-  int substeps = 10;
+  int substeps = 0;  // 0: the scenario file's own (10 for a built-in)
 
   int run() {
     if (list) {
@@ -32,7 +32,10 @@ struct SimulateCmd {
       return 0;
     }
     if (scenario.empty()) throw UsageError("give a scenario file or a built-in name (see --list)");
-    if (profile != "H" && profile != "L") throw UsageError("--profile: expected H or L, got '" + profile + "'");
+    if (!profile.empty() && profile != "H" && profile != "L" && profile != "switching")
+      throw UsageError("--profile: expected H, L or switching, got '" + profile + "'");
+    if (profile == "switching" && tuning_file.empty())
+      throw UsageError("--profile switching needs --tuning (the file's profiles H/L and switching section)");
     check_plot_extension(plot_file);
     std::vector<std::string> inputs;
     sim::ExperimentResult r;
@@ -42,7 +45,7 @@ struct SimulateCmd {
       if (!dump_file.empty()) throw UsageError("--dump-scenario applies to a scenario file");
       sim::ExperimentOptions o;
       o.duration_scale = duration_scale;
-      o.substeps = substeps;
+      o.substeps = substeps > 0 ? substeps : 10;
       r = sim::run_builtin(scenario, o);
     } else {
       if (!std::ifstream(scenario).good())
@@ -53,7 +56,7 @@ struct SimulateCmd {
         if (!tuning_file.empty()) throw UsageError("--tuning applies to teleoperation scenarios, not to an arm scenario");
         if (!dump_file.empty()) throw UsageError("--dump-scenario applies to teleoperation scenarios");
         sim::ArmScenario as = sim::arm_scenario_from_json(doc, scenario);
-        as.options.substeps = substeps;
+        as.options.substeps = substeps > 0 ? substeps : 10;
         inputs.push_back(as.plant_file);
         if (as.model_file != as.plant_file) inputs.push_back(as.model_file);
         r = sim::run_arm_scenario(as, duration_scale);
@@ -62,10 +65,16 @@ struct SimulateCmd {
       sim::TeleopScenario s = sim::scenario_from_json(doc, scenario);
       if (!tuning_file.empty()) {
         inputs.push_back(tuning_file);
-        sim::apply_tuning(s, tuning_file::load_tuning(tuning_file), profile[0], tuning_file);
+        const bool switching = profile == "switching";
+        sim::apply_tuning(s, tuning_file::load_tuning(tuning_file), profile == "H" ? 'H' : 'L', tuning_file);
+        // an explicit --profile chooses the run: "switching" the two-state variable impedance (4.5)
+        // between the file's H and L (the scenario's observer settings), H or L the slave's impedance
+        // fixed to that profile; without --profile the scenario's adaptation mode is kept
+        if (!profile.empty())
+          s.adaptation.mode = switching ? sim::AdaptationMode::kTwoState : sim::AdaptationMode::kFixed;
       }
       s.duration *= duration_scale;
-      s.substeps = substeps;
+      if (substeps > 0) s.substeps = substeps;
       try {
         sim::validate(s);
       } catch (const std::invalid_argument& e) {
@@ -134,10 +143,14 @@ void register_simulate_commands(CLI::App& root, Registry& reg) {
       "(--list). A file with \"format\": \"teletune-arm-scenario\" simulates an N-DOF serial arm whose\n"
       "dynamics come from orocos-kdl (model files: docs/arm-model.md, data/arms/), e.g. data/scenarios/arm7_smc.json.\n"
       "The plants are integrated by RK4 at sample_time/substeps; the runtime controllers of lib/control run\n"
-      "every sample_time with zero-order hold. The verdict is 'unstable' when a state\n"
-      "leaves its bound (default 10 m, 100 m/s, 1e6 N) or keeps oscillating over the last window (detrended\n"
-      "peak-to-peak > 2 mm, >= 6 reversals of swings > 1 mm in 4 s, not decaying); exit 4 then. A built-in's verdict\n"
-      "covers the runs the thesis expects to be stable.\n"
+      "every sample_time with zero-order hold. The verdict is 'unstable' (exit 4) when the run diverges (a\n"
+      "non-finite state, a velocity or force beyond its bound: default 100 m/s, 1e6 N), keeps oscillating over\n"
+      "the last window (detrended peak-to-peak > 2 mm, >= 6 reversals of swings > 1 mm in 4 s, not decaying),\n"
+      "or oscillates in a sustained way anywhere at any frequency up to Nyquist (in some 1 s window, >= 2\n"
+      "swings per quarter above 2 mm for xm/xs or 0.1 N for f_e and the wall force, not decaying; frequency\n"
+      "and amplitude in the reason and the JSON metrics \"oscillation\"). 'drifted' (exit 0) is a position\n"
+      "beyond 10 m with velocities and forces bounded all along (a slow drift, e.g. km = 0), not instability.\n"
+      "A built-in's verdict covers the runs the thesis expects to be stable.\n"
       "Examples:\n"
       "  teletune simulate --list\n"
       "  teletune simulate wall-contact --json -o trace.csv --plot wall.png\n"
@@ -146,7 +159,9 @@ void register_simulate_commands(CLI::App& root, Registry& reg) {
   a->add_flag("--list", cmd->list, "List the built-in scenarios and exit");
   a->add_option("--tuning", cmd->tuning_file,
                 "Tuning file (teletune tune): sample time, kp, kf, master impedance, profiles H/L, switching");
-  a->add_option("--profile", cmd->profile, "With --tuning and adaptation 'fixed': slave profile H or L (default L)");
+  a->add_option("--profile", cmd->profile,
+                "With --tuning: the slave's profile fixed to L or H, or 'switching' (the two-state adaptation "
+                "between them); without it the scenario's adaptation mode is kept, fixed at L");
   a->add_option("-o,--output", cmd->trace_file, "Write the trace CSV (one block of columns per run)");
   a->add_option("--plot", cmd->plot_file, "Plot the main traces (PNG or SVG)");
   a->add_flag("--json", cmd->json, "Write metrics, comparison and verdict as JSON on stdout");
@@ -154,7 +169,7 @@ void register_simulate_commands(CLI::App& root, Registry& reg) {
   a->add_option("--markdown-figure", cmd->markdown_figure, "With --markdown: figure path to link in the section");
   a->add_option("--duration-scale", cmd->duration_scale, "Shorten every run by this factor in (0, 1] (quick checks)")
       ->check(CLI::Range(1e-3, 1.0));
-  a->add_option("--substeps", cmd->substeps, "RK4 steps per controller sample (default 10)")->check(CLI::Range(1, 1000));
+  a->add_option("--substeps", cmd->substeps, "RK4 steps per controller sample (default: the scenario file's \"substeps\", 10 for a built-in)")->check(CLI::Range(1, 1000));
   a->add_option("--dump-scenario", cmd->dump_file, "Write the scenario as resolved (defaults filled in, tuning applied)");
   reg.push_back({a, [cmd] { return cmd->run(); }});
 }

@@ -81,6 +81,12 @@ void finish(ExperimentResult& e) {
       e.verdict = Verdict::kUnstable;
       e.verdict_reason += (e.verdict_reason.empty() ? "" : "; ") + r.name + ": " + r.verdict_reason;
     }
+  if (e.verdict == Verdict::kStable)
+    for (const auto& r : e.runs)
+      if (r.must_be_stable && r.verdict == Verdict::kDrifted) {
+        e.verdict = Verdict::kDrifted;
+        e.verdict_reason += (e.verdict_reason.empty() ? "" : "; ") + r.name + ": " + r.verdict_reason;
+      }
   if (e.verdict == Verdict::kStable) e.verdict_reason = "every run expected to be stable is stable";
 }
 
@@ -944,6 +950,19 @@ Json metrics_json(const TeleopMetrics& m) {
                  {"network_min", json_number(m.energy_network_min)}};
   j["profile_switches"] = m.profile_switches;
   j["time_in_L"] = json_number(m.time_in_L);
+  j["contact_force_step_std"] = json_number(m.contact_force_step_std);
+  j["wall_force_step_std"] = json_number(m.wall_force_step_std);
+  j["friction_work_slave"] = json_number(m.friction_work_slave);
+  if (m.oscillating) {
+    const Oscillation& o = m.oscillation;
+    const bool force = o.signal == "fe" || o.signal == "fe_wall";
+    j["oscillation"] = {{"signal", o.signal},          {"frequency_hz", json_number(o.frequency)},
+                        {"amplitude", json_number(o.amplitude)}, {"threshold_peak_to_peak", json_number(o.threshold)},
+                        {"unit", force ? "N" : "m"},   {"start", json_number(o.start)},
+                        {"reversals", o.reversals}};
+  } else {
+    j["oscillation"] = nullptr;
+  }
   return j;
 }
 

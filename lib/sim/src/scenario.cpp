@@ -1,6 +1,7 @@
 #include "teletune/sim/scenario.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "teletune/control_io/smc_section.hpp"
@@ -62,12 +63,49 @@ void read_controller(const JsonView& v, ControllerSpec& c) {
   l.box_includes_smc = flag(v, "box_includes_smc", l.box_includes_smc);
 }
 
+tc::FrictionSide read_friction_side(const JsonView& v) {
+  v.expect_object();
+  v.only_keys({"kappa", "tau_c", "tau_s", "alpha", "eta"});
+  tc::FrictionSide sd;
+  sd.kappa = v.number_or("kappa", 0.0);
+  sd.tau_c = v.number_or("tau_c", 0.0);
+  sd.tau_s = v.number_or("tau_s", sd.tau_c);
+  sd.alpha = v.number_or("alpha", 0.0);
+  sd.eta = v.number_or("eta", 0.0);
+  if (sd.kappa < 0) v.fail("expected >= 0", "kappa");
+  if (sd.alpha < 0) v.fail("expected >= 0", "alpha");
+  return sd;
+}
+
+void read_friction(const JsonView& v, FrictionSpec& f) {
+  v.expect_object();
+  v.only_keys({"kind", "radius", "positive", "negative", "q_o", "qd_threshold"});
+  f.enabled = true;
+  if (!v.has("kind")) v.fail("missing \"kind\": \"rotary\" (a joint model [N m, rad] with a \"radius\") or \"linear\" [N, m]");
+  const std::string k = v.string("kind");
+  if (!friction_kind_from_string(k, f.kind)) v.fail("unknown kind '" + k + "' (rotary or linear)", "kind");
+  if (f.kind == FrictionKind::kRotary) {
+    if (!v.has("radius"))
+      v.fail("a rotary friction model [N m, rad] on a linear device needs the transmission \"radius\" [m] (x = r q)");
+    f.radius = v.number("radius");
+    if (!(f.radius > 0)) v.fail("expected > 0 [m]", "radius");
+  } else if (v.has("radius")) {
+    v.fail("a linear friction model [N, m] has no transmission radius (give kind \"rotary\" for a joint model)",
+           "radius");
+  }
+  if (v.has("positive")) f.model.positive = read_friction_side(v.at("positive"));
+  if (v.has("negative")) f.model.negative = read_friction_side(v.at("negative"));
+  f.model.q_o = v.number_or("q_o", 0.0);
+  f.model.qd_threshold = v.number_or("qd_threshold", f.model.qd_threshold);
+  if (f.model.qd_threshold < 0) v.fail("expected >= 0", "qd_threshold");
+}
+
 void read_device(const JsonView& v, DeviceSpec& d, bool slave) {
   v.expect_object();
   if (slave)
-    v.only_keys({"plant", "x0", "v0", "controller", "actuator", "force_sensor_bandwidth"});
+    v.only_keys({"plant", "x0", "v0", "controller", "actuator", "friction", "force_sensor_bandwidth"});
   else
-    v.only_keys({"plant", "x0", "v0", "controller", "actuator"});
+    v.only_keys({"plant", "x0", "v0", "controller", "actuator", "friction"});
   if (v.has("plant")) {
     JsonView p = v.at("plant");
     p.expect_object();
@@ -81,12 +119,21 @@ void read_device(const JsonView& v, DeviceSpec& d, bool slave) {
   if (v.has("actuator")) {
     JsonView a = v.at("actuator");
     a.expect_object();
-    a.only_keys({"delay", "bandwidth", "gain", "force_limit"});
+    a.only_keys({"delay", "bandwidth", "gain", "force_limit", "numerator", "denominator"});
     d.actuator.delay = a.number_or("delay", d.actuator.delay);
     d.actuator.bandwidth = a.number_or_inf("bandwidth", d.actuator.bandwidth);
     d.actuator.gain = a.number_or("gain", d.actuator.gain);
     d.actuator.force_limit = a.number_or_inf("force_limit", d.actuator.force_limit);
+    if (a.has("numerator") != a.has("denominator"))
+      a.fail("give both \"numerator\" and \"denominator\" (descending powers of s) or neither");
+    if (a.has("denominator")) {
+      if (a.has("bandwidth") || a.has("gain"))
+        a.fail("a transfer function replaces \"bandwidth\" and \"gain\": give one or the other");
+      d.actuator.numerator = a.numbers("numerator");
+      d.actuator.denominator = a.numbers("denominator");
+    }
   }
+  if (v.has("friction") && !v.json()["friction"].is_null()) read_friction(v.at("friction"), d.friction);
   if (slave) d.force_sensor_bandwidth = v.number_or_inf("force_sensor_bandwidth", d.force_sensor_bandwidth);
 }
 
@@ -143,10 +190,29 @@ Json device_json(const DeviceSpec& d, bool slave) {
   j["x0"] = d.x0;
   j["v0"] = d.v0;
   j["controller"] = controller_json(d.controller);
-  j["actuator"] = {{"delay", d.actuator.delay},
-                   {"bandwidth", json_number(d.actuator.bandwidth)},
-                   {"gain", d.actuator.gain},
-                   {"force_limit", json_number(d.actuator.force_limit)}};
+  if (d.actuator.has_transfer_function())
+    j["actuator"] = {{"delay", d.actuator.delay},
+                     {"numerator", d.actuator.numerator},
+                     {"denominator", d.actuator.denominator},
+                     {"force_limit", json_number(d.actuator.force_limit)}};
+  else
+    j["actuator"] = {{"delay", d.actuator.delay},
+                     {"bandwidth", json_number(d.actuator.bandwidth)},
+                     {"gain", d.actuator.gain},
+                     {"force_limit", json_number(d.actuator.force_limit)}};
+  if (d.friction.enabled) {
+    const auto& f = d.friction;
+    auto side = [](const tc::FrictionSide& sd) {
+      return Json{{"kappa", sd.kappa}, {"tau_c", sd.tau_c}, {"tau_s", sd.tau_s}, {"alpha", sd.alpha}, {"eta", sd.eta}};
+    };
+    Json fj = {{"kind", to_string(f.kind)},
+               {"positive", side(f.model.positive)},
+               {"negative", side(f.model.negative)},
+               {"q_o", f.model.q_o},
+               {"qd_threshold", f.model.qd_threshold}};
+    if (f.kind == FrictionKind::kRotary) fj["radius"] = f.radius;
+    j["friction"] = fj;
+  }
   if (slave) j["force_sensor_bandwidth"] = json_number(d.force_sensor_bandwidth);
   return j;
 }
@@ -259,13 +325,17 @@ TeleopScenario scenario_from_json(const Json& doc, const std::string& file) {
   if (v.has("verdict")) {
     JsonView r = v.at("verdict");
     r.expect_object();
-    r.only_keys({"position_bound", "velocity_bound", "force_bound", "window", "oscillation_amplitude", "min_reversals"});
+    r.only_keys({"position_bound", "velocity_bound", "force_bound", "window", "oscillation_amplitude", "min_reversals",
+                 "oscillation_window", "force_oscillation_amplitude"});
     s.verdict.position_bound = r.number_or("position_bound", s.verdict.position_bound);
     s.verdict.velocity_bound = r.number_or("velocity_bound", s.verdict.velocity_bound);
     s.verdict.force_bound = r.number_or("force_bound", s.verdict.force_bound);
     s.verdict.window = r.number_or("window", s.verdict.window);
     s.verdict.oscillation_amplitude = r.number_or("oscillation_amplitude", s.verdict.oscillation_amplitude);
     s.verdict.min_reversals = integer(r, "min_reversals", s.verdict.min_reversals);
+    s.verdict.oscillation_window = r.number_or("oscillation_window", s.verdict.oscillation_window);
+    s.verdict.force_oscillation_amplitude =
+        r.number_or("force_oscillation_amplitude", s.verdict.force_oscillation_amplitude);
   }
   try {
     validate(s);
@@ -328,7 +398,9 @@ Json scenario_to_json(const TeleopScenario& s) {
                   {"force_bound", s.verdict.force_bound},
                   {"window", s.verdict.window},
                   {"oscillation_amplitude", s.verdict.oscillation_amplitude},
-                  {"min_reversals", s.verdict.min_reversals}};
+                  {"min_reversals", s.verdict.min_reversals},
+                  {"oscillation_window", s.verdict.oscillation_window},
+                  {"force_oscillation_amplitude", s.verdict.force_oscillation_amplitude}};
   return j;
 }
 
@@ -384,6 +456,118 @@ void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_pr
   const tuning_file::SmcSection smc = tuning_file::smc_section(t, file);
   if (smc.master) apply_smc_device(s.master.controller, *smc.master);
   if (smc.slave) apply_smc_device(s.slave.controller, *smc.slave);
+}
+
+const char* to_string(PlantDevice d) noexcept {
+  switch (d) {
+    case PlantDevice::kNone: return "none";
+    case PlantDevice::kMaster: return "master";
+    case PlantDevice::kSlave: return "slave";
+    case PlantDevice::kBoth: return "both";
+  }
+  return "?";
+}
+bool plant_device_from_string(const std::string& s, PlantDevice& d) noexcept {
+  for (PlantDevice v : {PlantDevice::kNone, PlantDevice::kMaster, PlantDevice::kSlave, PlantDevice::kBoth})
+    if (s == to_string(v)) {
+      d = v;
+      return true;
+    }
+  return false;
+}
+
+namespace {
+std::string g6(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+std::string poly(const std::vector<double>& c) {
+  // built by appending (GCC 12 -Wrestrict on operator+ with a temporary)
+  std::string out;
+  const std::size_t n = c.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t p = n - 1 - i;
+    const double a = c[i];
+    if (a == 0.0 && n > 1) continue;
+    if (out.empty()) {
+      if (a < 0) out += '-';
+    } else {
+      out += a < 0 ? " - " : " + ";
+    }
+    const bool unit = p >= 1 && std::fabs(a) == 1.0;
+    if (!unit) out += g6(std::fabs(a));
+    if (p >= 1) {
+      if (!unit) out += ' ';
+      out += 's';
+      if (p > 1) {
+        out += '^';
+        out += std::to_string(p);
+      }
+    }
+  }
+  if (out.empty()) out = "0";
+  return out;
+}
+bool on(PlantDevice d, bool slave) {
+  return d == PlantDevice::kBoth || d == (slave ? PlantDevice::kSlave : PlantDevice::kMaster);
+}
+}  // namespace
+
+std::vector<std::string> apply_identified_plant(TeleopScenario& s, const tuning_file::Tuning& t,
+                                                const IdentifiedPlantMap& map) {
+  std::vector<std::string> lines;
+  if (map.actuator != PlantDevice::kNone) {
+    if (t.actuator.empty()) throw std::invalid_argument("the tuning file has no \"actuator\" section to simulate");
+    const auto& a = t.actuator.front();
+    if (a.model == "fir" || a.denominator.empty())
+      throw std::invalid_argument("actuator joint " + std::to_string(a.joint) +
+                                  ": an FIR model has no continuous filter to simulate (identify with --model first "
+                                  "or second)");
+    // dead time in seconds: delay_samples are controller samples at the file's sample time
+    const double dead = a.delay_samples * t.sample_time;
+    for (bool slave : {false, true}) {
+      if (!on(map.actuator, slave) || (slave && !s.slave_enabled)) continue;
+      DeviceSpec& d = slave ? s.slave : s.master;
+      d.actuator.numerator = a.numerator;
+      d.actuator.denominator = a.denominator;
+      d.actuator.bandwidth = kInf;
+      d.actuator.gain = 1.0;
+      d.actuator.delay = dead;
+      lines.push_back(std::string(slave ? "slave" : "master") + " actuator: identified " + a.model + " F(s) = (" +
+                      poly(a.numerator) + ")/(" + poly(a.denominator) + "), dead time " +
+                      std::to_string(a.delay_samples) + " x " + g6(t.sample_time) + " s = " + g6(dead) + " s (joint " +
+                      std::to_string(a.joint) + ")");
+    }
+  }
+  if (map.friction != PlantDevice::kNone) {
+    if (t.friction.empty()) throw std::invalid_argument("the tuning file has no \"friction\" section to simulate");
+    if (map.friction_kind == FrictionKind::kRotary && !(map.friction_radius > 0))
+      throw std::invalid_argument("a rotary friction model [N m, rad] on a linear device needs a transmission radius > 0");
+    const auto& f = t.friction.front();
+    for (bool slave : {false, true}) {
+      if (!on(map.friction, slave) || (slave && !s.slave_enabled)) continue;
+      DeviceSpec& d = slave ? s.slave : s.master;
+      d.friction.enabled = true;
+      d.friction.kind = map.friction_kind;
+      d.friction.radius = map.friction_kind == FrictionKind::kRotary ? map.friction_radius : 0.0;
+      d.friction.model = f.model;
+      const auto& p = f.model.positive;
+      const auto& n = f.model.negative;
+      if (map.friction_kind == FrictionKind::kRotary) {
+        const double r = map.friction_radius;
+        lines.push_back(std::string(slave ? "slave" : "master") + " friction: identified (B.4)/(B.7) of joint " +
+                        std::to_string(f.joint) + " [N m, rad], rotary through r = " + g6(r) +
+                        " m: f = tau(x/r, x'/r)/r, Coulomb +" + g6(p.tau_c / r) + "/" + g6(n.tau_c / r) +
+                        " N, viscous " + g6(p.kappa / (r * r)) + "/" + g6(n.kappa / (r * r)) + " N s/m");
+      } else {
+        lines.push_back(std::string(slave ? "slave" : "master") + " friction: identified (B.4)/(B.7) of joint " +
+                        std::to_string(f.joint) + " [N, m] (linear), Coulomb +" + g6(p.tau_c) + "/" + g6(n.tau_c) +
+                        " N, viscous " + g6(p.kappa) + "/" + g6(n.kappa) + " N s/m");
+      }
+    }
+  }
+  return lines;
 }
 
 }  // namespace teletune::sim

@@ -98,7 +98,30 @@ bool adaptation_observer_from_string(const std::string& s, AdaptationObserver& o
     }
   return false;
 }
-const char* to_string(Verdict v) noexcept { return v == Verdict::kStable ? "stable" : "unstable"; }
+const char* to_string(Verdict v) noexcept {
+  switch (v) {
+    case Verdict::kStable: return "stable";
+    case Verdict::kUnstable: return "unstable";
+    case Verdict::kDrifted: return "drifted";
+  }
+  return "?";
+}
+const char* to_string(FrictionKind k) noexcept { return k == FrictionKind::kLinear ? "linear" : "rotary"; }
+bool friction_kind_from_string(const std::string& s, FrictionKind& k) noexcept {
+  for (FrictionKind v : {FrictionKind::kLinear, FrictionKind::kRotary})
+    if (s == to_string(v)) {
+      k = v;
+      return true;
+    }
+  return false;
+}
+
+double friction_force(const FrictionSpec& f, double x, double xd) noexcept {
+  if (!f.enabled) return 0.0;
+  if (f.kind == FrictionKind::kLinear) return tc::friction_torque(f.model, x, xd);
+  // x = r q, f = tau / r (power conserved: f x' = tau q')
+  return tc::friction_torque(f.model, x / f.radius, xd / f.radius) / f.radius;
+}
 
 double wall_force(const WallSpec& w, double x, double xd) noexcept {
   if (!w.enabled || x < w.position) return 0.0;
@@ -126,6 +149,36 @@ void require(bool ok, const std::string& field, const char* what) {
 }
 bool fin(double x) { return std::isfinite(x); }
 
+/// Largest |pole| of the actuator's transfer function [rad/s].
+double actuator_pole_magnitude(const ActuatorSpec& a) {
+  const auto& D = a.denominator;
+  if (D.size() == 2) return std::fabs(D[1] / D[0]);
+  const double a1 = D[1] / D[0], a0 = D[2] / D[0];
+  const double disc = a1 * a1 - 4.0 * a0;
+  if (disc < 0) return std::sqrt(std::fabs(a0));
+  return 0.5 * (std::fabs(a1) + std::sqrt(disc));
+}
+
+/// Largest d f_f / d x' of a friction model in the plant [N s/m]: the smoothing slope (B.7)
+/// inside +-qd_th and the branch slopes kappa - alpha (tau_s - tau_c) exp(-alpha |qd|) outside
+/// (largest at |qd| = qd_th), over both sides, divided by r^2 for a rotary model.
+double friction_slope(const FrictionSpec& f) {
+  const auto& m = f.model;
+  double b = 0.0;
+  const double th = m.qd_threshold > 0 ? m.qd_threshold : 0.0;
+  for (const tc::FrictionSide* sd : {&m.positive, &m.negative})
+    b = std::max(b, std::fabs(sd->kappa) + sd->alpha * std::fabs(sd->tau_s - sd->tau_c));
+  if (th > 0) {
+    // the interpolation at q = 0 (the spring term cancels in the difference)
+    const double tp = tc::friction_torque(m, 0.0, th), tn = tc::friction_torque(m, 0.0, -th);
+    b = std::max(b, std::fabs(tp - tn) / (2.0 * th));
+  } else if (m.positive.tau_c != m.negative.tau_c || m.positive.tau_s != m.negative.tau_s) {
+    b = kInf;  // discontinuous at x' = 0: no explicit integrator resolves it
+  }
+  const double r = f.kind == FrictionKind::kRotary ? f.radius : 1.0;
+  return b / (r * r);
+}
+
 void validate_device(const DeviceSpec& d, const std::string& who, double T, int substeps) {
   require(fin(d.m) && d.m > 0, who + ".m", "finite and > 0");
   require(fin(d.b) && d.b >= 0, who + ".b", "finite and >= 0");
@@ -146,9 +199,55 @@ void validate_device(const DeviceSpec& d, const std::string& who, double T, int 
   for (double wc : {d.actuator.bandwidth, d.force_sensor_bandwidth})
     require(!std::isfinite(wc) || wc * T / substeps <= 2.0, who + " filter bandwidth",
             "at most 2 substeps/sample_time (RK4 stability of the filter state); use inf for no filter");
+  const auto& a = d.actuator;
+  if (a.has_transfer_function()) {
+    const auto& D = a.denominator;
+    const auto& N = a.numerator;
+    require(D.size() == 2 || D.size() == 3, who + ".actuator.denominator", "of degree 1 or 2 (2 or 3 coefficients)");
+    require(!N.empty() && N.size() < D.size(), who + ".actuator.numerator",
+            "non-empty and of lower degree than the denominator (a strictly proper filter)");
+    for (double c : D) require(fin(c), who + ".actuator.denominator", "finite");
+    for (double c : N) require(fin(c), who + ".actuator.numerator", "finite");
+    require(D[0] != 0.0, who + ".actuator.denominator", "with a non-zero leading coefficient");
+    // stable poles: monic a1, a0 > 0 (Routh-Hurwitz for degree <= 2)
+    bool stable = true;
+    for (std::size_t i = 1; i < D.size(); ++i) stable = stable && D[i] / D[0] > 0.0;
+    require(stable, who + ".actuator.denominator", "with its poles in the open left half-plane");
+    const double pole = actuator_pole_magnitude(a);
+    require(pole * T / substeps <= 2.0, who + ".actuator transfer function",
+            "with its poles at most 2 substeps/sample_time in magnitude (RK4 stability of the filter states)");
+  }
+  const auto& f = d.friction;
+  if (f.enabled) {
+    if (const char* e = tc::friction_model_error(f.model)) require(false, who + ".friction.model (" + e + ")", "finite");
+    if (f.kind == FrictionKind::kRotary)
+      require(fin(f.radius) && f.radius > 0, who + ".friction.radius", "finite and > 0 for a rotary model");
+    // The smoothing (B.7) makes the friction a steep viscous term near x' = 0: RK4 on the substep
+    // grid is stable for b_f h / m <= 2 (real-axis stability limit 2.78).
+    const double bf = friction_slope(f);
+    require(bf * (T / substeps) / d.m <= 2.0, who + ".friction",
+            "not stiffer than the integrator grid: largest friction slope b_f [N s/m] x sample_time/substeps / m "
+            "must be <= 2 (raise substeps, or the model's qd_threshold)");
+  }
 }
 
 }  // namespace
+
+int min_substeps(const TeleopScenario& s) {
+  // each check is rate x T / substeps <= 2 (filters: |pole|; friction: b_f / m)
+  double rate = 0.0;
+  auto device = [&](const DeviceSpec& d) {
+    if (std::isfinite(d.actuator.bandwidth)) rate = std::max(rate, d.actuator.bandwidth);
+    if (std::isfinite(d.force_sensor_bandwidth)) rate = std::max(rate, d.force_sensor_bandwidth);
+    if (d.actuator.has_transfer_function() && d.actuator.denominator.size() >= 2 && d.actuator.denominator[0] != 0)
+      rate = std::max(rate, actuator_pole_magnitude(d.actuator));
+    if (d.friction.enabled && d.m > 0) rate = std::max(rate, friction_slope(d.friction) / d.m);
+  };
+  device(s.master);
+  if (s.slave_enabled) device(s.slave);
+  if (!std::isfinite(rate) || !(s.T > 0)) return 1000;
+  return std::max(1, static_cast<int>(std::ceil(rate * s.T / 2.0 - 1e-12)));
+}
 
 void validate(const TeleopScenario& s) {
   require(fin(s.duration) && s.duration > 0, "duration", "finite and > 0");
@@ -210,12 +309,16 @@ void validate(const TeleopScenario& s) {
   require(fin(s.verdict.window) && s.verdict.window > 0, "verdict.window", "finite and > 0");
   require(s.verdict.oscillation_amplitude > 0, "verdict.oscillation_amplitude", "> 0");
   require(s.verdict.min_reversals >= 1, "verdict.min_reversals", ">= 1");
+  require(fin(s.verdict.oscillation_window) && s.verdict.oscillation_window > 0, "verdict.oscillation_window",
+          "finite and > 0");
+  require(s.verdict.force_oscillation_amplitude > 0, "verdict.force_oscillation_amplitude", "> 0");
 }
 
 namespace {
 
-// Continuous state of the world.
-enum : int { XM, VM, XS, VS, UM, US, EH, EE, XI, VI, FE, kStates };
+// Continuous state of the world. UM1/UM2 (US1/US2) are the master's (slave's) actuator filter
+// states; FW the work of the slave's plant friction.
+enum : int { XM, VM, XS, VS, UM1, UM2, US1, US2, EH, EE, XI, VI, FE, FW, kStates };
 using State = std::array<double, kStates>;
 
 struct Inputs {  // held over one integrator substep
@@ -223,40 +326,90 @@ struct Inputs {  // held over one integrator substep
   double fe_d = 0;              // held f_e^d of the master (drives the ideal model)
 };
 
+/// An actuator filter of order 0..2 in controllable canonical form:
+///   order 2: z1' = z2, z2' = -a0 z1 - a1 z2 + u, y = c0 z1 + c1 z2  (N/D = (c1 s + c0)/(s^2 + a1 s + a0))
+///   order 1: z1' = a0 (k u - z1), y = z1                              (N/D = k a0/(s + a0))
+///   order 0: y = d u (no filter: the gain alone)
+struct Filter {
+  int order = 0;
+  double a0 = 0, a1 = 0, c0 = 0, c1 = 0, d = 1;
+  static Filter of(const ActuatorSpec& a) {
+    Filter f;
+    if (a.has_transfer_function()) {
+      const auto& D = a.denominator;
+      const double lead = D[0];
+      f.order = static_cast<int>(D.size()) - 1;
+      std::array<double, 2> n{0.0, 0.0};  // coefficients of s^0, s^1
+      for (std::size_t i = 0; i < a.numerator.size(); ++i) n[a.numerator.size() - 1 - i] = a.numerator[i] / lead;
+      f.a0 = D.back() / lead;
+      f.a1 = f.order == 2 ? D[1] / lead : 0.0;
+      f.c0 = f.order == 2 ? n[0] : n[0] / f.a0;  // order 1: k = DC gain
+      f.c1 = n[1];
+      f.d = 0.0;
+    } else if (std::isfinite(a.bandwidth)) {  // gain / (1 + s / w_c)
+      f.order = 1;
+      f.a0 = a.bandwidth;
+      f.c0 = a.gain;
+      f.d = 0.0;
+    } else {
+      f.d = a.gain;
+    }
+    return f;
+  }
+  // output from the states (order >= 1: strictly proper, no feedthrough)
+  double output(double z1, double z2) const { return order == 0 ? 0.0 : order == 1 ? z1 : c0 * z1 + c1 * z2; }
+  double applied(double z1, double z2, double u) const { return order == 0 ? d * u : output(z1, z2); }
+  void deriv(double z1, double z2, double u, double& dz1, double& dz2) const {
+    if (order == 2) {
+      dz1 = z2;
+      dz2 = -a0 * z1 - a1 * z2 + u;
+    } else if (order == 1) {
+      dz1 = a0 * (c0 * u - z1);
+      dz2 = 0.0;
+    } else {
+      dz1 = dz2 = 0.0;
+    }
+  }
+};
+
 struct World {
   const TeleopScenario& s;
-  double wc_m, wc_s;  // filter poles (inf = none)
-  double wf;          // force sensor pole (inf = none)
+  Filter fm, fs;  // actuator filters
+  double wf;      // force sensor pole (inf = none)
+  // Master acceleration at the measurement instant: the actuator force of a filter state (a
+  // filter-less actuator's new command is not applied yet: 0).
   double acc_master(const State& x, double t, double& fh) const {
-    const double um = std::isfinite(wc_m) ? x[UM] : 0.0;
-    return acc_master_u(x, t, fh, um);
+    return acc_master_u(x, t, fh, fm.output(x[UM1], x[UM2]));
   }
   double acc_master_u(const State& x, double t, double& fh, double um) const {
     const OperatorSpec& o = s.op;
     const double Fd = operator_force(o, t);
     const double spring = o.kh * (x[XM] - s.master.x0);
-    const double a = (um + Fd - (s.master.b + o.bh) * x[VM] - spring) / (s.master.m + o.mh);
+    const double ffr = friction_force(s.master.friction, x[XM], x[VM]);
+    const double a = (um + Fd - (s.master.b + o.bh) * x[VM] - spring - ffr) / (s.master.m + o.mh);
     fh = Fd - o.mh * a - o.bh * x[VM] - spring;  // (2.12)
     return a;
   }
   void deriv(const State& x, double t, const Inputs& in, State& dx) const {
-    const double um = std::isfinite(wc_m) ? x[UM] : s.master.actuator.gain * in.cmd_m;
-    const double us = std::isfinite(wc_s) ? x[US] : s.slave.actuator.gain * in.cmd_s;
+    const double um = fm.applied(x[UM1], x[UM2], in.cmd_m);
+    const double us = fs.applied(x[US1], x[US2], in.cmd_s);
     double fh = 0;
     const double am = acc_master_u(x, t, fh, um);
     dx[XM] = x[VM];
     dx[VM] = am;
     dx[EH] = fh * x[VM];
-    dx[UM] = std::isfinite(wc_m) ? wc_m * (s.master.actuator.gain * in.cmd_m - x[UM]) : 0.0;
+    fm.deriv(x[UM1], x[UM2], in.cmd_m, dx[UM1], dx[UM2]);
     if (s.slave_enabled) {
       const double fe = wall_force(s.wall, x[XS], x[VS]);
+      const double ffr = friction_force(s.slave.friction, x[XS], x[VS]);
       dx[XS] = x[VS];
-      dx[VS] = (us - fe - s.slave.b * x[VS]) / s.slave.m;
+      dx[VS] = (us - fe - s.slave.b * x[VS] - ffr) / s.slave.m;
       dx[EE] = fe * x[VS];
-      dx[US] = std::isfinite(wc_s) ? wc_s * (s.slave.actuator.gain * in.cmd_s - x[US]) : 0.0;
+      dx[FW] = ffr * x[VS];
+      fs.deriv(x[US1], x[US2], in.cmd_s, dx[US1], dx[US2]);
       dx[FE] = std::isfinite(wf) ? wf * (fe - x[FE]) : 0.0;
     } else {
-      dx[XS] = dx[VS] = dx[EE] = dx[US] = dx[FE] = 0.0;
+      dx[XS] = dx[VS] = dx[EE] = dx[FW] = dx[US1] = dx[US2] = dx[FE] = 0.0;
     }
     // ideal master impedance driven by the same operator force and held f_e^d
     const auto& tm = s.master.controller.target;
@@ -312,13 +465,189 @@ double peak_to_peak(const std::vector<double>& a, std::size_t i0, std::size_t i1
   return *hi - *lo;
 }
 
+std::string fmt_g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+/// Std of a set of values (population form of stddev over the collected differences).
+double stddev_of(const std::vector<double>& d) {
+  if (d.size() < 2) return 0.0;
+  double m = 0;
+  for (double v : d) m += v;
+  m /= static_cast<double>(d.size());
+  double q = 0;
+  for (double v : d) q += (v - m) * (v - m);
+  return std::sqrt(q / static_cast<double>(d.size() - 1));
+}
+
+/// TeleopMetrics::contact_force_step_std and wall_force_step_std: differences between
+/// consecutive samples in settled contact (true wall force > 0 since at least kContactSettle).
+void contact_step_stds(const Trace& tr, double& measured, double& wall) {
+  measured = wall = 0.0;
+  if (!tr.has("fe_wall")) return;
+  const auto& t = tr["t"];
+  const auto& fw = tr["fe_wall"];
+  const auto& fe = tr["fe"];
+  std::vector<double> dm, dw;
+  double since = kInf;  // start of the current contact
+  for (std::size_t i = 0; i < fw.size(); ++i) {
+    if (!(fw[i] > 0.0)) {
+      since = kInf;
+      continue;
+    }
+    if (since == kInf) since = t[i];
+    if (i > 0 && fw[i - 1] > 0.0 && t[i - 1] - since >= kContactSettle - 1e-12) {
+      dm.push_back(fe[i] - fe[i - 1]);
+      dw.push_back(fw[i] - fw[i - 1]);
+    }
+  }
+  measured = stddev_of(dm);
+  wall = stddev_of(dw);
+}
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<long>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
 }  // namespace
 
+bool detect_oscillation(const std::vector<double>& t, const std::vector<double>& y, double threshold, double window,
+                        Oscillation& out) {
+  const std::size_t n = std::min(t.size(), y.size());
+  if (n < 8 || !(window > 0) || !(threshold > 0)) return false;
+  const double step = 0.25 * window;
+  std::vector<double> r;
+  std::vector<std::size_t> rev_i;
+  std::vector<double> rev_swing;
+  std::size_t i0 = 0;
+  // windows [ws, ws + window] sliding by a quarter; the last one ends at the last sample
+  for (double ws = t[0]; ws + window <= t[n - 1] + 1e-9 * window; ws += step) {
+    while (i0 < n && t[i0] < ws - 1e-12) ++i0;
+    std::size_t i1 = i0;
+    while (i1 < n && t[i1] <= ws + window + 1e-12) ++i1;
+    if (i1 - i0 < 8) continue;
+    // linear detrend (least squares over the window)
+    double st = 0, sy = 0, stt = 0, sty = 0;
+    const double cnt = static_cast<double>(i1 - i0);
+    for (std::size_t i = i0; i < i1; ++i) {
+      const double tc = t[i] - ws;
+      st += tc;
+      sy += y[i];
+      stt += tc * tc;
+      sty += tc * y[i];
+    }
+    const double den = cnt * stt - st * st;
+    const double slope = den != 0 ? (cnt * sty - st * sy) / den : 0.0;
+    const double icpt = (sy - slope * st) / cnt;
+    r.resize(i1 - i0);
+    bool finite = true;
+    for (std::size_t i = i0; i < i1; ++i) {
+      r[i - i0] = y[i] - (icpt + slope * (t[i] - ws));
+      finite = finite && std::isfinite(r[i - i0]);
+    }
+    if (!finite) continue;
+    // reversals with hysteresis `threshold`: a reversal is an extremum the signal then leaves by
+    // more than the threshold; its swing is the distance from the previous extremum (> threshold)
+    rev_i.clear();
+    rev_swing.clear();
+    int dir = 0;
+    double ext = r[0], hi = r[0], lo = r[0], last = r[0];
+    std::size_t ext_i = 0;
+    for (std::size_t j = 0; j < r.size(); ++j) {
+      const double v = r[j];
+      if (dir == 0) {
+        if (v > hi) hi = v;
+        if (v < lo) lo = v;
+        if (hi - v > threshold) {
+          dir = -1;
+          last = hi;
+          ext = v;
+          ext_i = j;
+        } else if (v - lo > threshold) {
+          dir = 1;
+          last = lo;
+          ext = v;
+          ext_i = j;
+        }
+      } else if ((dir > 0 && v > ext) || (dir < 0 && v < ext)) {
+        ext = v;
+        ext_i = j;
+      } else if (std::fabs(ext - v) > threshold) {
+        rev_i.push_back(ext_i);
+        rev_swing.push_back(std::fabs(ext - last));
+        last = ext;
+        dir = -dir;
+        ext = v;
+        ext_i = j;
+      }
+    }
+    // sustained: at least two reversals in every quarter, the last quarter's median swing at
+    // least half the first's (a decaying ring after an impact is not sustained)
+    std::array<int, 4> per{0, 0, 0, 0};
+    std::array<std::vector<double>, 4> sw;
+    for (std::size_t k = 0; k < rev_i.size(); ++k) {
+      const double tk = t[i0 + rev_i[k]] - ws;
+      const int q = std::clamp(static_cast<int>(std::floor(tk / step)), 0, 3);
+      ++per[static_cast<std::size_t>(q)];
+      sw[static_cast<std::size_t>(q)].push_back(rev_swing[k]);
+    }
+    if (*std::min_element(per.begin(), per.end()) < 2) continue;
+    if (median_of(sw[3]) < 0.5 * median_of(sw[0])) continue;
+    // frequency from the median time between reversals (half a period), robust to an
+    // oscillation that fills only part of the window
+    std::vector<double> gaps;
+    for (std::size_t k = 1; k < rev_i.size(); ++k) gaps.push_back(t[i0 + rev_i[k]] - t[i0 + rev_i[k - 1]]);
+    const double half_period = median_of(gaps);
+    out.frequency = half_period > 0 ? 0.5 / half_period : 0.0;
+    out.amplitude = 0.5 * median_of(rev_swing);
+    out.threshold = threshold;
+    out.start = ws;
+    out.reversals = static_cast<int>(rev_i.size());
+    return true;
+  }
+  return false;
+}
+
 void apply_verdict(const VerdictSpec& v, const Trace& tr, bool slave, double duration, Verdict& out,
-                   std::string& reason, double& when) {
+                   std::string& reason, double& when, Oscillation* osc) {
   const auto& t = tr["t"];
   const std::size_t n = t.size();
   if (n < 8) return;
+  // sustained oscillation at any frequency up to Nyquist, anywhere in the run
+  {
+    struct Sig {
+      const char* name;
+      double threshold;
+      const char* unit;
+    };
+    const Sig sigs[] = {{"fe_wall", v.force_oscillation_amplitude, "N"},
+                        {"fe", v.force_oscillation_amplitude, "N"},
+                        {"xs", v.oscillation_amplitude, "m"},
+                        {"xm", v.oscillation_amplitude, "m"}};
+    const double ow = std::min(v.oscillation_window, 0.25 * duration);
+    for (const Sig& g : sigs) {
+      const bool slave_sig = std::string(g.name) != "xm";
+      if ((slave_sig && !slave) || !tr.has(g.name)) continue;
+      Oscillation o;
+      if (!detect_oscillation(t, tr[g.name], g.threshold, ow, o)) continue;
+      o.signal = g.name;
+      if (osc) *osc = o;
+      out = Verdict::kUnstable;
+      char buf[300];
+      std::snprintf(buf, sizeof buf,
+                    "%s oscillates from t = %.4g s: sustained oscillation at %.4g Hz, amplitude %.3g %s (peak-to-peak "
+                    "threshold %.3g %s; %d reversals in %.3g s, not decaying)",
+                    g.name, o.start, o.frequency, o.amplitude, g.unit, g.threshold, g.unit, o.reversals, ow);
+      reason = buf;
+      when = o.start;
+      return;
+    }
+  }
   const double window = std::min(v.window, 0.25 * duration);
   std::size_t i0 = n;
   while (i0 > 0 && t[i0 - 1] >= t[n - 1] - window) --i0;
@@ -430,7 +759,7 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   double Ec0 = 0.0;
   bool nc_started = false;
 
-  World w{s, s.master.actuator.bandwidth, s.slave.actuator.bandwidth, s.slave.force_sensor_bandwidth};
+  World w{s, Filter::of(s.master.actuator), Filter::of(s.slave.actuator), s.slave.force_sensor_bandwidth};
   State x{};
   x[XM] = s.master.x0;
   x[VM] = s.master.v0;
@@ -447,7 +776,7 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   Trace& tr = res.trace;
   const char* cols[] = {"t",  "xm",      "vm",      "xs",      "vs",    "xm_d",  "fh",    "fe",    "fm",     "fs",
                         "v_m", "sigma_m", "sigma_s", "x_ideal", "E_h",   "E_e",   "E_net", "E_obs", "trend", "profile",
-                        "am"};
+                        "am", "fe_wall", "ff_m", "ff_s"};
   for (const char* c : cols) tr.add(c);
   for (auto& c : tr.columns) c.reserve(static_cast<std::size_t>(N));
   auto col = [&](int i) -> std::vector<double>& { return tr.columns[static_cast<std::size_t>(i)]; };
@@ -460,6 +789,8 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   double held_fe_d = 0.0;
   double profile_val = 0.0;
   double last_contact = -1.0;
+  double drift_time = kInf, max_v_drift = 0.0;
+  std::string drift_what;
 
   for (long k = 0; k < N; ++k) {
     const double t = static_cast<double>(k) * T;
@@ -555,30 +886,44 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
       w.deriv(x, t, in0, dx0);
       col(20).push_back(dx0[VM]);
     }
+    col(21).push_back(fe_true);
+    col(22).push_back(friction_force(s.master.friction, x[XM], x[VM]));
+    col(23).push_back(s.slave_enabled ? friction_force(s.slave.friction, x[XS], x[VS]) : 0.0);
     if (two_state && profile_val > 0.5) m.time_in_L += T;
     if (continuous) m.time_in_L += T * profile_val;
 
-    // --- bounds
+    // --- bounds: a non-finite state, a velocity or a force beyond its bound is a divergence (the
+    // run stops); a position beyond its bound with everything else bounded is a drift (the run
+    // goes on, and the verdict says "drifted" unless it diverges later)
     if (!diverged) {
       const double states[] = {x[XM], x[VM], x[XS], x[VS], master->f, fs, fh, fe};
       bool bad = false;
       for (double v : states) bad = bad || !std::isfinite(v);
-      bad = bad || std::fabs(x[XM]) > vb.position_bound || std::fabs(x[XS]) > vb.position_bound ||
-            std::fabs(x[VM]) > vb.velocity_bound || std::fabs(x[VS]) > vb.velocity_bound ||
+      bad = bad || std::fabs(x[VM]) > vb.velocity_bound || std::fabs(x[VS]) > vb.velocity_bound ||
             std::fabs(master->f) > vb.force_bound || std::fabs(fs) > vb.force_bound || std::fabs(fe) > vb.force_bound;
+      const bool far = std::fabs(x[XM]) > vb.position_bound || std::fabs(x[XS]) > vb.position_bound;
       if (bad) {
         diverged = true;
         res.verdict = Verdict::kUnstable;
         res.verdict_time = t;
-        char buf[240];
+        char buf[260];
         std::snprintf(buf, sizeof buf,
-                      "a state left its bound at t = %.4g s (xm %.3g, xs %.3g m, vm %.3g, vs %.3g m/s, fm %.3g, fs %.3g, "
-                      "fe %.3g N; bounds %g m, %g m/s, %g N)",
-                      t, x[XM], x[XS], x[VM], x[VS], master->f, fs, fe, vb.position_bound, vb.velocity_bound,
-                      vb.force_bound);
+                      "diverged: a state left its bound at t = %.4g s (xm %.3g, xs %.3g m, vm %.3g, vs %.3g m/s, fm %.3g, "
+                      "fs %.3g, fe %.3g N; bounds %g m/s, %g N)",
+                      t, x[XM], x[XS], x[VM], x[VS], master->f, fs, fe, vb.velocity_bound, vb.force_bound);
         res.verdict_reason = buf;
         break;  // nothing meaningful after divergence
       }
+      if (far && drift_time == kInf) {
+        drift_time = t;
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "%s left +-%g m at t = %.4g s (xm %.3g, xs %.3g m)",
+                      std::fabs(x[XM]) > vb.position_bound ? "xm" : "xs", vb.position_bound, t, x[XM], x[XS]);
+        drift_what = buf;
+      }
+    }
+    if (drift_time < kInf) {
+      max_v_drift = std::max({max_v_drift, std::fabs(x[VM]), s.slave_enabled ? std::fabs(x[VS]) : 0.0});
     }
 
     // --- integrate to t_{k+1}, commands held (ZOH); actuator delay on the integrator grid
@@ -670,10 +1015,26 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   m.energy_network = x[EH] - x[EE];
   m.energy_network_min = n ? *std::min_element(tr["E_net"].begin(), tr["E_net"].end()) : 0.0;
   if (two_state) m.profile_switches = two_state->switches();
+  m.friction_work_slave = x[FW];
+  contact_step_stds(tr, m.contact_force_step_std, m.wall_force_step_std);
 
+  if (res.verdict == Verdict::kStable) {
+    apply_verdict(vb, tr, s.slave_enabled, s.duration, res.verdict, res.verdict_reason, res.verdict_time,
+                  &m.oscillation);
+    m.oscillating = !m.oscillation.signal.empty();
+  }
+  if (res.verdict == Verdict::kStable && drift_time < kInf) {
+    res.verdict = Verdict::kDrifted;
+    res.verdict_time = drift_time;
+    char buf[200];
+    std::snprintf(buf, sizeof buf, ", with |v| <= %.3g m/s after it (bounded velocity and forces: a drift, not a divergence)",
+                  max_v_drift);
+    res.verdict_reason = "drifted: " + drift_what + buf;
+  }
   if (res.verdict == Verdict::kStable)
-    apply_verdict(vb, tr, s.slave_enabled, s.duration, res.verdict, res.verdict_reason, res.verdict_time);
-  if (res.verdict == Verdict::kStable) res.verdict_reason = "bounded and not oscillating (rule of VerdictSpec)";
+    res.verdict_reason = "bounded and not oscillating (rules of VerdictSpec: no sustained oscillation above " +
+                         fmt_g(vb.oscillation_amplitude) + " m / " + fmt_g(vb.force_oscillation_amplitude) +
+                         " N peak-to-peak up to the Nyquist frequency)";
   return res;
 }
 

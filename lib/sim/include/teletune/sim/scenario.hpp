@@ -36,6 +36,7 @@
 // PROFILE = {"ms": 1, "bs": 20, "ks": 100}
 // The slave's "impedance" is used by adaptation mode "fixed"; two_state/continuous use H and L.
 #include <string>
+#include <vector>
 
 #include "teletune/control_io/tuning.hpp"
 #include "teletune/core/json.hpp"
@@ -62,5 +63,32 @@ Json scenario_to_json(const TeleopScenario& s);
 /// `file` names the tuning file in errors from that section.
 void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_profile = 'L',
                   const std::string& file = "tuning file");
+
+/// The devices of a scenario an identified model is put on.
+enum class PlantDevice : int { kNone = 0, kMaster = 1, kSlave = 2, kBoth = 3 };
+const char* to_string(PlantDevice d) noexcept;
+/// "none", "master", "slave", "both"; false if unknown.
+bool plant_device_from_string(const std::string& s, PlantDevice& d) noexcept;
+
+/// Where the identified models of a tuning file go in the validation plant, and in which units
+/// the friction was identified (the pipeline manifest's "device", "kind", "radius").
+struct IdentifiedPlantMap {
+  PlantDevice actuator = PlantDevice::kNone;
+  PlantDevice friction = PlantDevice::kNone;
+  FrictionKind friction_kind = FrictionKind::kRotary;
+  double friction_radius = 0.0;  ///< transmission radius r [m] (rotary only)
+};
+
+/// Puts what a tuning file identified into the scenario's plant (not its controllers):
+/// - actuator (first joint of the "actuator" section): the continuous model N(s)/D(s) as the
+///   device's ActuatorSpec transfer function (first- or second-order, exact), and its dead time in
+///   seconds, delay_samples x sample_time, as ActuatorSpec::delay. An FIR model is refused (no
+///   continuous filter to simulate: identify with --model first or second).
+/// - friction (first joint of the "friction" section): the full model (B.4)/(B.7) as the device's
+///   FrictionSpec, rotary through friction_radius or linear.
+/// Returns one line per model applied, for reports. std::invalid_argument when the map asks for a
+/// section the file does not have, an FIR model, or a rotary friction without a radius.
+std::vector<std::string> apply_identified_plant(TeleopScenario& s, const tuning_file::Tuning& t,
+                                                const IdentifiedPlantMap& map);
 
 }  // namespace teletune::sim

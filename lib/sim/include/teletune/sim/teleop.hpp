@@ -5,11 +5,18 @@
 // World (continuous time, integrated by RK4 on a grid of T/substeps):
 //   master (2.4) + operator (2.12):  m_m xm'' + b_m xm' = u_m + f_h,
 //       f_h = F_des(t) - m_h xm'' - b_h xm' - k_h (xm - xm(0))   (force source when m_h=b_h=k_h=0)
-//   slave (2.7):                      m_s xs'' + b_s xs' = u_s - f_e
+//   slave (2.7):                      m_s xs'' + b_s xs' = u_s - f_e - f_f(xs, xs')
+//   friction (optional, FrictionSpec): f_f = tau_f(x / r, x' / r) / r, the identified joint
+//                  friction (B.4)/(B.7) through a transmission of radius r (rotary model), or
+//                  f_f = tau_f(x, x') with a model identified in linear units [N, m]; the
+//                  master's equation gets its own f_f the same way
 //   wall (2.10):   f_e = k_e (xs - x_e) + b_e xs'  for xs >= x_e, else 0 (optionally clipped at 0:
 //                  a unilateral wall cannot pull)
-//   actuators:     u = gain/(1 + s/w_c) applied to the command delayed by `delay` (first-order lag
-//                  of 6.3.1, F1 = 74.93/(s + 72.9) is gain 1.028, w_c = 72.9 rad/s)
+//   actuators:     u = F(s) applied to the command delayed by `delay` [s]: the first-order lag
+//                  F = gain/(1 + s/w_c) of 6.3.1 (F1 = 74.93/(s + 72.9) is gain 1.028,
+//                  w_c = 72.9 rad/s), or an identified strictly proper N(s)/D(s) of order 1 or 2
+//                  (F2 = (-24.42 s + 24860)/(s^2 + 304.3 s + 24860) of (6.11)), simulated exactly
+//                  in controllable canonical form on the integrator grid
 // Controllers run every T with zero-order hold of their force command. The channel (2.9)
 // transmits sampled packets; a signal received at t is the last packet sent at or before
 // t - d(t), d(t) = d0 + d_amp sin(2 pi f_d t) (>= 0). Master -> slave: xm, xm', f_h and the f_e^d
@@ -18,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "teletune/control/friction_ff.hpp"
 #include "teletune/control/switching.hpp"
 #include "teletune/control/variable_impedance.hpp"
 #include "teletune/control/impedance.hpp"
@@ -26,6 +34,8 @@
 namespace teletune::sim {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/// Time after the start of a contact from which it counts as settled (TeleopMetrics) [s].
+constexpr double kContactSettle = 0.2;
 
 /// Which runtime controller drives a device.
 enum class ControllerKind : int {
@@ -69,17 +79,42 @@ struct ControllerSpec {
 };
 
 struct ActuatorSpec {
-  double delay = 0.0;        ///< input delay [s] (resolved on the integrator grid), >= 0
+  double delay = 0.0;        ///< input dead time [s] (resolved on the integrator grid), >= 0
   double bandwidth = kInf;   ///< first-order lag pole w_c [rad/s]; inf = no filter
   double gain = 1.0;         ///< DC gain of the filter [-]
+  /// Identified filter N(s)/D(s) (descending powers of s; D of degree 1 or 2 with a non-zero
+  /// leading coefficient, deg N < deg D, all poles in the open left half-plane). When set it
+  /// replaces bandwidth/gain. Dimensionless: a torque-to-torque filter is the same
+  /// force-to-force filter behind a transmission.
+  std::vector<double> numerator, denominator;
   double force_limit = kInf; ///< |command| clip [N]
+  bool has_transfer_function() const noexcept { return !denominator.empty(); }
 };
+
+/// Units the friction model was identified in.
+enum class FrictionKind : int {
+  kLinear = 0,  ///< [N, m, m/s]: f_f = tau_f(x, x')
+  kRotary = 1,  ///< [N m, rad, rad/s] on a joint driving the linear device through radius r
+};
+const char* to_string(FrictionKind k) noexcept;
+bool friction_kind_from_string(const std::string& s, FrictionKind& k) noexcept;
+
+/// Friction in the plant: the identified model (B.4) with smoothing (B.7).
+struct FrictionSpec {
+  bool enabled = false;
+  FrictionKind kind = FrictionKind::kRotary;
+  double radius = 0.0;  ///< transmission radius r [m/rad] (x = r q, f = tau / r); rotary only, > 0
+  control::FrictionModel model;
+};
+/// Friction force [N] on a linear device at position x [m] and velocity xd [m/s] (0 if disabled).
+double friction_force(const FrictionSpec& f, double x, double xd) noexcept;
 
 struct DeviceSpec {
   double m = 1.0, b = 0.0;   ///< real mass [kg] and damping [N s/m] of (2.4)/(2.7)
   double x0 = 0.0, v0 = 0.0; ///< initial position [m] and velocity [m/s]
   ControllerSpec controller;
   ActuatorSpec actuator;
+  FrictionSpec friction;     ///< plant friction (disabled by default)
   /// Slave only: force sensor f_e measured through w_f/(s + w_f) [rad/s]; inf = ideal sensor.
   double force_sensor_bandwidth = kInf;
 };
@@ -152,19 +187,50 @@ struct VariableImpedanceSpec {
   double contact_release_time = 1.0;
 };
 
-/// Rule for the verdict. Unstable if any state leaves the bounds (or is NaN), or if over the
-/// last `window` seconds a device position oscillates: detrended peak-to-peak above
-/// `oscillation_amplitude`, at least `min_reversals` reversals of swings larger than
-/// oscillation_amplitude / 2 (hysteresis: a ripple on a slow motion does not count), and the second half of
-/// the window keeps at least half the peak-to-peak of the first half (not decaying).
+/// Rule for the verdict.
+/// - Diverged (unstable): a state is NaN, or a velocity or force leaves its bound.
+/// - Drifted (not unstable): a position leaves position_bound while every velocity and force stays
+///   within its bound for the whole run (bounded velocity: the position grows at most linearly,
+///   e.g. a master with km = 0 under a force offset has no return spring).
+/// - Slow oscillation (unstable): over the last `window` seconds a device position oscillates:
+///   detrended peak-to-peak above `oscillation_amplitude`, at least `min_reversals` reversals of
+///   swings larger than oscillation_amplitude / 2 (hysteresis: a ripple on a slow motion does not
+///   count), and the second half of the window keeps at least half the peak-to-peak of the first
+///   half (not decaying).
+/// - Sustained oscillation at any frequency up to Nyquist (unstable, detect_oscillation()): in some
+///   window of `oscillation_window` seconds anywhere in the run, a signal swings by more than its
+///   peak-to-peak threshold at least twice in every quarter of the window without decaying:
+///   positions xm, xs with oscillation_amplitude [m], the measured f_e and the true wall force
+///   with force_oscillation_amplitude [N]. This catches the sample-rate limit cycle of a stiff
+///   contact (a period-2 oscillation at 1/(2T)) that the position rule cannot see (micrometres).
 struct VerdictSpec {
   double position_bound = 10.0;   ///< [m]
   double velocity_bound = 100.0;  ///< [m/s]
   double force_bound = 1e6;       ///< [N]
   double window = 4.0;            ///< [s] (capped at a quarter of the duration)
-  double oscillation_amplitude = 2e-3;  ///< [m]
+  double oscillation_amplitude = 2e-3;  ///< position threshold, peak-to-peak [m]
   int min_reversals = 6;
+  double oscillation_window = 1.0;        ///< [s] window of the sustained-oscillation rule (lowest frequency ~ 4 / window)
+  double force_oscillation_amplitude = 0.1;  ///< force threshold, peak-to-peak [N]
 };
+
+/// A sustained oscillation found by detect_oscillation().
+struct Oscillation {
+  std::string signal;      ///< trace column ("fe", "fe_wall", "xm", "xs")
+  double frequency = 0;    ///< [Hz] (reversals / 2 over their span)
+  double amplitude = 0;    ///< half the median peak-to-peak swing [signal unit]
+  double threshold = 0;    ///< the peak-to-peak threshold it exceeded [signal unit]
+  double start = 0;        ///< start of the first window where it was found [s]
+  int reversals = 0;       ///< in that window
+};
+/// Sustained oscillation of y(t) (samples t, y) with peak-to-peak swings above `threshold`, in the
+/// first window of length `window` (sliding by window / 4) in which every quarter holds at least
+/// two reversals of swings > threshold (hysteresis reversal count on the linearly detrended
+/// window) and the median swing of the last quarter is at least half that of the first quarter.
+/// Returns false if none. Frequencies up to the Nyquist frequency 1/(2 T) are found (a period-2
+/// sequence reverses at every sample); the lowest is about 4 / window.
+bool detect_oscillation(const std::vector<double>& t, const std::vector<double>& y, double threshold, double window,
+                        Oscillation& out);
 
 struct TeleopScenario {
   std::string name = "custom";
@@ -185,8 +251,12 @@ struct TeleopScenario {
 
 /// Checks ranges; throws std::invalid_argument naming the field (callers map it to their error).
 void validate(const TeleopScenario& s);
+/// The fewest RK4 substeps per sample for which the plant's filters (actuator, force sensor) and
+/// friction pass validate()'s integrator-stability checks at the scenario's sample time (at least 1).
+int min_substeps(const TeleopScenario& s);
 
-enum class Verdict : int { kStable = 0, kUnstable = 1 };
+/// kDrifted: bounded velocities with a position beyond its bound (VerdictSpec): not unstable.
+enum class Verdict : int { kStable = 0, kUnstable = 1, kDrifted = 2 };
 const char* to_string(Verdict v) noexcept;
 
 struct TeleopMetrics {
@@ -213,6 +283,14 @@ struct TeleopMetrics {
   double energy_network_min = 0;  ///< its minimum over time (< 0: active) [J]
   int profile_switches = 0;       ///< two-state switches
   double time_in_L = 0;           ///< [s]
+  /// Std of the sample-to-sample change of the measured f_e over the settled contact with the wall
+  /// (both samples in a contact that began at least kContactSettle earlier: the impact transient is
+  /// left out) [N]; 0 without contact. A period-2 oscillation of amplitude a gives 2 a.
+  double contact_force_step_std = 0;
+  double wall_force_step_std = 0;  ///< the same for the true wall force (2.10) [N]
+  double friction_work_slave = 0;  ///< energy dissipated by the slave's plant friction [J]
+  bool oscillating = false;        ///< a sustained oscillation was found (VerdictSpec)
+  Oscillation oscillation;         ///< the first one found (valid when oscillating)
 };
 
 struct TeleopResult {
@@ -220,14 +298,17 @@ struct TeleopResult {
   std::string verdict_reason;
   double verdict_time = kInf;  ///< when the bound was left [s]
   TeleopMetrics metrics;
-  Trace trace;  ///< t xm vm xs vs xm_d fh fe fm fs v_m v_s sigma_m sigma_s x_ideal E_net E_obs trend profile
+  /// t xm vm xs vs xm_d fh fe fm fs v_m sigma_m sigma_s x_ideal E_h E_e E_net E_obs trend profile am
+  /// fe_wall (true wall force at the sample) ff_m ff_s (plant friction forces) [SI]
+  Trace trace;
 };
 
 /// Runs the scenario. std::invalid_argument for an invalid scenario (validate()).
 TeleopResult simulate_teleop(const TeleopScenario& s);
 
-/// Verdict of the rule `v` on a trace with columns t, xm, vm (and xs, vs if `slave`).
+/// Verdict of the oscillation rules of `v` on a trace with columns t, xm, vm (and xs, vs, fe and,
+/// when present, fe_wall if `slave`). `osc` receives a sustained oscillation when one is found.
 void apply_verdict(const VerdictSpec& v, const Trace& tr, bool slave, double duration, Verdict& out,
-                   std::string& reason, double& when);
+                   std::string& reason, double& when, Oscillation* osc = nullptr);
 
 }  // namespace teletune::sim
