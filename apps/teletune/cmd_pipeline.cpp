@@ -601,8 +601,9 @@ class Pipeline {
     const double r = rotary ? fr_dev_.radius : 1.0;
     const std::string tq = rotary ? "N m" : "N";
     auto to_force = [&](double v, const std::string& unit) {
-      return rotary ? fmt::format("{} {} / r = {} m = {} N", fmt_num(v), unit, clean_num(r), fmt_num(v / r))
-                    : fmt::format("{} N", fmt_num(v));
+      const std::string per = unit.size() > 2 && unit.compare(unit.size() - 2, 2, "/s") == 0 ? "/s" : "";
+      return rotary ? fmt::format("{} {} / r = {} m = {} N{}", fmt_num(v), unit, clean_num(r), fmt_num(v / r), per)
+                    : fmt::format("{} N{}", fmt_num(v), per);
     };
     auto on = [](sim::PlantDevice d, const std::string& dev) {
       return d == sim::PlantDevice::kBoth ||
@@ -624,8 +625,8 @@ class Pipeline {
                         fmt_num(*m_hat)));
       if (fr_here && rate_force && !sets(s, dev, "rho-rate"))
         add("rho-rate", *rate_force / r / *m_hat,
-            fmt::format("largest rate of the identified friction feed-forward along {} = {}/s, / m_hat = {} kg",
-                        signal_src, to_force(*rate_force, tq), fmt_num(*m_hat)));
+            fmt::format("largest rate of the identified friction feed-forward along {} = {}, / m_hat = {} kg",
+                        signal_src, to_force(*rate_force, tq + "/s"), fmt_num(*m_hat)));
       if (fr_here && lipschitz && sets(s, dev, "diff-order") && !sets(s, dev, "diff-lipschitz"))
         add("diff-lipschitz", safety * *lipschitz * r,
             fmt::format("safety factor {} x sup |x'''| = {} {} of {}{} (order-2 differentiator bound)", fmt_num(safety),
@@ -927,17 +928,23 @@ void register_pipeline_commands(CLI::App& root, Registry& reg) {
       "DIR holds pipeline.json (the manifest, docs/pipeline.md): one section per step with that command's\n"
       "options by their long names (\"delay\": 0.1 is --delay 0.1), log paths relative to DIR. Steps, each an\n"
       "ordinary teletune command run in-process: tune -> stability (profile L at d + T, plotted) -> identify\n"
-      "actuator -> identify friction -> smc-gains -> simulate every validation scenario with each profile.\n"
+      "actuator -> identify friction -> smc-gains -> simulate every validation scenario as fixed L, fixed H and\n"
+      "switching (two-state adaptation), each at the design delay d (--delay or tune.delay) with the identified\n"
+      "actuator (filter and dead time) and friction in the plant of the device the manifest names (\"device\",\n"
+      "\"kind\": rotary|linear, \"radius\" [m] for a rotary friction log on the linear devices).\n"
       "Each step extends the previous step's tuning file. SMC inputs the manifest leaves out are derived from\n"
       "the identification: disturbance = largest friction residual / m_hat, rho-rate = largest rate of the\n"
       "friction feed-forward along the logged motion / m_hat, diff-lipschitz = safety x sup|q'''| (when a\n"
       "diff-order is set), slave delay-samples = actuator dead time (with \"predictive\": true).\n"
-      "Outputs: -o the tuning file (written only when every validation run is stable), --report a folder with\n"
+      "Outputs: -o the tuning file (written only when the actuator and the friction were identified and every\n"
+      "gated run, fixed L and switching, is stable without sustained oscillation; fixed H is reported, not gated),\n"
+      "--report a folder with\n"
       "report.md, its plots and steps/ (every intermediate tuning file and each step's JSON result); an\n"
       "existing report folder is replaced only if an earlier pipeline made it.\n"
-      "Exit 4 when the tuning is not absolutely stable or a validation run is unstable (report written, no\n"
-      "tuning file); a step's failure ends the pipeline with that step's exit code (a bad option in the\n"
-      "manifest is exit 3).\n"
+      "Exit 4 when the tuning is not absolutely stable, a gated validation run is unstable, or an identification\n"
+      "is missing (report written, no tuning file); a step's failure ends the pipeline with that step's exit\n"
+      "code (a bad option in the manifest is exit 3); inconsistent units or a missing device in the manifest\n"
+      "are exit 3 naming its JSON path (report written).\n"
       "Example (the README's main job):\n"
       "  teletune pipeline data -o tuning.json --report pipeline-report");
   a->add_option("dir", cmd->dir, "Folder of logs with pipeline.json (default: data)");

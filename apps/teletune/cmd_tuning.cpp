@@ -71,6 +71,10 @@ struct TuneCmd {
 
   int run() {
     resolve();
+    if (o.km == 0 && !quiet)
+      std::cerr << "teletune tune: warning: km = 0 leaves the master without a return spring: under a steady "
+                   "operator force it drifts at f_h / bm (teletune simulate reports 'drifted', not unstable); give "
+                   "--km > 0 for a master that returns to its rest position\n";
     if (!delays.empty()) return run_delays();
     TuneResult r = tune(o);
     ProfilesResult pr = make_profiles(r.params, po);

@@ -82,7 +82,13 @@ TEST(ApplyTuning, SmcSectionConfiguresEachDevice) {
   EXPECT_DOUBLE_EQ(s.slave.controller.law.K, 3.5);
   EXPECT_DOUBLE_EQ(s.slave.controller.law.phi, 0.02);
   EXPECT_DOUBLE_EQ(s.slave.controller.target.bbar, 10.0);  // profile L stays the sliding target
-  // and the configured scenario runs
+  // and the configured scenario runs. Against the default 6e5 N/m wall this saturated SMC at
+  // T = 2 ms buzzes at the 123 Hz wall mode (5.96 N amplitude, the sustained-oscillation rule of
+  // VerdictSpec); a 2e4 N/m wall (mode at 22 Hz) is contacted cleanly.
+  const ExperimentResult buzz = run_scenario(s);
+  EXPECT_EQ(buzz.verdict, Verdict::kUnstable);
+  EXPECT_NE(buzz.verdict_reason.find("fe_wall oscillates"), std::string::npos) << buzz.verdict_reason;
+  s.wall.stiffness = 2e4;
   const ExperimentResult r = run_scenario(s);
   EXPECT_EQ(r.verdict, Verdict::kStable) << r.verdict_reason;
 }

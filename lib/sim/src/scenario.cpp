@@ -326,7 +326,7 @@ TeleopScenario scenario_from_json(const Json& doc, const std::string& file) {
     JsonView r = v.at("verdict");
     r.expect_object();
     r.only_keys({"position_bound", "velocity_bound", "force_bound", "window", "oscillation_amplitude", "min_reversals",
-                 "oscillation_window", "force_oscillation_amplitude"});
+                 "oscillation_window", "force_oscillation_amplitude", "drift_velocity"});
     s.verdict.position_bound = r.number_or("position_bound", s.verdict.position_bound);
     s.verdict.velocity_bound = r.number_or("velocity_bound", s.verdict.velocity_bound);
     s.verdict.force_bound = r.number_or("force_bound", s.verdict.force_bound);
@@ -336,6 +336,7 @@ TeleopScenario scenario_from_json(const Json& doc, const std::string& file) {
     s.verdict.oscillation_window = r.number_or("oscillation_window", s.verdict.oscillation_window);
     s.verdict.force_oscillation_amplitude =
         r.number_or("force_oscillation_amplitude", s.verdict.force_oscillation_amplitude);
+    s.verdict.drift_velocity = r.number_or("drift_velocity", s.verdict.drift_velocity);
   }
   try {
     validate(s);
@@ -400,7 +401,8 @@ Json scenario_to_json(const TeleopScenario& s) {
                   {"oscillation_amplitude", s.verdict.oscillation_amplitude},
                   {"min_reversals", s.verdict.min_reversals},
                   {"oscillation_window", s.verdict.oscillation_window},
-                  {"force_oscillation_amplitude", s.verdict.force_oscillation_amplitude}};
+                  {"force_oscillation_amplitude", s.verdict.force_oscillation_amplitude},
+                  {"drift_velocity", s.verdict.drift_velocity}};
   return j;
 }
 

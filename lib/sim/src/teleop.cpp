@@ -312,6 +312,7 @@ void validate(const TeleopScenario& s) {
   require(fin(s.verdict.oscillation_window) && s.verdict.oscillation_window > 0, "verdict.oscillation_window",
           "finite and > 0");
   require(s.verdict.force_oscillation_amplitude > 0, "verdict.force_oscillation_amplitude", "> 0");
+  require(s.verdict.drift_velocity > 0, "verdict.drift_velocity", "> 0");
 }
 
 namespace {
@@ -483,25 +484,34 @@ double stddev_of(const std::vector<double>& d) {
 }
 
 /// TeleopMetrics::contact_force_step_std and wall_force_step_std: differences between
-/// consecutive samples in settled contact (true wall force > 0 since at least kContactSettle).
+/// consecutive samples of a settled contact. A contact episode runs from a sample with a positive
+/// wall force to the last such sample before a gap of kContactSettle without one (so a contact
+/// that chatters, losing the wall every other sample, is one episode); it is settled from
+/// kContactSettle after its start.
 void contact_step_stds(const Trace& tr, double& measured, double& wall) {
   measured = wall = 0.0;
   if (!tr.has("fe_wall")) return;
   const auto& t = tr["t"];
   const auto& fw = tr["fe_wall"];
   const auto& fe = tr["fe"];
+  const std::size_t n = fw.size();
   std::vector<double> dm, dw;
-  double since = kInf;  // start of the current contact
-  for (std::size_t i = 0; i < fw.size(); ++i) {
-    if (!(fw[i] > 0.0)) {
-      since = kInf;
-      continue;
+  std::size_t i = 0;
+  while (i < n) {
+    while (i < n && !(fw[i] > 0.0)) ++i;
+    if (i >= n) break;
+    const std::size_t start = i;
+    std::size_t end = i;  // last sample in contact of this episode
+    for (std::size_t j = i + 1; j < n; ++j) {
+      if (t[j] - t[end] >= kContactSettle) break;
+      if (fw[j] > 0.0) end = j;
     }
-    if (since == kInf) since = t[i];
-    if (i > 0 && fw[i - 1] > 0.0 && t[i - 1] - since >= kContactSettle - 1e-12) {
-      dm.push_back(fe[i] - fe[i - 1]);
-      dw.push_back(fw[i] - fw[i - 1]);
-    }
+    for (std::size_t k = start + 1; k <= end; ++k)
+      if (t[k - 1] - t[start] >= kContactSettle - 1e-12) {
+        dm.push_back(fe[k] - fe[k - 1]);
+        dw.push_back(fw[k] - fw[k - 1]);
+      }
+    i = end + 1;
   }
   measured = stddev_of(dm);
   wall = stddev_of(dw);
@@ -516,98 +526,118 @@ double median_of(std::vector<double> v) {
 
 }  // namespace
 
-bool detect_oscillation(const std::vector<double>& t, const std::vector<double>& y, double threshold, double window,
-                        Oscillation& out) {
-  const std::size_t n = std::min(t.size(), y.size());
-  if (n < 8 || !(window > 0) || !(threshold > 0)) return false;
-  const double step = 0.25 * window;
-  std::vector<double> r;
+namespace {
+/// One window [ws, ws + window] of detect_oscillation(): reversal times, swings and the
+/// per-quarter test.
+struct WindowStats {
+  bool sustained = false;
+  std::vector<double> swings;   ///< > threshold each
+  std::vector<double> gaps;     ///< time between consecutive reversals [s]
+  int reversals = 0;
+};
+WindowStats analyse_window(const std::vector<double>& t, const std::vector<double>& y, std::size_t i0, std::size_t i1,
+                           double ws, double window, double threshold) {
+  WindowStats w;
+  if (i1 < i0 + 8) return w;
+  // linear detrend (least squares over the window)
+  double st = 0, sy = 0, stt = 0, sty = 0;
+  const double cnt = static_cast<double>(i1 - i0);
+  for (std::size_t i = i0; i < i1; ++i) {
+    const double tc = t[i] - ws;
+    st += tc;
+    sy += y[i];
+    stt += tc * tc;
+    sty += tc * y[i];
+  }
+  const double den = cnt * stt - st * st;
+  const double slope = den != 0 ? (cnt * sty - st * sy) / den : 0.0;
+  const double icpt = (sy - slope * st) / cnt;
+  std::vector<double> r(i1 - i0);
+  for (std::size_t i = i0; i < i1; ++i) {
+    r[i - i0] = y[i] - (icpt + slope * (t[i] - ws));
+    if (!std::isfinite(r[i - i0])) return w;
+  }
+  // reversals with hysteresis `threshold`: a reversal is an extremum the signal then leaves by
+  // more than the threshold; its swing is the distance from the previous extremum (> threshold)
   std::vector<std::size_t> rev_i;
-  std::vector<double> rev_swing;
-  std::size_t i0 = 0;
-  // windows [ws, ws + window] sliding by a quarter; the last one ends at the last sample
-  for (double ws = t[0]; ws + window <= t[n - 1] + 1e-9 * window; ws += step) {
-    while (i0 < n && t[i0] < ws - 1e-12) ++i0;
-    std::size_t i1 = i0;
-    while (i1 < n && t[i1] <= ws + window + 1e-12) ++i1;
-    if (i1 - i0 < 8) continue;
-    // linear detrend (least squares over the window)
-    double st = 0, sy = 0, stt = 0, sty = 0;
-    const double cnt = static_cast<double>(i1 - i0);
-    for (std::size_t i = i0; i < i1; ++i) {
-      const double tc = t[i] - ws;
-      st += tc;
-      sy += y[i];
-      stt += tc * tc;
-      sty += tc * y[i];
-    }
-    const double den = cnt * stt - st * st;
-    const double slope = den != 0 ? (cnt * sty - st * sy) / den : 0.0;
-    const double icpt = (sy - slope * st) / cnt;
-    r.resize(i1 - i0);
-    bool finite = true;
-    for (std::size_t i = i0; i < i1; ++i) {
-      r[i - i0] = y[i] - (icpt + slope * (t[i] - ws));
-      finite = finite && std::isfinite(r[i - i0]);
-    }
-    if (!finite) continue;
-    // reversals with hysteresis `threshold`: a reversal is an extremum the signal then leaves by
-    // more than the threshold; its swing is the distance from the previous extremum (> threshold)
-    rev_i.clear();
-    rev_swing.clear();
-    int dir = 0;
-    double ext = r[0], hi = r[0], lo = r[0], last = r[0];
-    std::size_t ext_i = 0;
-    for (std::size_t j = 0; j < r.size(); ++j) {
-      const double v = r[j];
-      if (dir == 0) {
-        if (v > hi) hi = v;
-        if (v < lo) lo = v;
-        if (hi - v > threshold) {
-          dir = -1;
-          last = hi;
-          ext = v;
-          ext_i = j;
-        } else if (v - lo > threshold) {
-          dir = 1;
-          last = lo;
-          ext = v;
-          ext_i = j;
-        }
-      } else if ((dir > 0 && v > ext) || (dir < 0 && v < ext)) {
+  int dir = 0;
+  double ext = r[0], hi = r[0], lo = r[0], last = r[0];
+  std::size_t ext_i = 0;
+  for (std::size_t j = 0; j < r.size(); ++j) {
+    const double v = r[j];
+    if (dir == 0) {
+      if (v > hi) hi = v;
+      if (v < lo) lo = v;
+      if (hi - v > threshold) {
+        dir = -1;
+        last = hi;
         ext = v;
         ext_i = j;
-      } else if (std::fabs(ext - v) > threshold) {
-        rev_i.push_back(ext_i);
-        rev_swing.push_back(std::fabs(ext - last));
-        last = ext;
-        dir = -dir;
+      } else if (v - lo > threshold) {
+        dir = 1;
+        last = lo;
         ext = v;
         ext_i = j;
       }
+    } else if ((dir > 0 && v > ext) || (dir < 0 && v < ext)) {
+      ext = v;
+      ext_i = j;
+    } else if (std::fabs(ext - v) > threshold) {
+      rev_i.push_back(ext_i);
+      w.swings.push_back(std::fabs(ext - last));
+      last = ext;
+      dir = -dir;
+      ext = v;
+      ext_i = j;
     }
-    // sustained: at least two reversals in every quarter, the last quarter's median swing at
-    // least half the first's (a decaying ring after an impact is not sustained)
-    std::array<int, 4> per{0, 0, 0, 0};
-    std::array<std::vector<double>, 4> sw;
-    for (std::size_t k = 0; k < rev_i.size(); ++k) {
-      const double tk = t[i0 + rev_i[k]] - ws;
-      const int q = std::clamp(static_cast<int>(std::floor(tk / step)), 0, 3);
-      ++per[static_cast<std::size_t>(q)];
-      sw[static_cast<std::size_t>(q)].push_back(rev_swing[k]);
-    }
-    if (*std::min_element(per.begin(), per.end()) < 2) continue;
-    if (median_of(sw[3]) < 0.5 * median_of(sw[0])) continue;
-    // frequency from the median time between reversals (half a period), robust to an
-    // oscillation that fills only part of the window
-    std::vector<double> gaps;
-    for (std::size_t k = 1; k < rev_i.size(); ++k) gaps.push_back(t[i0 + rev_i[k]] - t[i0 + rev_i[k - 1]]);
+  }
+  w.reversals = static_cast<int>(rev_i.size());
+  for (std::size_t k = 1; k < rev_i.size(); ++k) w.gaps.push_back(t[i0 + rev_i[k]] - t[i0 + rev_i[k - 1]]);
+  // at least two reversals in every quarter, the last quarter's median swing at least half the
+  // first's (a decaying ring after an impact is not sustained)
+  const double step = 0.25 * window;
+  std::array<int, 4> per{0, 0, 0, 0};
+  std::array<std::vector<double>, 4> sw;
+  for (std::size_t k = 0; k < rev_i.size(); ++k) {
+    const int q = std::clamp(static_cast<int>(std::floor((t[i0 + rev_i[k]] - ws) / step)), 0, 3);
+    ++per[static_cast<std::size_t>(q)];
+    sw[static_cast<std::size_t>(q)].push_back(w.swings[k]);
+  }
+  w.sustained = *std::min_element(per.begin(), per.end()) >= 2 && median_of(sw[3]) >= 0.5 * median_of(sw[0]);
+  return w;
+}
+}  // namespace
+
+bool detect_oscillation(const std::vector<double>& t, const std::vector<double>& y, double threshold, double window,
+                        Oscillation& out) {
+  const std::size_t n = std::min(t.size(), y.size());
+  if (n < 16 || !(window > 0) || !(threshold > 0)) return false;
+  const double step = 0.25 * window;
+  auto index_at = [&](double tt, std::size_t from) {
+    while (from < n && t[from] < tt - 1e-9 * window) ++from;
+    return from;
+  };
+  // two adjacent windows [ws, ws + W], [ws + W, ws + 2 W], sliding by W / 4: both sustained, the
+  // second's median swing at least half the first's (a bounce sequence that dies out within one
+  // window after an impact is not sustained)
+  std::size_t i0 = 0;
+  for (double ws = t[0]; ws + 2.0 * window <= t[n - 1] + 1e-9 * window; ws += step) {
+    i0 = index_at(ws, i0);
+    const std::size_t im = index_at(ws + window, i0), i1 = index_at(ws + 2.0 * window, im);
+    const WindowStats a = analyse_window(t, y, i0, im, ws, window, threshold);
+    if (!a.sustained) continue;
+    const WindowStats b = analyse_window(t, y, im, std::min(n, i1 + 1), ws + window, window, threshold);
+    if (!b.sustained || median_of(b.swings) < 0.5 * median_of(a.swings)) continue;
+    std::vector<double> swings = a.swings, gaps = a.gaps;
+    swings.insert(swings.end(), b.swings.begin(), b.swings.end());
+    gaps.insert(gaps.end(), b.gaps.begin(), b.gaps.end());
+    // frequency from the median time between reversals (half a period)
     const double half_period = median_of(gaps);
     out.frequency = half_period > 0 ? 0.5 / half_period : 0.0;
-    out.amplitude = 0.5 * median_of(rev_swing);
+    out.amplitude = 0.5 * median_of(swings);
     out.threshold = threshold;
     out.start = ws;
-    out.reversals = static_cast<int>(rev_i.size());
+    out.reversals = a.reversals + b.reversals;
     return true;
   }
   return false;
@@ -629,7 +659,7 @@ void apply_verdict(const VerdictSpec& v, const Trace& tr, bool slave, double dur
                         {"fe", v.force_oscillation_amplitude, "N"},
                         {"xs", v.oscillation_amplitude, "m"},
                         {"xm", v.oscillation_amplitude, "m"}};
-    const double ow = std::min(v.oscillation_window, 0.25 * duration);
+    const double ow = std::min(v.oscillation_window, 0.125 * duration);
     for (const Sig& g : sigs) {
       const bool slave_sig = std::string(g.name) != "xm";
       if ((slave_sig && !slave) || !tr.has(g.name)) continue;
@@ -642,7 +672,7 @@ void apply_verdict(const VerdictSpec& v, const Trace& tr, bool slave, double dur
       std::snprintf(buf, sizeof buf,
                     "%s oscillates from t = %.4g s: sustained oscillation at %.4g Hz, amplitude %.3g %s (peak-to-peak "
                     "threshold %.3g %s; %d reversals in %.3g s, not decaying)",
-                    g.name, o.start, o.frequency, o.amplitude, g.unit, g.threshold, g.unit, o.reversals, ow);
+                    g.name, o.start, o.frequency, o.amplitude, g.unit, g.threshold, g.unit, o.reversals, 2.0 * ow);
       reason = buf;
       when = o.start;
       return;
@@ -776,7 +806,7 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   Trace& tr = res.trace;
   const char* cols[] = {"t",  "xm",      "vm",      "xs",      "vs",    "xm_d",  "fh",    "fe",    "fm",     "fs",
                         "v_m", "sigma_m", "sigma_s", "x_ideal", "E_h",   "E_e",   "E_net", "E_obs", "trend", "profile",
-                        "am", "fe_wall", "ff_m", "ff_s"};
+                        "am", "fe_wall", "ff_m", "ff_s", "um", "us"};
   for (const char* c : cols) tr.add(c);
   for (auto& c : tr.columns) c.reserve(static_cast<std::size_t>(N));
   auto col = [&](int i) -> std::vector<double>& { return tr.columns[static_cast<std::size_t>(i)]; };
@@ -889,12 +919,22 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
     col(21).push_back(fe_true);
     col(22).push_back(friction_force(s.master.friction, x[XM], x[VM]));
     col(23).push_back(s.slave_enabled ? friction_force(s.slave.friction, x[XS], x[VS]) : 0.0);
+    {  // actuator forces applied at t_k (after the dead time and the filter)
+      auto held = [&](const std::vector<double>& cmd, double delay) {
+        if (delay <= 0.0) return cmd[static_cast<std::size_t>(k)];
+        const long j = static_cast<long>(std::floor((t - delay) / T + 1e-9));
+        return j >= 0 ? cmd[static_cast<std::size_t>(std::min(j, k))] : 0.0;
+      };
+      col(24).push_back(w.fm.applied(x[UM1], x[UM2], held(cmd_m, s.master.actuator.delay)));
+      col(25).push_back(s.slave_enabled ? w.fs.applied(x[US1], x[US2], held(cmd_s, s.slave.actuator.delay)) : 0.0);
+    }
     if (two_state && profile_val > 0.5) m.time_in_L += T;
     if (continuous) m.time_in_L += T * profile_val;
 
     // --- bounds: a non-finite state, a velocity or a force beyond its bound is a divergence (the
-    // run stops); a position beyond its bound with everything else bounded is a drift (the run
-    // goes on, and the verdict says "drifted" unless it diverges later)
+    // run stops); so is a position beyond its bound while a device moves faster than
+    // drift_velocity. A position beyond its bound with the devices slower than that for the rest
+    // of the run is a drift: the run goes on, and the verdict says "drifted" unless it diverges.
     if (!diverged) {
       const double states[] = {x[XM], x[VM], x[XS], x[VS], master->f, fs, fh, fe};
       bool bad = false;
@@ -902,15 +942,24 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
       bad = bad || std::fabs(x[VM]) > vb.velocity_bound || std::fabs(x[VS]) > vb.velocity_bound ||
             std::fabs(master->f) > vb.force_bound || std::fabs(fs) > vb.force_bound || std::fabs(fe) > vb.force_bound;
       const bool far = std::fabs(x[XM]) > vb.position_bound || std::fabs(x[XS]) > vb.position_bound;
-      if (bad) {
+      const double speed = std::max(std::fabs(x[VM]), s.slave_enabled ? std::fabs(x[VS]) : 0.0);
+      const bool fast_far = (far || drift_time < kInf) && speed > vb.drift_velocity;
+      if (bad || fast_far) {
         diverged = true;
         res.verdict = Verdict::kUnstable;
         res.verdict_time = t;
-        char buf[260];
-        std::snprintf(buf, sizeof buf,
-                      "diverged: a state left its bound at t = %.4g s (xm %.3g, xs %.3g m, vm %.3g, vs %.3g m/s, fm %.3g, "
-                      "fs %.3g, fe %.3g N; bounds %g m/s, %g N)",
-                      t, x[XM], x[XS], x[VM], x[VS], master->f, fs, fe, vb.velocity_bound, vb.force_bound);
+        char buf[320];
+        if (bad)
+          std::snprintf(buf, sizeof buf,
+                        "diverged: a state left its bound at t = %.4g s (xm %.3g, xs %.3g m, vm %.3g, vs %.3g m/s, fm %.3g, "
+                        "fs %.3g, fe %.3g N; bounds %g m/s, %g N)",
+                        t, x[XM], x[XS], x[VM], x[VS], master->f, fs, fe, vb.velocity_bound, vb.force_bound);
+        else
+          std::snprintf(buf, sizeof buf,
+                        "diverged: a position left +-%g m (at t = %.4g s) and a device moves at %.3g m/s > %g m/s (not a "
+                        "slow drift) at t = %.4g s (xm %.3g, xs %.3g m, vm %.3g, vs %.3g m/s)",
+                        vb.position_bound, drift_time < kInf ? drift_time : t, speed, vb.drift_velocity, t, x[XM], x[XS],
+                        x[VM], x[VS]);
         res.verdict_reason = buf;
         break;  // nothing meaningful after divergence
       }
@@ -921,9 +970,7 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
                       std::fabs(x[XM]) > vb.position_bound ? "xm" : "xs", vb.position_bound, t, x[XM], x[XS]);
         drift_what = buf;
       }
-    }
-    if (drift_time < kInf) {
-      max_v_drift = std::max({max_v_drift, std::fabs(x[VM]), s.slave_enabled ? std::fabs(x[VS]) : 0.0});
+      if (drift_time < kInf) max_v_drift = std::max(max_v_drift, speed);
     }
 
     // --- integrate to t_{k+1}, commands held (ZOH); actuator delay on the integrator grid
@@ -1027,8 +1074,10 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
     res.verdict = Verdict::kDrifted;
     res.verdict_time = drift_time;
     char buf[200];
-    std::snprintf(buf, sizeof buf, ", with |v| <= %.3g m/s after it (bounded velocity and forces: a drift, not a divergence)",
-                  max_v_drift);
+    std::snprintf(buf, sizeof buf,
+                  ", with |v| <= %.3g m/s <= %g m/s after it (a slow drift with bounded forces, e.g. km = 0 leaves the "
+                  "master without a return spring; not a divergence)",
+                  max_v_drift, vb.drift_velocity);
     res.verdict_reason = "drifted: " + drift_what + buf;
   }
   if (res.verdict == Verdict::kStable)

@@ -188,18 +188,20 @@ struct VariableImpedanceSpec {
 };
 
 /// Rule for the verdict.
-/// - Diverged (unstable): a state is NaN, or a velocity or force leaves its bound.
-/// - Drifted (not unstable): a position leaves position_bound while every velocity and force stays
-///   within its bound for the whole run (bounded velocity: the position grows at most linearly,
-///   e.g. a master with km = 0 under a force offset has no return spring).
+/// - Diverged (unstable): a state is NaN, a velocity or force leaves its bound, or a position
+///   leaves position_bound while a device moves faster than drift_velocity.
+/// - Drifted (not unstable): a position leaves position_bound and both devices stay slower than
+///   drift_velocity (and forces within their bound) for the rest of the run: a slow drift, e.g. a
+///   master with km = 0 under a force offset (no return spring) moving at f / bm.
 /// - Slow oscillation (unstable): over the last `window` seconds a device position oscillates:
 ///   detrended peak-to-peak above `oscillation_amplitude`, at least `min_reversals` reversals of
 ///   swings larger than oscillation_amplitude / 2 (hysteresis: a ripple on a slow motion does not
 ///   count), and the second half of the window keeps at least half the peak-to-peak of the first
 ///   half (not decaying).
-/// - Sustained oscillation at any frequency up to Nyquist (unstable, detect_oscillation()): in some
-///   window of `oscillation_window` seconds anywhere in the run, a signal swings by more than its
-///   peak-to-peak threshold at least twice in every quarter of the window without decaying:
+/// - Sustained oscillation at any frequency up to Nyquist (unstable, detect_oscillation()): in two
+///   adjacent windows of `oscillation_window` seconds anywhere in the run (capped at an eighth of
+///   the duration), a signal swings by more than its peak-to-peak threshold at least twice in every
+///   quarter of each window without decaying:
 ///   positions xm, xs with oscillation_amplitude [m], the measured f_e and the true wall force
 ///   with force_oscillation_amplitude [N]. This catches the sample-rate limit cycle of a stiff
 ///   contact (a period-2 oscillation at 1/(2T)) that the position rule cannot see (micrometres).
@@ -212,6 +214,7 @@ struct VerdictSpec {
   int min_reversals = 6;
   double oscillation_window = 1.0;        ///< [s] window of the sustained-oscillation rule (lowest frequency ~ 4 / window)
   double force_oscillation_amplitude = 0.1;  ///< force threshold, peak-to-peak [N]
+  double drift_velocity = 1.0;  ///< largest speed of a drift beyond position_bound [m/s]
 };
 
 /// A sustained oscillation found by detect_oscillation().
@@ -220,15 +223,17 @@ struct Oscillation {
   double frequency = 0;    ///< [Hz] (reversals / 2 over their span)
   double amplitude = 0;    ///< half the median peak-to-peak swing [signal unit]
   double threshold = 0;    ///< the peak-to-peak threshold it exceeded [signal unit]
-  double start = 0;        ///< start of the first window where it was found [s]
-  int reversals = 0;       ///< in that window
+  double start = 0;        ///< start of the first pair of windows where it was found [s]
+  int reversals = 0;       ///< in that pair of windows
 };
-/// Sustained oscillation of y(t) (samples t, y) with peak-to-peak swings above `threshold`, in the
-/// first window of length `window` (sliding by window / 4) in which every quarter holds at least
-/// two reversals of swings > threshold (hysteresis reversal count on the linearly detrended
-/// window) and the median swing of the last quarter is at least half that of the first quarter.
-/// Returns false if none. Frequencies up to the Nyquist frequency 1/(2 T) are found (a period-2
-/// sequence reverses at every sample); the lowest is about 4 / window.
+/// Sustained oscillation of y(t) (samples t, y) with peak-to-peak swings above `threshold`: the
+/// first pair of adjacent windows of length `window` (sliding by window / 4) in each of which
+/// every quarter holds at least two reversals of swings > threshold (hysteresis reversal count on
+/// the linearly detrended window) and the median swing of the last quarter is at least half that
+/// of the first, the second window's median swing at least half the first's (not decaying over
+/// 2 windows). Frequency = 1 / (2 median time between reversals), amplitude = half the median
+/// swing. Returns false if none. Frequencies up to the Nyquist frequency 1/(2 T) are found (a
+/// period-2 sequence reverses at every sample); the lowest is about 4 / window.
 bool detect_oscillation(const std::vector<double>& t, const std::vector<double>& y, double threshold, double window,
                         Oscillation& out);
 
@@ -284,8 +289,10 @@ struct TeleopMetrics {
   int profile_switches = 0;       ///< two-state switches
   double time_in_L = 0;           ///< [s]
   /// Std of the sample-to-sample change of the measured f_e over the settled contact with the wall
-  /// (both samples in a contact that began at least kContactSettle earlier: the impact transient is
-  /// left out) [N]; 0 without contact. A period-2 oscillation of amplitude a gives 2 a.
+  /// [N]; 0 without contact. A contact episode ends at a gap of kContactSettle without wall force
+  /// (a contact chattering on and off the wall is one episode) and is settled from kContactSettle
+  /// after its start (the impact transient is left out). A period-2 oscillation of amplitude a
+  /// gives 2 a.
   double contact_force_step_std = 0;
   double wall_force_step_std = 0;  ///< the same for the true wall force (2.10) [N]
   double friction_work_slave = 0;  ///< energy dissipated by the slave's plant friction [J]
@@ -299,7 +306,8 @@ struct TeleopResult {
   double verdict_time = kInf;  ///< when the bound was left [s]
   TeleopMetrics metrics;
   /// t xm vm xs vs xm_d fh fe fm fs v_m sigma_m sigma_s x_ideal E_h E_e E_net E_obs trend profile am
-  /// fe_wall (true wall force at the sample) ff_m ff_s (plant friction forces) [SI]
+  /// fe_wall (true wall force at the sample) ff_m ff_s (plant friction forces) um us (actuator
+  /// forces applied to the plants: after dead time and filter) [SI]
   Trace trace;
 };
 
