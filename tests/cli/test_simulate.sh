@@ -62,3 +62,45 @@ expect_exit 2 "$TT" simulate "$SRC/data/scenarios/free_motion.json" --duration-s
 cp "$SRC/data/scenarios/free_motion.json" in.json
 expect_exit 2 "$TT" simulate in.json -o in.json
 cmp -s in.json "$SRC/data/scenarios/free_motion.json" || { echo "FAIL: input overwritten"; exit 1; }
+
+# --profile switching: the two-state adaptation between the tuning file's H and L; it needs --tuning
+expect_exit 0 "$TT" simulate "$SRC/data/scenarios/delay_contact.json" --tuning "$SRC/tests/sim/data/tuning_example.json" \
+  --profile switching --dump-scenario sw.json --duration-scale 0.2
+expect_grep '"mode": "two_state"' sw.json
+expect_exit 0 "$TT" simulate "$SRC/data/scenarios/delay_contact.json" --tuning "$SRC/tests/sim/data/tuning_example.json" \
+  --profile H --dump-scenario h.json --duration-scale 0.1
+expect_grep '"mode": "fixed"' h.json
+expect_grep '"ks": 400' h.json
+expect_exit 2 "$TT" simulate "$SRC/data/scenarios/delay_contact.json" --profile switching
+
+# drifted is not unstable: a master without a return spring (km = 0) under a steady force drifts
+# past the 10 m position bound at 0.25 m/s (exit 0, verdict "drifted"); a runaway faster than the
+# drift speed is a divergence (exit 4)
+cat > drift.json <<'JSON'
+{"duration": 50, "sample_time": 0.002, "slave": null,
+ "master": {"plant": {"m": 1, "b": 2},
+            "controller": {"kind": "impedance", "estimate": {"m": 1, "b": 2}, "impedance": {"m": 1, "b": 2, "k": 0}}},
+ "channel": {"kf": 0}, "operator": {"shape": "constant", "amplitude": 0.5}}
+JSON
+expect_exit 0 "$TT" simulate drift.json --json
+expect_grep '"verdict": "drifted"' out.txt
+expect_grep 'km = 0 leaves the master without a return spring' out.txt
+python3 -c "import json; d=json.load(open('drift.json')); d['verdict']={'drift_velocity': 0.1}; json.dump(d, open('runaway.json','w'))"
+expect_exit 4 "$TT" simulate runaway.json
+expect_grep "diverged" out.txt
+
+# a sample-rate limit cycle is an oscillation: the README's example contact before the fix (4 ms loop,
+# the slave's phi = 0.01 and K = 5.15 of the then pipeline, profile L) buzzes at 125 Hz (Nyquist)
+python3 - "$SRC/data/scenarios/delay_contact.json" > buzz.json <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+d["sample_time"] = 0.004
+d["duration"] = 10
+d["slave"]["controller"].update({"K": 5.15, "phi": 0.01, "impedance": {"m": 1, "b": 8.46863, "k": 53.1308}})
+print(json.dumps(d))
+PY
+expect_exit 4 "$TT" simulate buzz.json --json
+expect_grep '"frequency_hz": 125' out.txt
+expect_grep 'sustained oscillation at 125 Hz' out.txt
+expect_exit 0 "$TT" simulate "$SRC/data/scenarios/delay_contact.json" --json --duration-scale 0.25
+expect_grep '"oscillation": null' out.txt

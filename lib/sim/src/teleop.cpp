@@ -7,6 +7,7 @@
 #include <numbers>
 #include <optional>
 #include <stdexcept>
+#include <string>
 
 #include "controllers.hpp"
 #include "teletune/control/passivity_observer.hpp"
@@ -466,6 +467,11 @@ double peak_to_peak(const std::vector<double>& a, std::size_t i0, std::size_t i1
   return *hi - *lo;
 }
 
+std::string fmt_g12(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.12g", v);
+  return buf;
+}
 std::string fmt_g(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", v);
@@ -633,7 +639,8 @@ bool detect_oscillation(const std::vector<double>& t, const std::vector<double>&
     gaps.insert(gaps.end(), b.gaps.begin(), b.gaps.end());
     // frequency from the median time between reversals (half a period)
     const double half_period = median_of(gaps);
-    out.frequency = half_period > 0 ? 0.5 / half_period : 0.0;
+    // (rounded to 12 digits: gaps are differences of k T, so 1/(2 T) would carry float noise)
+    out.frequency = half_period > 0 ? std::stod(fmt_g12(0.5 / half_period)) : 0.0;
     out.amplitude = 0.5 * median_of(swings);
     out.threshold = threshold;
     out.start = ws;
