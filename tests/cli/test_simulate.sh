@@ -104,3 +104,8 @@ expect_grep '"frequency_hz": 125' out.txt
 expect_grep 'sustained oscillation at 125 Hz' out.txt
 expect_exit 0 "$TT" simulate "$SRC/data/scenarios/delay_contact.json" --json --duration-scale 0.25
 expect_grep '"oscillation": null' out.txt
+# tune warns when km = 0 leaves the master without a return spring (the drift above), not with km > 0
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --bm-max 4 --ms-min 1 -o km0.json
+expect_grep "km = 0 leaves the master without a return spring" err.txt
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --bm-max 4 --ms-min 1 --km 4 -o km4.json
+! grep -q "return spring" err.txt || { echo "FAIL: km warning with km = 4"; exit 1; }
