@@ -87,7 +87,7 @@ unchanged sweep.csv
 
 # --- tune: a global search far too long to finish
 echo '{"previous": true}' >tune.json; keep tune.json
-interrupt "tune" TERM after:0.3 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --global-evals 100000000 -q -o tune.json
+interrupt "tune" TERM after:0.3 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --global-evals 100000000 --global-evals-min 100000000 -q -o tune.json
 unchanged tune.json
 
 # --- identify actuator / friction on generated logs (long enough to be mid-run after 0.3 s)

@@ -63,10 +63,15 @@ cp "$SRC/data/scenarios/free_motion.json" in.json
 expect_exit 2 "$TT" simulate in.json -o in.json
 cmp -s in.json "$SRC/data/scenarios/free_motion.json" || { echo "FAIL: input overwritten"; exit 1; }
 
-# --profile switching: the two-state adaptation between the tuning file's H and L; it needs --tuning
-expect_exit 0 "$TT" simulate "$SRC/data/scenarios/delay_contact.json" --tuning "$SRC/tests/sim/data/tuning_example.json" \
+# --profile switching: the two-state adaptation between the tuning file's H and L; it needs --tuning.
+# The tuning is designed for the scenario's delay (0.1 s) and loop (1 kHz), as the pipeline does:
+# fixed L, switching and (in this short run) H are stable.
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --sample-time 0.001 --bm-max 4 --ms-min 1 --mm 1 --km 4 \
+  --ks-margin 0.5 -o t01.json
+expect_exit 0 "$TT" simulate "$SRC/data/scenarios/delay_contact.json" --tuning t01.json \
   --profile switching --dump-scenario sw.json --duration-scale 0.2
 expect_grep '"mode": "two_state"' sw.json
+expect_grep 'stable' out.txt
 expect_exit 0 "$TT" simulate "$SRC/data/scenarios/delay_contact.json" --tuning "$SRC/tests/sim/data/tuning_example.json" \
   --profile H --dump-scenario h.json --duration-scale 0.1
 expect_grep '"mode": "fixed"' h.json

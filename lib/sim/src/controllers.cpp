@@ -30,39 +30,26 @@ tc::SuboptimalConfig law_config<tc::Suboptimal>(const LawParams& p) {
   return {p.u_max, p.alpha_star, p.diff_order, p.diff_lipschitz};
 }
 
-template <class Device>
-void set_target(typename Device::Params& p, const tc::ImpedanceTarget& t) {
-  p.target = t;
-}
-
 // Sliding controllers (plain and predictive) of smc.hpp / predictive_smc.hpp.
 template <class Device, class Ctl>
 class SlidingAdapter final : public DeviceController<Device> {
  public:
   using Config = typename Ctl::Config;
-  explicit SlidingAdapter(const Config& c) : cfg_(c) { ctl_.emplace(cfg_); }
+  explicit SlidingAdapter(const Config& c) { ctl_.emplace(c); }
   void step(const typename Device::Signals& s) noexcept override {
     ctl_->step(s);
     this->f = ctl_->force();
     this->v = ctl_->v();
     this->sigma = ctl_->surface().Sigma();
   }
-  // A profile switch (two-state / continuous adaptation) retargets the running controller
-  // bumplessly with SlidingController::set_target (surface state and integral kept), as a
-  // deployed controller does; a controller without set_target is rebuilt.
+  // A profile switch (the runtime ImpedanceScheduler) retargets the running controller in place
+  // with its bumpless set_target (surface state, integral and the predictor's delay line kept),
+  // as the deployed controller does.
   void retarget(const tc::ImpedanceTarget& t) override {
-    if constexpr (requires { cfg_.base; }) set_target<Device>(cfg_.base.device, t);
-    else set_target<Device>(cfg_.device, t);
-    if constexpr (requires { ctl_->set_target(t); }) {
-      if (ctl_->set_target(t)) return;
-      throw std::invalid_argument("invalid impedance target for the sliding controller");
-    } else {
-      ctl_.emplace(cfg_);
-    }
+    if (!ctl_->set_target(t)) throw std::invalid_argument("invalid impedance target for the sliding controller");
   }
 
  private:
-  Config cfg_;
   std::optional<Ctl> ctl_;
 };
 
@@ -101,46 +88,38 @@ class ImpedanceAdapter final : public DeviceController<Device> {
   std::optional<tc::SlidingSurface> surface_;
 };
 
-// Sliding-mode MPC (smpc.hpp) with the device's inverse dynamics.
+// Sliding-mode MPC with the device's inverse dynamics: the runtime SmpcController of smpc.hpp,
+// retargeted in place (bumpless Smpc::set_target) on a profile switch.
 template <class Device>
 class SmpcAdapter final : public DeviceController<Device> {
  public:
-  SmpcAdapter(const typename Device::Params& p, const ControllerSpec& s, double T) : p_(p), s_(s), T_(T) {
-    build();
-  }
+  SmpcAdapter(const typename Device::Params& p, const ControllerSpec& s, double T) : ctl_(config(p, s, T)) {}
   void step(const typename Device::Signals& sig) noexcept override {
-    const tc::ErrorSample m = Device::map(p_, sig);
-    tc::SmpcOutput out;
-    smpc_->step({m.e, m.ed, m.a_ref, -m.u_ext}, out);
-    this->v = out.v;
-    this->sigma = out.Sigma;
-    this->f = Device::force(p_, sig, out.v);
+    ctl_.step(sig);
+    this->v = ctl_.v();
+    this->sigma = ctl_.Sigma();
+    this->f = ctl_.force();
   }
   void retarget(const tc::ImpedanceTarget& t) override {
-    p_.target = t;
-    build();
+    if (!ctl_.set_target(t)) throw std::invalid_argument("invalid impedance target for the SMPC controller");
   }
 
  private:
-  void build() {
-    tc::SmpcConfig c;
-    c.mbar = p_.target.mbar;
-    c.bbar = p_.target.bbar;
-    c.kbar = p_.target.kbar;
-    c.K = s_.law.K;
-    c.switching = s_.law.switching;
-    c.phi = s_.law.phi;
-    c.T = T_;
-    c.v_low = s_.law.v_low;
-    c.v_high = s_.law.v_high;
-    c.adaptive_reaching = s_.law.adaptive_reaching;
-    c.box_includes_smc = s_.law.box_includes_smc;
-    smpc_.emplace(c);
+  static tc::SmpcControllerConfig<Device> config(const typename Device::Params& p, const ControllerSpec& s,
+                                                 double T) {
+    tc::SmpcControllerConfig<Device> c;
+    c.device = p;
+    c.smpc.K = s.law.K;
+    c.smpc.switching = s.law.switching;
+    c.smpc.phi = s.law.phi;
+    c.smpc.T = T;
+    c.smpc.v_low = s.law.v_low;
+    c.smpc.v_high = s.law.v_high;
+    c.smpc.adaptive_reaching = s.law.adaptive_reaching;
+    c.smpc.box_includes_smc = s.law.box_includes_smc;
+    return c;
   }
-  typename Device::Params p_;
-  ControllerSpec s_;
-  double T_;
-  std::optional<tc::Smpc> smpc_;
+  tc::SmpcController<Device> ctl_;
 };
 
 constexpr int kPredictiveCapacity = 16;

@@ -22,8 +22,9 @@ class DeviceController {
   using Signals = typename Device::Signals;
   virtual ~DeviceController() = default;
   virtual void step(const Signals& s) noexcept = 0;
-  /// New desired impedance (variable slave impedance). The sliding controllers are rebuilt, so
-  /// their ISMC offset is taken again at the next sample (bumpless: Sigma restarts at 0).
+  /// New desired impedance (variable slave impedance, from the runtime ImpedanceScheduler): the
+  /// controller's own bumpless set_target, its state kept (the stateless impedance controller is
+  /// rebuilt). Throws std::invalid_argument for an invalid target.
   virtual void retarget(const control::ImpedanceTarget& t) = 0;
   double f = 0.0, v = 0.0, sigma = 0.0;
 };

@@ -763,38 +763,31 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   sp.master_target = s.master.controller.target;
   sp.kp = ch.kp;
   sp.kf = ch.kf;
+  // The slave site's runtime impedance scheduler (lib/control), exactly as on the robot: the
+  // passivity observer on the slave's own signals and the delayed master packet, contact
+  // detection, two-state / continuous adaptation, and the retarget of the running controller
+  // (ImpedanceScheduler's header lists this mapping field by field).
   const VariableImpedanceSpec& va = s.adaptation;
-  tc::TwoStateImpedanceConfig tsc = va.two_state;
-  tsc.T = T;
-  tc::ContinuousAdaptationConfig cac = va.continuous;
-  cac.T = T;
-  std::optional<tc::TwoStateImpedance> two_state;
-  std::optional<tc::ContinuousImpedanceAdaptation> continuous;
-  auto target_of = [](const tc::ImpedanceProfile& p) { return tc::ImpedanceTarget{p.ms, p.bs, p.ks}; };
-  if (va.mode == AdaptationMode::kTwoState) {
-    two_state.emplace(tsc);
-    sp.target = target_of(two_state->profile());
-  } else if (va.mode == AdaptationMode::kContinuous) {
-    continuous.emplace(cac);
-    sp.target = target_of(continuous->profile());
+  const bool adaptive = va.mode != AdaptationMode::kFixed;
+  tc::ImpedanceSchedulerConfig scfg;
+  scfg.T = T;
+  scfg.mode = va.mode;
+  scfg.observer = va.observer;
+  scfg.two_state = va.two_state;
+  scfg.continuous = va.continuous;
+  scfg.fixed = {sp.target.mbar, sp.target.bbar, sp.target.kbar};
+  scfg.trend_tau = va.trend_tau;
+  scfg.contact_force = va.contact_force;
+  scfg.contact_release_time = va.contact_release_time;
+  scfg.master_target = s.master.controller.target;
+  scfg.kp = ch.kp;
+  std::optional<tc::ImpedanceScheduler> scheduler;
+  if (s.slave_enabled) {
+    scheduler.emplace(scfg);
+    sp.target = scheduler->target();  // the initial profile (H when adaptive)
   }
   detail::ControllerPtr<tc::SlaveDevice> slave;
   if (s.slave_enabled) slave = detail::make_controller<tc::SlaveDevice>(s.slave.controller, sp, T);
-  tc::PassivityObserverConfig poc;
-  poc.T = T;
-  poc.trend.tau = va.trend_tau;
-  poc.trend.threshold = tsc.E_bar;
-  tc::PassivityObserver po(poc);
-  // centralised non-conservative observer (AdaptationObserver::kNonConservative)
-  const bool use_nc = va.observer == AdaptationObserver::kNonConservative;
-  tc::PassivityObserverConfig pcc = poc;
-  pcc.trapezoidal = true;  // cancels the stored energy to O(T^2)
-  tc::PassivityObserver po_central(pcc);
-  tc::EnergyTrendConfig ntc = poc.trend;
-  ntc.T = T;
-  tc::EnergyTrend nc_trend(ntc);
-  double Ec0 = 0.0;
-  bool nc_started = false;
 
   World w{s, Filter::of(s.master.actuator), Filter::of(s.slave.actuator), s.slave.force_sensor_bandwidth};
   State x{};
@@ -825,7 +818,6 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   const VerdictSpec& vb = s.verdict;
   double held_fe_d = 0.0;
   double profile_val = 0.0;
-  double last_contact = -1.0;
   double drift_time = kInf, max_v_drift = 0.0;
   std::string drift_what;
 
@@ -848,40 +840,14 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
     const ForwardPacket& pk = jb >= 0 ? fwd[static_cast<std::size_t>(jb)] : fwd0;
     double fs = 0.0, sig_s = 0.0, trend = 0.0, E_obs = 0.0;
     if (s.slave_enabled) {
-      po.step(pk.fh, pk.vm, fe, x[VS]);
-      trend = po.trend();
-      E_obs = po.energy();
-      if (use_nc) {
-        po_central.step(fh, x[VM], fe, x[VS]);
-        const auto& mt = s.master.controller.target;
-        const tc::ImpedanceProfile sp_now =
-            two_state ? two_state->profile()
-                      : continuous ? continuous->profile()
-                                   : tc::ImpedanceProfile{sp.target.mbar, sp.target.bbar, sp.target.kbar};
-        const double xt = x[XS] - ch.kp * pk.xm, xtd = x[VS] - ch.kp * pk.vm;
-        const double Ec = 0.5 * (mt.mbar * x[VM] * x[VM] + mt.kbar * x[XM] * x[XM] + sp_now.ms * xtd * xtd +
-                                 sp_now.ks * xt * xt);
-        if (!nc_started) {
-          Ec0 = Ec;
-          nc_started = true;
-        }
-        E_obs = po_central.energy() - (Ec - Ec0);
-        nc_trend.step(E_obs);
-        trend = nc_trend.trend();
-      }
-      if (two_state) {
-        const auto before = two_state->state();
-        if (fe > va.contact_force) last_contact = t;
-        const bool contact = last_contact >= 0.0 && t - last_contact < va.contact_release_time;
-        two_state->step(trend, contact);
-        if (two_state->state() != before) slave->retarget(target_of(two_state->profile()));
-        profile_val = two_state->state() == tc::ImpedanceState::kL ? 1.0 : 0.0;
-      } else if (continuous) {
-        continuous->step(std::max(0.0, -trend));
-        slave->retarget(target_of(continuous->profile()));
-        profile_val = continuous->rho();
-      }
-      slave->step({x[XS], x[VS], pk.xm, pk.vm, pk.fh, fe, pk.fe_d});
+      // what the slave site has: its own state and force, the delayed master packet
+      const tc::SlaveSignals ss{x[XS], x[VS], pk.xm, pk.vm, pk.fh, fe, pk.fe_d};
+      scheduler->step(ss);
+      if (adaptive && scheduler->target_changed()) slave->retarget(scheduler->target());
+      trend = scheduler->trend();
+      E_obs = scheduler->energy();
+      profile_val = scheduler->profile_indicator();
+      slave->step(ss);
       fs = slave->f;
       sig_s = slave->sigma;
     }
@@ -935,8 +901,6 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
       col(24).push_back(w.fm.applied(x[UM1], x[UM2], held(cmd_m, s.master.actuator.delay)));
       col(25).push_back(s.slave_enabled ? w.fs.applied(x[US1], x[US2], held(cmd_s, s.slave.actuator.delay)) : 0.0);
     }
-    if (two_state && profile_val > 0.5) m.time_in_L += T;
-    if (continuous) m.time_in_L += T * profile_val;
 
     // --- bounds: a non-finite state, a velocity or a force beyond its bound is a divergence (the
     // run stops); so is a position beyond its bound while a device moves faster than
@@ -1068,7 +1032,10 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   m.energy_environment = x[EE];
   m.energy_network = x[EH] - x[EE];
   m.energy_network_min = n ? *std::min_element(tr["E_net"].begin(), tr["E_net"].end()) : 0.0;
-  if (two_state) m.profile_switches = two_state->switches();
+  if (scheduler && adaptive) {
+    m.time_in_L = scheduler->time_in_L();
+    m.profile_switches = scheduler->switches();
+  }
   m.friction_work_slave = x[FW];
   contact_step_stds(tr, m.contact_force_step_std, m.wall_force_step_std);
 

@@ -29,6 +29,7 @@
 #include "teletune/control/switching.hpp"
 #include "teletune/control/variable_impedance.hpp"
 #include "teletune/control/impedance.hpp"
+#include "teletune/control/impedance_scheduler.hpp"
 #include "teletune/sim/trace.hpp"
 
 namespace teletune::sim {
@@ -156,22 +157,18 @@ struct OperatorSpec {
 /// F_des(t).
 double operator_force(const OperatorSpec& o, double t) noexcept;
 
-enum class AdaptationMode : int { kFixed = 0, kTwoState = 1, kContinuous = 2 };
+/// The runtime scheduler's modes (control::ImpedanceScheduler runs the adaptation in the loop).
+using AdaptationMode = control::AdaptationMode;
 const char* to_string(AdaptationMode m) noexcept;
 bool adaptation_mode_from_string(const std::string& s, AdaptationMode& m) noexcept;
 
-/// What the adaptation's energy trend is computed on.
-enum class AdaptationObserver : int {
-  /// total energy (4.32) at the slave with the master port energy received through the channel:
-  /// E = E^m(t - d) + E^s(t) (what a slave-side observer can compute without knowing d)
-  kSlaveReceived = 0,
-  /// centralised non-conservative energy (4.33)-(4.37) with the delay known (thesis 4.5: "a
-  /// centralised passivity observer using the strategies of 4.4.2 and 4.4.1"):
-  /// E_nc = E^m(t) + E^s(t) - E_c^m(t) - E_c^s(t), E_c^m = 1/2 mbar_m xm'^2 + 1/2 kbar_m xm^2,
-  /// E_c^s = 1/2 mbar_s xt_s'^2 + 1/2 kbar_s xt_s^2 with xt_s = xs - kp xm^d and the slave's
-  /// current profile; port energies by the trapezoidal rule
-  kNonConservative = 1,
-};
+/// What the adaptation's energy trend is computed on (control::AdaptationObserver):
+///  - kSlaveReceived: total energy (4.32) at the slave with the master port energy received
+///    through the channel, E = E^m(t - d) + E^s(t);
+///  - kNonConservative: the non-conservative energy (4.33)-(4.37) of 4.4.2 with the trend of 4.4.1,
+///    computed at the slave from what it has: the master's terms from the delayed packet
+///    (E_nc = E^m(t - d) + E^s(t) - E_c(t) + E_c(t0), see impedance_scheduler.hpp).
+using AdaptationObserver = control::AdaptationObserver;
 const char* to_string(AdaptationObserver o) noexcept;
 bool adaptation_observer_from_string(const std::string& s, AdaptationObserver& o) noexcept;
 
