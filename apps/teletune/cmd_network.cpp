@@ -48,7 +48,11 @@ struct StabilityCmd {
       throw UsageError(fmt::format("--wmax ({}) must be greater than --wmin ({})", grid.wmax, grid.wmin));
     if (!hybrid_file.empty()) return run_hybrid();
     PffParams p = sys.resolve();
+    // Bounded work: parameters whose curve cannot be handled in double precision are refused
+    // before any search (exit 2, naming the options and why).
+    if (std::string e = pff_range_check(p); !e.empty()) throw UsageError(e);
     StabilityBand b = analyze_pff(p);
+    if (b.range_error) throw UsageError(pff_range_message(p, b.range_error));
     if (json) {
       Json j;
       j["model"] = "pff";
@@ -59,6 +63,11 @@ struct StabilityCmd {
       j["w_envelope_low"] = json_number(b.w_envelope_low);
       j["envelope_conservative"] = b.envelope_conservative;
       j["band"] = to_string(b.band);
+      j["band_width"] = json_number(b.band_width);
+      if (b.w2_uncertainty > 0) j["w2_uncertainty"] = b.w2_uncertainty;
+      if (b.band == Band::kBounded && b.band_width < 1e-9 * b.w2)
+        j["note"] = fmt::format("the stable band is a sliver of width {:.3g} rad/s around {:.10g} rad/s "
+                                "(w1 and w2 differ by less than the printed precision)", b.band_width, b.w2);
       j["ks_bound"] = json_number(b.ks_bound);
       j["early_crossing"] = b.early_crossing;
       j["units"] = "rad/s for frequencies, N/m for ks_bound";
@@ -69,9 +78,13 @@ struct StabilityCmd {
         fmt::print("  band                 unbounded: absolutely stable at every frequency (no {})\n",
                    p.d == 0 ? "delay" : "force/position coupling");
       else
-        fmt::print("  band                 bounded: absolutely stable for w in [{}, {}] rad/s\n", fmt_w(b.w1), fmt_w(b.w2));
+        fmt::print("  band                 bounded: absolutely stable for w in [{}, {}] rad/s{}\n", fmt_w(b.w1), fmt_w(b.w2),
+                   b.band_width < 1e-6 * b.w2 ? fmt::format(" (a sliver of width {:.3g} rad/s)", b.band_width) : "");
       fmt::print("  w1                   {} rad/s{}\n", fmt_w(b.w1), b.early_crossing ? "  (initial unstable region)" : "");
-      fmt::print("  w2                   {} rad/s\n", b.band == Band::kUnbounded ? "unbounded" : fmt_w(b.w2));
+      fmt::print("  w2                   {} rad/s{}\n", b.band == Band::kUnbounded ? "unbounded" : fmt_w(b.w2),
+                 b.w2_uncertainty > 0 ? fmt::format("  (+- {:.3g}: the delay's period is below 1e-11 w2, "
+                                                    "answered from the envelope)", b.w2_uncertainty)
+                                      : "");
       fmt::print("  w2_envelope (4.22)   {} rad/s   envelope conservative: {}\n", fmt_w(b.w2_envelope),
                  b.envelope_conservative ? "yes" : "NO (the actual band ends first)");
       fmt::print("  ks_bound (4.19)      {} N/m   (ks = {:.6g} N/m: {})\n", fmt_w(b.ks_bound), p.ks,

@@ -43,8 +43,27 @@ struct StabilityBand {
   bool early_crossing = false;  ///< Lambda < 0 just after w = 0 (4.18, w^4 term at equality)
   bool envelope_conservative = true;  ///< false when w2 < w2_envelope
   Band band = Band::kUnbounded;
-  int evaluations = 0;  ///< curve evaluations spent (for benchmarks)
+  /// w2 - w1 [rad/s], computed in the local coordinates of the zeros of sin(w d): exact even when
+  /// the band is a sliver around k pi/d narrower than the resolution of w (w1 == w2 in double).
+  /// +inf for an unbounded band.
+  double band_width = std::numeric_limits<double>::infinity();
+  /// Certified bound on |w2 - exact w2| beyond the 1e-10 relative refinement: 0 when w2 is refined
+  /// on the curve; pi/(2 d) when the delay's period pi/d is below 1e-11 w2, where the curve equals
+  /// its envelope at that resolution and w2 = w2_envelope + pi/(2 d) (the exact w2 lies in
+  /// (w2_envelope, w2_envelope + pi/d)).
+  double w2_uncertainty = 0.0;
+  /// Non-null when the analysis cannot be certified in double precision (a dimensionless scale of
+  /// the curve outside [1e-120, 1e120], a result outside [1e-250, 1e250], or the rational part
+  /// underflowing at a zero of sin(w d)):
+  /// the other fields are then meaningless. A static string (why); pff_range_check names options.
+  const char* range_error = nullptr;
+  int evaluations = 0;  ///< curve evaluations spent (for benchmarks); at most kMaxPffEvaluations
 };
+
+/// Hard bound on the curve evaluations of one analyze_pff call (never reached on a certified
+/// answer; reaching it sets range_error). The work of analyze_pff is O(1): a few half-periods of
+/// the delay term are searched, whatever the parameters.
+inline constexpr int kMaxPffEvaluations = 200000;
 
 /// R(w), the rational part of Lambda (w > 0; R(0) = 0 for ks > 0 and 2 bm / bs for ks = 0).
 double pff_rational(const PffParams& p, double w) noexcept;
@@ -64,6 +83,15 @@ EnvelopeRoots pff_envelope_roots(const PffParams& p) noexcept;
 /// True when Lambda < 0 just after w = 0: sign of the w^2 coefficient of Lambda (4.18), and of
 /// the w^4 coefficient when the w^2 one vanishes (to 1e-12 relative).
 bool pff_early_crossing(const PffParams& p) noexcept;
+
+/// Empty when analyze_pff can work in double precision for `p` (the dimensionless scales of the
+/// curve, bm/(bs kp kf), bs d/ms, sqrt(ks/ms) d and sqrt(ks ms)/bs, within [1e-120, 1e120], the
+/// reported quantities within [1e-250, 1e250]); else a message naming the options
+/// involved and why. O(1), no search. analyze_pff may still set range_error for a sliver band
+/// whose width underflows (see StabilityBand::range_error); pff_range_message() words that.
+std::string pff_range_check(const PffParams& p);
+/// Message for a range_error found by analyze_pff (names the options, the reason).
+std::string pff_range_message(const PffParams& p, const char* range_error);
 
 /// Full analysis: w1, w2 of the actual curve, envelope, ks bound, early crossing, band.
 /// Guarantee (see pff.cpp): no sign change of Lambda is missed, whatever the delay, except a
