@@ -246,6 +246,19 @@ struct TransparencyCmd {
       dev_zt = std::max(dev_zt, std::fabs(20 * std::log10(zt[i] / (kp * kf * ze[i]))));
       dev_kt = std::max(dev_kt, std::fabs(20 * std::log10(kt[i] / kf)));
     }
+    // Parameters whose impedances leave the double range give NaN figures: refuse them (exit 2)
+    // rather than print NaN (an infinite deviation, e.g. |Kt| = 0 for kf = 0, is a valid answer).
+    {
+      bool ok = !std::isnan(zw) && !std::isnan(dev_zt) && !std::isnan(dev_kt);
+      for (std::size_t i = 0; i < w.size() && ok; ++i)
+        ok = !std::isnan(zt[i]) && !std::isnan(ztp[i]) && !std::isnan(zmax[i]) && !std::isnan(zmin[i]) &&
+             !std::isnan(kt[i]) && !std::isnan(ktp[i]);
+      if (!ok)
+        throw UsageError(fmt::format(
+            "cannot evaluate the transparency in double precision: |Zt|, |Zt,max|, |Zt,min| or |Kt| over- or "
+            "underflows on [{:.3g}, {:.3g}] rad/s for these parameters ({}--be, --ke)",
+            w.front(), w.back(), hybrid_file.empty() ? "--bm, --ms, --bs, --ks, --kp, --kf, " : "--hybrid, "));
+    }
     if (json) {
       Json j;
       j["z_width"] = zw;
@@ -318,6 +331,11 @@ struct PassivityCmd {
     g.wmin = grid.wmin;
     g.wmax = grid.wmax;
     PassivityResult r = analyze_passivity(h, b0, g);
+    if (std::isnan(r.raisbeck_worst_value) || std::isnan(r.scattering_norm) || !std::isfinite(r.raisbeck_worst_w) ||
+        !std::isfinite(r.scattering_worst_w))
+      throw UsageError(fmt::format("cannot evaluate passivity in double precision for these parameters ({}): the "
+                                   "hybrid matrix over- or underflows on the grid",
+                                   hybrid_file.empty() ? "--bm, --ms, --bs, --ks, --kp, --kf, --delay" : "--hybrid"));
     if (json) {
       Json j;
       j["passive"] = r.passive;
@@ -395,6 +413,14 @@ struct SweepCmd {
         set(p, a.index, v);
         if (std::string e = p.validate(); !e.empty()) throw UsageError("--vary: " + e);
       }
+    // Bounded work: every corner of the swept box must be analysable in double precision (the
+    // curve's scales are monomials in the parameters, so their extremes lie at the corners).
+    for (std::size_t corner = 0; corner < (std::size_t{1} << axes.size()); ++corner) {
+      network::PffParams p = base;
+      for (std::size_t k = 0; k < axes.size(); ++k)
+        set(p, axes[k].index, (corner >> k) & 1 ? axes[k].values.back() : axes[k].values.front());
+      if (std::string e = network::pff_range_check(p); !e.empty()) throw UsageError("--vary: " + e);
+    }
     std::size_t total = 1;
     for (const auto& a : axes) {
       if (total > 10'000'000'000ull / a.values.size()) throw UsageError("--vary: more than 1e10 points");
@@ -434,6 +460,7 @@ struct SweepCmd {
     const unsigned nt = threads > 0 ? static_cast<unsigned>(threads) : std::max(1u, std::thread::hardware_concurrency());
     constexpr std::size_t kBlock = 1 << 14;
     std::vector<std::string> chunks(nt);
+    std::vector<std::string> range_errors(nt);  // first point per thread that cannot be analysed
     const auto t0 = std::chrono::steady_clock::now();
     auto last_report = t0;
     const bool show = !quiet && ::isatty(2);
@@ -457,6 +484,10 @@ struct SweepCmd {
               rem /= n;
             }
             const network::StabilityBand b = network::analyze_pff(p);
+            if (b.range_error) {
+              if (range_errors[t].empty()) range_errors[t] = network::pff_range_message(p, b.range_error);
+              return;
+            }
             if (fmtname == "csv") {
               // Direct formatting (shortest round-trip doubles, infinite = empty cell): the sweep's
               // inner loop must not be dominated by output.
@@ -486,6 +517,8 @@ struct SweepCmd {
         });
       }
       for (auto& th : pool) th.join();
+      for (const auto& e : range_errors)
+        if (!e.empty()) throw UsageError("--vary: a point of the sweep: " + e);
       for (const auto& c : chunks) *os << c;
       const auto now = std::chrono::steady_clock::now();
       if (show && now - last_report > std::chrono::milliseconds(200)) {

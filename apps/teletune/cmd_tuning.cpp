@@ -190,8 +190,12 @@ struct TuneCmd {
   int run_delays() {
     RangeSpec rs = parse_range(delays, "--delays");
     std::vector<double> ds = rs.values();
-    for (double d : ds)
+    for (double d : ds) {
       if (!(d > 0)) throw UsageError("--delays: every delay must be > 0 s");
+      TuneOptions oi = o;  // refuse at once (exit 2) a delay whose problem leaves double range
+      oi.d = d;
+      if (std::string e = oi.validate(); !e.empty()) throw UsageError(fmt::format("--delays {}: {}", d, e));
+    }
     std::string f = format;
     if (f.empty()) f = (out_file.size() > 6 && out_file.substr(out_file.size() - 6) == ".jsonl") ? "jsonl" : "csv";
     if (f != "csv" && f != "jsonl") throw UsageError("--format must be csv or jsonl");

@@ -7,3 +7,5 @@ foreach(_s ${_scripts})
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_one.sh ${_s} $<TARGET_FILE:teletune> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli_${_n} PROPERTIES TIMEOUT 900)
 endforeach()
+# Issue 18: the seeded property test over 1e-300..1e300 (about 200 calls, each <= 2 s of CPU).
+set_tests_properties(cli_test_property_bounded PROPERTIES LABELS property)

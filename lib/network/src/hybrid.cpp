@@ -263,8 +263,10 @@ void scales(const HybridMatrix& h, double& lo, double& hi) {
   }
 }
 
-/// Longest frequency scan accepted (a few seconds of evaluation).
-constexpr double kMaxScanPoints = 2e7;
+/// Longest frequency scan accepted: a point of the passivity scan (Raisbeck margin and the
+/// scattering SVD) costs about 1 us, so 1.5e6 points bound every scan to about 1.5 s (issue 18:
+/// every analysis answers or refuses within 2 s).
+constexpr double kMaxScanPoints = 1.5e6;
 
 struct Scan {
   double wmin, wmax, ratio, max_step;

@@ -147,6 +147,31 @@ std::string TuneOptions::validate() const {
   if (global_evaluations < 100) return fmt::format("--global-evals must be >= 100, got {}", global_evaluations);
   if (!(mm > 0) || !std::isfinite(mm)) return bad("mm", mm, "> 0");
   if (!(km >= 0) || !std::isfinite(km)) return bad("km", km, ">= 0");
+  // Bounded work (issue 18): every corner of the search box (bm in [1e-4, 1] bm_max, bs in
+  // [1e-7, 1] bs_max, ms in [1, 1e4] ms_min, ks in [1e-10, 1] x the largest bound) must be
+  // analysable in double precision; the curve's scales are monomials, extreme at the corners.
+  const double kk = kp * kf;
+  const double ks_hi =
+      std::max(ks_margin, alpha) * std::sqrt(bm_max / (d * d * kk)) * std::sqrt(bs_max);
+  for (int c = 0; c < 16; ++c) {
+    network::PffParams p;
+    p.mm = mm;
+    p.km = km;
+    p.kp = kp;
+    p.kf = kf;
+    p.d = d;
+    p.bm = c & 1 ? bm_max : bm_max * 1e-4;
+    p.bs = c & 2 ? bs_max : bs_max * 1e-7;
+    p.ms = c & 4 ? ms_min : ms_min * 1e4;
+    p.ks = c & 8 ? ks_hi : ks_hi * 1e-10;
+    std::string e = p.validate();
+    if (e.empty() && !(p.ks > 0)) e = "the ks bound (4.19) of the search box underflows";
+    if (e.empty()) e = network::pff_range_check(p);
+    if (!e.empty())
+      return fmt::format("--kp, --kf, --delay, --bm-max, --ms-min, --bs-max: the search box reaches parameters "
+                         "(bm {:.3g}, bs {:.3g}, ms {:.3g}, ks {:.3g}) that cannot be analysed: {}",
+                         p.bm, p.bs, p.ms, p.ks, e);
+  }
   return {};
 }
 
@@ -156,6 +181,7 @@ double objective_value(const network::PffParams& p, Objective o) noexcept {
     return std::isfinite(w) ? w : 0.0;
   }
   const network::StabilityBand b = network::analyze_pff(p);
+  if (b.range_error) return 0.0;
   if (b.early_crossing || b.w1 > 0 || !std::isfinite(b.w2)) return 0.0;
   return b.w2;
 }
@@ -252,6 +278,7 @@ TuneResult tune(const TuneOptions& o) {
   res.w2 = objective_value(p, o.objective);
   res.w2_envelope = network::pff_envelope_roots(p).high;
   res.check = network::analyze_pff(p);
+  if (res.check.range_error) throw UsageError(network::pff_range_message(p, res.check.range_error));
   res.ks_bound = network::pff_ks_bound(p);
   res.constraint_slack = (o.method == Method::kConstrained ? o.ks_margin : o.alpha) * res.ks_bound - p.ks;
   auto rel = [](double a, double b) { return std::fabs(a - b) <= 1e-6 * std::max(std::fabs(a), std::fabs(b)); };
