@@ -198,7 +198,8 @@ Envelope envelope(double g, double beta, double w0) noexcept {
   Envelope e;
   if (!(g >= 1.0 - 1e-14) || !std::isfinite(g)) return e;
   const double h = 0.5 * beta * std::sqrt(std::max(0.0, g - 1.0));
-  e.high = h + std::hypot(h, w0);
+  // hypot only when the squares could overflow (it is several times slower than sqrt).
+  e.high = h + (h < 1e150 && w0 < 1e150 ? std::sqrt(h * h + w0 * w0) : std::hypot(h, w0));
   e.low = e.high > 0.0 ? w0 * (w0 / e.high) : 0.0;
   return e;
 }
@@ -582,7 +583,7 @@ StabilityBand analyze_pff(const PffParams& p) noexcept {
       if (jn - 1.0 > j) j = jn - 1.0;
       continue;
     }
-    const bool odd = std::fmod(j, 2.0) != 0.0;
+    const bool odd = j - 2.0 * std::floor(0.5 * j) != 0.0;  // j is an exact integer (< 2^53)
     const double anchor = (odd ? 0.5 * (j + 1.0) : 0.5 * j) * kPi;  // the zero of sin bounding the piece
     const double ua = odd ? -kHalfPi : 0.0, ub = odd ? 0.0 : kHalfPi;
     const double from = j == resume_j ? std::max(ua, resume_u) : ua;
