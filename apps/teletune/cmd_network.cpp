@@ -48,7 +48,11 @@ struct StabilityCmd {
       throw UsageError(fmt::format("--wmax ({}) must be greater than --wmin ({})", grid.wmax, grid.wmin));
     if (!hybrid_file.empty()) return run_hybrid();
     PffParams p = sys.resolve();
+    // Bounded work: parameters whose curve cannot be handled in double precision are refused
+    // before any search (exit 2, naming the options and why).
+    if (std::string e = pff_range_check(p); !e.empty()) throw UsageError(e);
     StabilityBand b = analyze_pff(p);
+    if (b.range_error) throw UsageError(pff_range_message(p, b.range_error));
     if (json) {
       Json j;
       j["model"] = "pff";
@@ -60,6 +64,11 @@ struct StabilityCmd {
       // An envelope that never reaches 0 certifies no band: conservative or not is undefined (null).
       j["envelope_conservative"] = std::isfinite(b.w2_envelope) ? Json(b.envelope_conservative) : Json(nullptr);
       j["band"] = to_string(b.band);
+      j["band_width"] = json_number(b.band_width);
+      if (b.w2_uncertainty > 0) j["w2_uncertainty"] = b.w2_uncertainty;
+      if (b.band == Band::kBounded && b.band_width < 1e-9 * b.w2)
+        j["note"] = fmt::format("the stable band is a sliver of width {:.3g} rad/s around {:.10g} rad/s "
+                                "(w1 and w2 differ by less than the printed precision)", b.band_width, b.w2);
       j["ks_bound"] = json_number(b.ks_bound);
       j["early_crossing"] = b.early_crossing;
       j["units"] = "rad/s for frequencies, N/m for ks_bound";
@@ -70,9 +79,13 @@ struct StabilityCmd {
         fmt::print("  band                 unbounded: absolutely stable at every frequency (no {})\n",
                    p.d == 0 ? "delay" : "force/position coupling");
       else
-        fmt::print("  band                 bounded: absolutely stable for w in [{}, {}] rad/s\n", fmt_w(b.w1), fmt_w(b.w2));
+        fmt::print("  band                 bounded: absolutely stable for w in [{}, {}] rad/s{}\n", fmt_w(b.w1), fmt_w(b.w2),
+                   b.band_width < 1e-6 * b.w2 ? fmt::format(" (a sliver of width {:.3g} rad/s)", b.band_width) : "");
       fmt::print("  w1                   {} rad/s{}\n", fmt_w(b.w1), b.early_crossing ? "  (initial unstable region)" : "");
-      fmt::print("  w2                   {} rad/s\n", b.band == Band::kUnbounded ? "unbounded" : fmt_w(b.w2));
+      fmt::print("  w2                   {} rad/s{}\n", b.band == Band::kUnbounded ? "unbounded" : fmt_w(b.w2),
+                 b.w2_uncertainty > 0 ? fmt::format("  (+- {:.3g}: the delay's period is below 1e-11 w2, "
+                                                    "answered from the envelope)", b.w2_uncertainty)
+                                      : "");
       fmt::print("  w2_envelope (4.22)   {} rad/s   envelope conservative: {}\n", fmt_w(b.w2_envelope),
                  !std::isfinite(b.w2_envelope) ? "not applicable (the envelope never reaches 0: it certifies no band)"
                  : b.envelope_conservative     ? "yes"
@@ -238,6 +251,19 @@ struct TransparencyCmd {
       dev_zt = std::max(dev_zt, std::fabs(20 * std::log10(zt[i] / (kp * kf * ze[i]))));
       dev_kt = std::max(dev_kt, std::fabs(20 * std::log10(kt[i] / kf)));
     }
+    // Parameters whose impedances leave the double range give NaN figures: refuse them (exit 2)
+    // rather than print NaN (an infinite deviation, e.g. |Kt| = 0 for kf = 0, is a valid answer).
+    {
+      bool ok = !std::isnan(zw) && !std::isnan(dev_zt) && !std::isnan(dev_kt);
+      for (std::size_t i = 0; i < w.size() && ok; ++i)
+        ok = !std::isnan(zt[i]) && !std::isnan(ztp[i]) && !std::isnan(zmax[i]) && !std::isnan(zmin[i]) &&
+             !std::isnan(kt[i]) && !std::isnan(ktp[i]);
+      if (!ok)
+        throw UsageError(fmt::format(
+            "cannot evaluate the transparency in double precision: |Zt|, |Zt,max|, |Zt,min| or |Kt| over- or "
+            "underflows on [{:.3g}, {:.3g}] rad/s for these parameters ({}--be, --ke)",
+            w.front(), w.back(), hybrid_file.empty() ? "--bm, --ms, --bs, --ks, --kp, --kf, " : "--hybrid, "));
+    }
     if (json) {
       Json j;
       j["z_width"] = zw;
@@ -310,6 +336,11 @@ struct PassivityCmd {
     g.wmin = grid.wmin;
     g.wmax = grid.wmax;
     PassivityResult r = analyze_passivity(h, b0, g);
+    if (std::isnan(r.raisbeck_worst_value) || std::isnan(r.scattering_norm) || !std::isfinite(r.raisbeck_worst_w) ||
+        !std::isfinite(r.scattering_worst_w))
+      throw UsageError(fmt::format("cannot evaluate passivity in double precision for these parameters ({}): the "
+                                   "hybrid matrix over- or underflows on the grid",
+                                   hybrid_file.empty() ? "--bm, --ms, --bs, --ks, --kp, --kf, --delay" : "--hybrid"));
     if (json) {
       Json j;
       j["passive"] = r.passive;
@@ -387,6 +418,14 @@ struct SweepCmd {
         set(p, a.index, v);
         if (std::string e = p.validate(); !e.empty()) throw UsageError("--vary: " + e);
       }
+    // Bounded work: every corner of the swept box must be analysable in double precision (the
+    // curve's scales are monomials in the parameters, so their extremes lie at the corners).
+    for (std::size_t corner = 0; corner < (std::size_t{1} << axes.size()); ++corner) {
+      network::PffParams p = base;
+      for (std::size_t k = 0; k < axes.size(); ++k)
+        set(p, axes[k].index, (corner >> k) & 1 ? axes[k].values.back() : axes[k].values.front());
+      if (std::string e = network::pff_range_check(p); !e.empty()) throw UsageError("--vary: " + e);
+    }
     std::size_t total = 1;
     for (const auto& a : axes) {
       if (total > 10'000'000'000ull / a.values.size()) throw UsageError("--vary: more than 1e10 points");
@@ -426,6 +465,7 @@ struct SweepCmd {
     const unsigned nt = threads > 0 ? static_cast<unsigned>(threads) : std::max(1u, std::thread::hardware_concurrency());
     constexpr std::size_t kBlock = 1 << 14;
     std::vector<std::string> chunks(nt);
+    std::vector<std::string> range_errors(nt);  // first point per thread that cannot be analysed
     const auto t0 = std::chrono::steady_clock::now();
     auto last_report = t0;
     const bool show = !quiet && ::isatty(2);
@@ -449,6 +489,10 @@ struct SweepCmd {
               rem /= n;
             }
             const network::StabilityBand b = network::analyze_pff(p);
+            if (b.range_error) {
+              if (range_errors[t].empty()) range_errors[t] = network::pff_range_message(p, b.range_error);
+              return;
+            }
             if (fmtname == "csv") {
               // Direct formatting (shortest round-trip doubles, infinite = empty cell): the sweep's
               // inner loop must not be dominated by output.
@@ -479,6 +523,8 @@ struct SweepCmd {
         });
       }
       for (auto& th : pool) th.join();
+      for (const auto& e : range_errors)
+        if (!e.empty()) throw UsageError("--vary: a point of the sweep: " + e);
       for (const auto& c : chunks) *os << c;
       const auto now = std::chrono::steady_clock::now();
       if (show && now - last_report > std::chrono::milliseconds(200)) {
