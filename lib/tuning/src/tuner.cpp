@@ -289,7 +289,9 @@ double objective_value(const network::PffParams& p, Objective o, double margin) 
     const double w = network::pff_envelope_roots(q).high;
     if (!std::isfinite(w)) return 0.0;
     const network::StabilityBand b = network::analyze_pff(q);
-    if (b.early_crossing || b.w1 > 0 || !(b.w2 >= w)) return 0.0;
+    // An uncertified answer (the search's evaluation bound, met at a near-tangency of the curve)
+    // counts as unstable: the robust design keeps away from tangencies.
+    if (b.range_error || b.early_crossing || b.w1 > 0 || !(b.w2 >= w)) return 0.0;
     return w;
   }
   if (o == Objective::kEnvelope) {
@@ -474,7 +476,8 @@ TuneResult tune(const TuneOptions& o) {
   res.stable_from_zero = !res.check.early_crossing && res.check.w1 == 0.0 && res.check.band == network::Band::kBounded;
   {
     const network::StabilityBand b = network::analyze_pff(rounded(p, 6));
-    res.stable_after_rounding = !b.early_crossing && b.w1 == 0.0 && b.band == network::Band::kBounded;
+    res.stable_after_rounding =
+        !b.range_error && !b.early_crossing && b.w1 == 0.0 && b.band == network::Band::kBounded;
   }
   if (res.stable_from_zero && o.objective == Objective::kRobust)
     res.verdict = fmt::format("absolutely stable for w in [0, {:.6g}] rad/s at d = {} s (actual curve re-checked); "
