@@ -66,6 +66,8 @@ struct TuneCmd {
       throw UsageError(fmt::format("--band '{}': expected WLO:WHI in rad/s", band));
     if (!std::isnan(scale)) po.scale = scale;
     if (!(sample_time > 0 && sample_time <= 1)) throw UsageError("--sample-time must be in (0, 1] s");
+    // The loader refuses a file whose L is not stable at d + T: the robust design holds there.
+    o.gate_delay = sample_time;
     if (!(sw.energy_threshold > 0)) throw UsageError("--switch-energy must be > 0 J");
     if (!(sw.recover_fraction >= 0 && sw.recover_fraction <= 1)) throw UsageError("--switch-recover must be in [0, 1]");
     if (!(sw.dwell >= 0)) throw UsageError("--switch-dwell must be >= 0 s");

@@ -126,8 +126,8 @@ fails_cleanly 2 t.json "$TT" tune --kp 1 --kf 0.3 --delay -1 -o t.json
 fails_cleanly 2 t.json "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --global-evals 1000000000000 -o t.json
 fails_cleanly 2 t.json "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --band 10:1 -o t.json
 fails_cleanly 2 t.json "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --delays 0.1:1:1e10 -o t.json
-expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --global-evals 2000 -q -o good.json
-# (exit 4 is documented here: d_eff = d + T puts the optimum L, tuned at d, past its band)
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --objective envelope --global-evals 2000 -q -o good.json
+# (exit 4 is documented here: d_eff = d + T puts the thesis's optimum L, tuned at d, past its band)
 expect_exit 4 "$TT" check-config good.json
 sed 's/good.json/X/' out.txt > good.out
 (printf '\xEF\xBB\xBF'; sed 's/$/\r/' good.json) > bomcrlf.json

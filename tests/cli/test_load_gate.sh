@@ -107,4 +107,12 @@ json.dump(d, open("old_same_clock.json", "w"), indent=2)'
 expect_exit 0 "$TT" check-config old_same_clock.json
 expect_grep 'warning: old_same_clock.json at /actuator/sample_time: deprecated key, read as "log_sample_time"' err.txt
 expect_grep 'at /actuator/joints/0/delay_samples: deprecated key, read as "log_dead_time_samples"' err.txt
+# What tune writes is what the loader accepts: the robust default holds at d + T (the gate's delay),
+# for short delays (T/d = 40 %), the README problem and a long delay, at both loop rates.
+for args in "--delay 0.01" "--delay 0.1" "--delay 0.1 --sample-time 0.001" "--delay 1"; do
+  # shellcheck disable=SC2086
+  expect_exit 0 "$TT" tune --kp 1 --kf 0.3 $args -q -o designed.json
+  expect_exit 0 "$TT" check-config designed.json
+  expect_grep 'profile L        absolutely stable from w = 0' out.txt
+done
 echo "load gate and dead-time reconciliation: all checks passed"

@@ -17,8 +17,14 @@ expect_grep '"sha256"\|"command_line"' tuning.json
 expect_grep '"mm": 2' tuning.json
 expect_exit 0 "$TT" check-config tuning.json --json
 expect_grep '"absolutely_stable_from_zero": true' out.txt
-# at the bound exactly the sample time creates an early crossing: check-config says so (exit 4)
-expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 -o edge.json -q
+# the default (robust) design holds at d + T, the delay the loader checks: no warning, check-config 0
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 -o robust.json -q
+! grep -q 'warning' out.txt || { echo "FAIL: the robust default warns:"; cat out.txt; exit 1; }
+expect_grep 'd + T = 0.104 s (the delay the loader checks)' out.txt
+expect_exit 0 "$TT" check-config robust.json
+# the thesis's (4.23) optimum, at the (4.19) bound at d exactly: the sample time creates an early
+# crossing, tune warns and check-config says so (exit 4)
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --objective envelope -o edge.json -q
 expect_grep 'warning' out.txt
 expect_exit 4 "$TT" check-config edge.json
 expect_grep 'NOT absolutely stable' out.txt

@@ -50,18 +50,21 @@ struct Problem {
     p.d = o.d;
     return p;
   }
-  double bound(double bm, double bs) const { return std::sqrt(bm * bs / (o.d * o.d * kc)); }
+  /// Delay of the (4.19) constraint: d, or d + gate_delay for "robust".
+  double dc() const { return o.objective == Objective::kRobust ? o.d + o.gate_delay : o.d; }
+  double bound(double bm, double bs) const { return std::sqrt(bm * bs / (dc() * dc() * kc)); }
   /// Envelope root (4.22) at the constraint's gain kc (closed form, the relaxation of "robust").
   double envelope(double bm, double bs, double ks, double ms) {
     ++evals;
     network::PffParams p = params(bm, bs, ks, ms);
     p.kf *= kc / kk;
+    p.d = dc();
     const double w = network::pff_envelope_roots(p).high;
     return std::isfinite(w) ? w : 0.0;
   }
   double value(const network::PffParams& p) {
     ++evals;
-    return objective_value(p, o.objective, o.margin);
+    return objective_value(p, o.objective, o.margin, o.gate_delay);
   }
 };
 
@@ -82,7 +85,7 @@ double c_bound(unsigned n, const double* x, double* grad, void* data) {
     grad[2] = 1.0;
     grad[3] = 0.0;
   }
-  return x[2] - std::log(pr->o.ks_margin) - 0.5 * (x[0] + x[1]) + std::log(pr->o.d * std::sqrt(pr->kc));
+  return x[2] - std::log(pr->o.ks_margin) - 0.5 * (x[0] + x[1]) + std::log(pr->dc() * std::sqrt(pr->kc));
 }
 
 double f_substitute(unsigned n, const double* x, double* grad, void* data) {
@@ -222,6 +225,7 @@ std::string TuneOptions::validate() const {
   if (!(ks_margin > 0 && ks_margin <= 1)) return bad("ks-margin", ks_margin, "in (0, 1]");
   if (!(alpha > 0 && alpha <= 1)) return bad("alpha", alpha, "in (0, 1]");
   if (!(margin > 0 && margin <= 1)) return bad("margin", margin, "in (0, 1]");
+  if (!(gate_delay >= 0 && gate_delay <= 1)) return bad("sample-time", gate_delay, "in [0, 1] s (the gate delay)");
   if (global_evaluations < 100) return fmt::format("--global-evals must be >= 100, got {}", global_evaluations);
   if (global_min_evaluations < 100)
     return fmt::format("--global-evals-min must be >= 100, got {}", global_min_evaluations);
@@ -282,10 +286,11 @@ network::PffParams rounded(const network::PffParams& p, int digits) {
   return q;
 }
 
-double objective_value(const network::PffParams& p, Objective o, double margin) noexcept {
+double objective_value(const network::PffParams& p, Objective o, double margin, double gate_delay) noexcept {
   if (o == Objective::kRobust) {
     network::PffParams q = p;
     q.kf *= 1.0 + margin;  // only kp kf enters Lambda
+    q.d += gate_delay;     // and at the delay the loader checks
     const double w = network::pff_envelope_roots(q).high;
     if (!std::isfinite(w)) return 0.0;
     const network::StabilityBand b = network::analyze_pff(q);
@@ -448,7 +453,7 @@ TuneResult tune(const TuneOptions& o) {
     throw ComputationError(fmt::format("no optimiser found a stable band (best w2 = {}): check the bounds", best.f));
 
   const network::PffParams& p = res.params;
-  res.w2 = objective_value(p, o.objective, o.margin);
+  res.w2 = objective_value(p, o.objective, o.margin, o.gate_delay);
   res.w2_envelope = network::pff_envelope_roots(p).high;
   res.check = network::analyze_pff(p);
   if (res.check.range_error) throw UsageError(network::pff_range_message(p, res.check.range_error));
@@ -459,6 +464,7 @@ TuneResult tune(const TuneOptions& o) {
   {
     network::PffParams q = p;
     q.kf *= 1.0 + o.margin;
+    if (o.objective == Objective::kRobust) q.d += o.gate_delay;
     res.check_margin = network::analyze_pff(q);
     if (o.objective == Objective::kRobust) res.margin_w2 = res.w2;
   }
@@ -482,7 +488,9 @@ TuneResult tune(const TuneOptions& o) {
   if (res.stable_from_zero && o.objective == Objective::kRobust)
     res.verdict = fmt::format("absolutely stable for w in [0, {:.6g}] rad/s at d = {} s (actual curve re-checked); "
                               "with kp kf raised by {:g} % still stable on [0, {:.6g}] rad/s",
-                              res.check.w2, o.d, 100 * o.margin, res.margin_w2);
+                              res.check.w2, o.d, 100 * o.margin, res.margin_w2) +
+                  (o.gate_delay > 0 ? fmt::format(" at d + T = {:.6g} s (the delay the loader checks)", o.d + o.gate_delay)
+                                    : std::string());
   else if (res.stable_from_zero)
     res.verdict = fmt::format("absolutely stable for w in [0, {:.6g}] rad/s at d = {} s (actual curve re-checked)",
                               res.check.w2, o.d);

@@ -49,6 +49,10 @@ struct TuneOptions {
   double ks_margin = 1.0;  ///< A: ks <= A * bound (4.19), 0 < A <= 1
   Objective objective = Objective::kRobust;
   double margin = 0.01;    ///< robust: gain margin m on kp kf [-], 0 < m <= 1
+  /// robust: the margin and the curve constraint hold at d + gate_delay [s], >= 0. A tuning file's
+  /// loader checks profile L at d + T (T = the controller sample time), so `tune` passes T here:
+  /// the file it writes is one the loader accepts. 0 = at d (the library default).
+  double gate_delay = 0.0;
   Method method = Method::kConstrained;
   double alpha = 0.5;      ///< substitution fraction of (4.24), 0 < alpha <= 1
   /// Global cross-check (GN_ISRES), adaptive: rounds of growing budget, starting at
@@ -94,7 +98,8 @@ struct TuneResult {
 
 /// w2 of the chosen objective for one parameter set (0 if the band does not start at w = 0 or
 /// the envelope never reaches zero, or for "robust" when the constraint fails).
-double objective_value(const network::PffParams& p, Objective o, double margin = 0.01) noexcept;
+double objective_value(const network::PffParams& p, Objective o, double margin = 0.01,
+                       double gate_delay = 0.0) noexcept;
 /// The parameters rounded to `digits` significant digits (bm, bs, ks, ms, kp, kf, d).
 network::PffParams rounded(const network::PffParams& p, int digits = 6);
 
