@@ -178,3 +178,113 @@ TEST(ApplyTuning, TwoStateWithSlidingSlaveRetargetsOnline) {
   EXPECT_EQ(r.verdict, Verdict::kStable) << r.verdict_reason;
   EXPECT_GE(r.runs[0].metrics.at("profile_switches").get<int>(), 2);
 }
+
+// With a tuning file, simulate_teleop runs the runtime factory's controllers (what a robot loading
+// the file runs). Three checks: (1) the factory's DeviceSmc gives bit for bit the run of the
+// scenario's own description of the same controllers (the two mappings agree); (2) the file's
+// Levant velocity differentiator is in the loop (the run changes, stays stable, and says so);
+// (3) a description edited after apply_tuning is refused instead of silently not running.
+namespace {
+TeleopScenario runtime_world(const tuning_file::Tuning& t, char profile = 'L') {
+  TeleopScenario s = world();
+  s.wall.stiffness = 2000.0;
+  s.wall.damping = 20.0;
+  apply_tuning(s, t, profile, "rt.json");
+  return s;
+}
+void expect_same_trace(const Trace& a, const Trace& b) {
+  ASSERT_EQ(a.columns.size(), b.columns.size());
+  for (std::size_t c = 0; c < a.columns.size(); ++c) {
+    ASSERT_EQ(a.columns[c].size(), b.columns[c].size());
+    for (std::size_t i = 0; i < a.columns[c].size(); ++i)
+      ASSERT_EQ(a.columns[c][i], b.columns[c][i]) << "column " << a.names[c] << " sample " << i;
+  }
+}
+}  // namespace
+
+TEST(ApplyTuningRuntime, FactoryControllersEqualTheScenarioDescription) {
+  for (const char* laws : {"sta/sigmoid", "suboptimal/predictive"}) {
+    tuning_file::Tuning t = base_tuning();
+    if (std::string(laws) == "sta/sigmoid") {
+      t.smc = {{"master", smc_device("super_twisting")}, {"slave", smc_device("sigmoid")}};
+    } else {
+      Json slave = smc_device("sigmoid");
+      slave["predictive"] = {{"delay_samples", 3}};
+      t.smc = {{"master", smc_device("suboptimal")}, {"slave", slave}};
+    }
+    for (AdaptationMode mode : {AdaptationMode::kFixed, AdaptationMode::kTwoState}) {
+      TeleopScenario s = runtime_world(t);
+      s.adaptation.mode = mode;
+      ASSERT_TRUE(s.runtime);
+      const TeleopResult a = simulate_teleop(s);
+      ASSERT_EQ(a.runtime_notes.size(), 2u) << laws;
+      EXPECT_NE(a.runtime_notes[0].find("DeviceSmc"), std::string::npos) << a.runtime_notes[0];
+      EXPECT_NE(a.runtime_notes[1].find("ImpedanceScheduler"), std::string::npos) << a.runtime_notes[1];
+      TeleopScenario d = s;
+      d.runtime.reset();  // the simulator's own adapters from the description
+      const TeleopResult b = simulate_teleop(d);
+      EXPECT_TRUE(b.runtime_notes.empty());
+      expect_same_trace(a.trace, b.trace);
+    }
+  }
+}
+
+TEST(ApplyTuningRuntime, LevantVelocityOfTheFileRunsInTheLoop) {
+  tuning_file::Tuning t = base_tuning();
+  Json slave = smc_device("sigmoid");
+  slave["differentiator"] = {{"order", 2}, {"lipschitz", 50.0}};
+  t.smc = {{"master", smc_device("super_twisting")}, {"slave", slave}};
+  TeleopScenario s = runtime_world(t);
+  const TeleopResult a = simulate_teleop(s);
+  ASSERT_EQ(a.runtime_notes.size(), 2u);
+  EXPECT_EQ(a.runtime_notes[0].find("Levant"), std::string::npos) << a.runtime_notes[0];
+  EXPECT_NE(a.runtime_notes[1].find("Levant velocity"), std::string::npos) << a.runtime_notes[1];
+  TeleopScenario d = s;
+  d.runtime.reset();  // measured velocities
+  const TeleopResult b = simulate_teleop(d);
+  EXPECT_EQ(a.verdict, Verdict::kStable) << a.verdict_reason;
+  // the slave's force differs (estimated vs measured velocity), the master's first samples do not
+  const auto& fa = a.trace["fs"];
+  const auto& fb = b.trace["fs"];
+  double diff = 0.0;
+  for (std::size_t i = 0; i < fa.size(); ++i) diff = std::max(diff, std::fabs(fa[i] - fb[i]));
+  EXPECT_GT(diff, 1e-6);
+  // the master (no differentiator) sees nothing of it before the slave's force comes back
+  const auto& ma = a.trace["fm"];
+  const auto& mb = b.trace["fm"];
+  const auto n_same = static_cast<std::size_t>(std::floor(s.channel.delay / s.T));
+  for (std::size_t i = 0; i < n_same; ++i) ASSERT_EQ(ma[i], mb[i]) << "sample " << i;
+}
+
+TEST(ApplyTuningRuntime, EditedDescriptionIsRefused) {
+  tuning_file::Tuning t = base_tuning();
+  t.smc = {{"slave", smc_device("sigmoid")}};
+  struct Edit {
+    const char* field;
+    void (*apply)(TeleopScenario&);
+  };
+  const Edit edits[] = {
+      {"adaptation.energy_threshold", [](TeleopScenario& s) { s.adaptation.two_state.E_bar *= 2; }},
+      {"adaptation.dwell", [](TeleopScenario& s) { s.adaptation.two_state.dwell += 0.1; }},
+      {"adaptation.require_contact", [](TeleopScenario& s) { s.adaptation.two_state.require_contact = false; }},
+      {"slave.controller.target", [](TeleopScenario& s) { s.slave.controller.target.kbar += 1; }},
+      {"channel.kf", [](TeleopScenario& s) { s.channel.kf = 0.5; }},
+      {"sample_time", [](TeleopScenario& s) { s.T = 0.001; }},
+  };
+  for (const Edit& e : edits) {
+    TeleopScenario s = runtime_world(t);
+    EXPECT_NO_THROW(validate(s));
+    e.apply(s);
+    try {
+      validate(s);
+      FAIL() << "accepted an edited " << e.field;
+    } catch (const std::invalid_argument& ex) {
+      EXPECT_NE(std::string(ex.what()).find(e.field), std::string::npos) << ex.what();
+      EXPECT_NE(std::string(ex.what()).find("rt.json"), std::string::npos) << ex.what();
+    }
+  }
+  // profile H: the slave's target is H's
+  TeleopScenario h = runtime_world(t, 'H');
+  EXPECT_NO_THROW(validate(h));
+  EXPECT_DOUBLE_EQ(h.slave.controller.target.kbar, t.H.ks);
+}

@@ -122,6 +122,32 @@ class SmpcAdapter final : public DeviceController<Device> {
   tc::SmpcController<Device> ctl_;
 };
 
+// The runtime factory's controller of a tuning file (tuning_file::DeviceSmc), as a robot runs it.
+template <class Device>
+class RuntimeAdapter final : public DeviceController<Device> {
+ public:
+  RuntimeAdapter(tuning_file::DeviceSmc<Device> smc, std::optional<tc::LevantDifferentiator> velocity)
+      : smc_(std::move(smc)), velocity_(std::move(velocity)) {}
+  double measure_velocity(double x, double xd) noexcept override {
+    if (!velocity_) return xd;
+    velocity_->step(x);
+    return velocity_->estimate(1);
+  }
+  void step(const typename Device::Signals& s) noexcept override {
+    smc_.step(s);
+    this->f = smc_.force();
+    this->v = smc_.v();
+    this->sigma = smc_.Sigma();
+  }
+  void retarget(const tc::ImpedanceTarget& t) override {
+    if (!smc_.set_target(t)) throw std::invalid_argument("invalid impedance target for the tuning file's controller");
+  }
+
+ private:
+  tuning_file::DeviceSmc<Device> smc_;
+  std::optional<tc::LevantDifferentiator> velocity_;
+};
+
 constexpr int kPredictiveCapacity = 16;
 
 template <class Device, class Law>
@@ -162,6 +188,16 @@ ControllerPtr<Device> make_controller(const ControllerSpec& spec, const typename
   }
   throw std::invalid_argument("unknown controller kind");
 }
+
+template <class Device>
+ControllerPtr<Device> make_runtime_controller(tuning_file::DeviceSmc<Device> smc,
+                                              std::optional<control::LevantDifferentiator> velocity) {
+  return std::make_unique<RuntimeAdapter<Device>>(std::move(smc), std::move(velocity));
+}
+template ControllerPtr<tc::MasterDevice> make_runtime_controller<tc::MasterDevice>(
+    tuning_file::DeviceSmc<tc::MasterDevice>, std::optional<control::LevantDifferentiator>);
+template ControllerPtr<tc::SlaveDevice> make_runtime_controller<tc::SlaveDevice>(
+    tuning_file::DeviceSmc<tc::SlaveDevice>, std::optional<control::LevantDifferentiator>);
 
 template ControllerPtr<tc::MasterDevice> make_controller<tc::MasterDevice>(const ControllerSpec&,
                                                                             const tc::MasterDevice::Params&, double);

@@ -67,6 +67,7 @@ Run teleop_run(const std::string& name, const TeleopScenario& s, bool must_be_st
   run.name = name;
   run.trace = std::move(r.trace);
   run.metrics = metrics_json(r.metrics);
+  if (!r.runtime_notes.empty()) run.metrics["runtime_controllers"] = r.runtime_notes;  // what the robot runs
   run.verdict = r.verdict;
   run.verdict_reason = r.verdict_reason;
   run.verdict_time = r.verdict_time;

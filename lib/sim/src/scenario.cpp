@@ -458,6 +458,43 @@ void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_pr
   const tuning_file::SmcSection smc = tuning_file::smc_section(t, file);
   if (smc.master) apply_smc_device(s.master.controller, *smc.master);
   if (smc.slave) apply_smc_device(s.slave.controller, *smc.slave);
+  auto rt = std::make_shared<TeleopScenario::Runtime>();
+  rt->tuning = std::make_shared<const tuning_file::Tuning>(t);
+  rt->file = file;
+  rt->profile = fixed_profile == 'H' ? 'H' : 'L';
+  s.runtime = std::move(rt);
+}
+
+std::string runtime_mismatch(const TeleopScenario& s) {
+  if (!s.runtime || !s.runtime->tuning) return {};
+  const tuning_file::Tuning& t = *s.runtime->tuning;
+  auto same = [](const control::ImpedanceProfile& a, const control::ImpedanceProfile& b) {
+    return a.ms == b.ms && a.bs == b.bs && a.ks == b.ks;
+  };
+  auto same_target = [](const control::ImpedanceTarget& a, const control::ImpedanceTarget& b) {
+    return a.mbar == b.mbar && a.bbar == b.bbar && a.kbar == b.kbar;
+  };
+  if (s.T != t.sample_time) return "sample_time";
+  if (s.channel.kp != t.kp) return "channel.kp";
+  if (s.channel.kf != t.kf) return "channel.kf";
+  if (!same_target(s.master.controller.target, {t.master.mm, t.master.bm, t.master.km})) return "master.controller.target";
+  const auto& p = s.runtime->profile == 'H' ? t.H : t.L;
+  if (!same_target(s.slave.controller.target, {p.ms, p.bs, p.ks})) return "slave.controller.target";
+  const auto& va = s.adaptation;
+  if (!same(va.two_state.H, t.H.profile()) || !same(va.continuous.H, t.H.profile())) return "adaptation.H";
+  if (!same(va.two_state.L, t.L.profile()) || !same(va.continuous.L, t.L.profile())) return "adaptation.L";
+  if (va.two_state.E_bar != t.switching.energy_threshold) return "adaptation.energy_threshold";
+  if (va.two_state.recover_fraction != t.switching.recover_fraction) return "adaptation.recover_fraction";
+  if (va.two_state.dwell != t.switching.dwell) return "adaptation.dwell";
+  const control::TwoStateImpedanceConfig runtime_defaults{};  // the file has no key for these
+  if (va.two_state.require_contact != runtime_defaults.require_contact) return "adaptation.require_contact";
+  if (va.two_state.restore_requires_no_contact != runtime_defaults.restore_requires_no_contact)
+    return "adaptation.restore_requires_no_contact";
+  if (va.continuous.E_dead != t.adaptation.e_dead) return "adaptation.e_dead";
+  if (va.continuous.E_span != t.adaptation.e_span) return "adaptation.e_span";
+  if (va.continuous.tau_to_L != t.adaptation.tau_to_l) return "adaptation.tau_to_l";
+  if (va.continuous.tau_to_H != t.adaptation.tau_to_h) return "adaptation.tau_to_h";
+  return {};
 }
 
 const char* to_string(PlantDevice d) noexcept {

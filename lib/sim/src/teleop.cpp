@@ -9,7 +9,12 @@
 #include <stdexcept>
 #include <string>
 
+#include <fmt/format.h>
+
 #include "controllers.hpp"
+#include "teletune/control_io/factory.hpp"
+#include "teletune/control_io/tuning.hpp"
+#include "teletune/sim/scenario.hpp"
 #include "teletune/control/passivity_observer.hpp"
 
 namespace teletune::sim {
@@ -251,6 +256,13 @@ int min_substeps(const TeleopScenario& s) {
 }
 
 void validate(const TeleopScenario& s) {
+  if (s.runtime) {
+    if (!s.runtime->tuning) throw std::invalid_argument("runtime: no tuning file");
+    const std::string bad = runtime_mismatch(s);
+    if (!bad.empty())
+      throw std::invalid_argument(bad + ": differs from the tuning file " + s.runtime->file +
+                                  " the controllers are built from (change the tuning and apply it again)");
+  }
   require(fin(s.duration) && s.duration > 0, "duration", "finite and > 0");
   require(fin(s.T) && s.T > 0 && s.T <= s.duration, "sample_time", "finite, > 0 and <= duration");
   require(s.substeps >= 1 && s.substeps <= 1000, "substeps", "in 1..1000");
@@ -742,6 +754,21 @@ void apply_verdict(const VerdictSpec& v, const Trace& tr, bool slave, double dur
   }
 }
 
+namespace {
+// The runtime factory's options of a scenario with a tuning file: the run's adaptation mode and
+// observer settings (the profiles and thresholds come from the file).
+tuning_file::FactoryOptions factory_options(const TeleopScenario& s) {
+  tuning_file::FactoryOptions o;
+  o.slave_profile = s.runtime->profile == 'H' ? tuning_file::SlaveProfileChoice::kH : tuning_file::SlaveProfileChoice::kL;
+  o.energy_trend_tau = s.adaptation.trend_tau;
+  o.scheduler_mode = s.adaptation.mode;
+  o.scheduler_observer = s.adaptation.observer;
+  o.contact_force = s.adaptation.contact_force;
+  o.contact_release_time = s.adaptation.contact_release_time;
+  return o;
+}
+}  // namespace
+
 TeleopResult simulate_teleop(const TeleopScenario& s) {
   validate(s);
   TeleopResult res;
@@ -756,38 +783,79 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
   mp.estimate = s.master.controller.estimate;
   mp.target = s.master.controller.target;
   mp.kf = ch.kf;
-  auto master = detail::make_controller<tc::MasterDevice>(s.master.controller, mp, T);
   tc::SlaveImpedanceConfig sp;
   sp.estimate = s.slave.controller.estimate;
   sp.target = s.slave.controller.target;
   sp.master_target = s.master.controller.target;
   sp.kp = ch.kp;
   sp.kf = ch.kf;
+  const VariableImpedanceSpec& va = s.adaptation;
+  const bool adaptive = va.mode != AdaptationMode::kFixed;
+  // With a tuning file (apply_tuning), the runtime factory builds what a robot loading the file
+  // runs: each configured device's DeviceSmc (with its velocity differentiator) and the slave's
+  // ImpedanceScheduler. A device the file's "smc" section leaves out keeps the scenario's
+  // controller with the file's impedance.
+  std::optional<tuning_file::Controllers> rt;
+  if (s.runtime) rt = tuning_file::build_controllers(*s.runtime->tuning, s.runtime->file, factory_options(s));
+  detail::ControllerPtr<tc::MasterDevice> master;
+  if (rt && rt->master) {
+    res.runtime_notes.push_back(fmt::format("master: the tuning file's smc.master, built by the runtime factory "
+                                            "(DeviceSmc, {}{}{})",
+                                            tuning_file::to_string(rt->master->law()),
+                                            rt->master->predictive() ? ", predictive" : "",
+                                            rt->master_velocity ? ", Levant velocity from the position" : ""));
+    master = detail::make_runtime_controller<tc::MasterDevice>(std::move(*rt->master), std::move(rt->master_velocity));
+  } else {
+    if (rt)
+      res.runtime_notes.push_back(fmt::format("master: no smc.master in the tuning file: the scenario's {} controller "
+                                              "with the file's impedance",
+                                              to_string(s.master.controller.kind)));
+    master = detail::make_controller<tc::MasterDevice>(s.master.controller, mp, T);
+  }
   // The slave site's runtime impedance scheduler (lib/control), exactly as on the robot: the
   // passivity observer on the slave's own signals and the delayed master packet, contact
   // detection, two-state / continuous adaptation, and the retarget of the running controller
   // (ImpedanceScheduler's header lists this mapping field by field).
-  const VariableImpedanceSpec& va = s.adaptation;
-  const bool adaptive = va.mode != AdaptationMode::kFixed;
-  tc::ImpedanceSchedulerConfig scfg;
-  scfg.T = T;
-  scfg.mode = va.mode;
-  scfg.observer = va.observer;
-  scfg.two_state = va.two_state;
-  scfg.continuous = va.continuous;
-  scfg.fixed = {sp.target.mbar, sp.target.bbar, sp.target.kbar};
-  scfg.trend_tau = va.trend_tau;
-  scfg.contact_force = va.contact_force;
-  scfg.contact_release_time = va.contact_release_time;
-  scfg.master_target = s.master.controller.target;
-  scfg.kp = ch.kp;
   std::optional<tc::ImpedanceScheduler> scheduler;
   if (s.slave_enabled) {
-    scheduler.emplace(scfg);
+    if (rt) {
+      scheduler = std::move(rt->scheduler);
+    } else {
+      tc::ImpedanceSchedulerConfig scfg;
+      scfg.T = T;
+      scfg.mode = va.mode;
+      scfg.observer = va.observer;
+      scfg.two_state = va.two_state;
+      scfg.continuous = va.continuous;
+      scfg.fixed = {sp.target.mbar, sp.target.bbar, sp.target.kbar};
+      scfg.trend_tau = va.trend_tau;
+      scfg.contact_force = va.contact_force;
+      scfg.contact_release_time = va.contact_release_time;
+      scfg.master_target = s.master.controller.target;
+      scfg.kp = ch.kp;
+      scheduler.emplace(scfg);
+    }
     sp.target = scheduler->target();  // the initial profile (H when adaptive)
   }
   detail::ControllerPtr<tc::SlaveDevice> slave;
-  if (s.slave_enabled) slave = detail::make_controller<tc::SlaveDevice>(s.slave.controller, sp, T);
+  if (s.slave_enabled) {
+    if (rt && rt->slave) {
+      res.runtime_notes.push_back(fmt::format("slave: the tuning file's smc.slave, built by the runtime factory "
+                                              "(DeviceSmc, {}{}{}), scheduled by its ImpedanceScheduler ({})",
+                                              tuning_file::to_string(rt->slave->law()),
+                                              rt->slave->predictive() ? ", predictive" : "",
+                                              rt->slave_velocity ? ", Levant velocity from the position" : "",
+                                              to_string(va.mode)));
+      slave = detail::make_runtime_controller<tc::SlaveDevice>(std::move(*rt->slave), std::move(rt->slave_velocity));
+    } else {
+      if (rt)
+        res.runtime_notes.push_back(fmt::format("slave: no smc.slave in the tuning file: the scenario's {} controller "
+                                                "with the file's profiles, scheduled by the runtime factory's "
+                                                "ImpedanceScheduler ({})",
+                                                to_string(s.slave.controller.kind), to_string(va.mode)));
+      slave = detail::make_controller<tc::SlaveDevice>(s.slave.controller, sp, T);
+    }
+  }
 
   World w{s, Filter::of(s.master.actuator), Filter::of(s.slave.actuator), s.slave.force_sensor_bandwidth};
   State x{};
@@ -834,14 +902,16 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
     back[static_cast<std::size_t>(k)] = fe;
     const double fe_d = jb >= 0 ? back[static_cast<std::size_t>(jb)] : 0.0;
     held_fe_d = fe_d;
-    master->step({x[XM], x[VM], fh, fe_d});
-    fwd[static_cast<std::size_t>(k)] = {x[XM], x[VM], fh, fe_d};
+    const double vm_meas = master->measure_velocity(x[XM], x[VM]);  // x' or the differentiator's estimate
+    master->step({x[XM], vm_meas, fh, fe_d});
+    fwd[static_cast<std::size_t>(k)] = {x[XM], vm_meas, fh, fe_d};
     // master -> slave
     const ForwardPacket& pk = jb >= 0 ? fwd[static_cast<std::size_t>(jb)] : fwd0;
     double fs = 0.0, sig_s = 0.0, trend = 0.0, E_obs = 0.0;
     if (s.slave_enabled) {
       // what the slave site has: its own state and force, the delayed master packet
-      const tc::SlaveSignals ss{x[XS], x[VS], pk.xm, pk.vm, pk.fh, fe, pk.fe_d};
+      const double vs_meas = slave->measure_velocity(x[XS], x[VS]);
+      const tc::SlaveSignals ss{x[XS], vs_meas, pk.xm, pk.vm, pk.fh, fe, pk.fe_d};
       scheduler->step(ss);
       if (adaptive && scheduler->target_changed()) slave->retarget(scheduler->target());
       trend = scheduler->trend();

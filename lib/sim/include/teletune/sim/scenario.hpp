@@ -59,10 +59,15 @@ Json scenario_to_json(const TeleopScenario& s);
 /// an "smc" section, each device it configures gets that sliding controller: sign, saturation
 /// and sigmoid laws become kind smc (predictive_smc when "predictive" is set), super_twisting
 /// sta, suboptimal suboptimal, with the section's estimate, ISMC flag, anti-windup and gains.
-/// (The section's "differentiator" is not simulated: the simulator feeds measured velocities.)
-/// `file` names the tuning file in errors from that section.
+/// It also sets s.runtime: simulate_teleop then builds those controllers, the section's Levant
+/// velocity differentiators and the slave's ImpedanceScheduler with the runtime factory
+/// (tuning_file::build_controllers), as a robot loading the file does; the fields above describe
+/// that design. `file` names the tuning file in errors from that section.
 void apply_tuning(TeleopScenario& s, const tuning_file::Tuning& t, char fixed_profile = 'L',
                   const std::string& file = "tuning file");
+/// Empty, or the scenario field (JSON-style name) that no longer matches the tuning file of
+/// s.runtime (edited after apply_tuning). Empty when s.runtime is not set.
+std::string runtime_mismatch(const TeleopScenario& s);
 
 /// The devices of a scenario an identified model is put on.
 enum class PlantDevice : int { kNone = 0, kMaster = 1, kSlave = 2, kBoth = 3 };

@@ -22,6 +22,7 @@
 // t - d(t), d(t) = d0 + d_amp sin(2 pi f_d t) (>= 0). Master -> slave: xm, xm', f_h and the f_e^d
 // the master used (so the slave's f_e^dd of (3.12) is exact for any d(t)); slave -> master: f_e.
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,10 @@
 #include "teletune/control/impedance.hpp"
 #include "teletune/control/impedance_scheduler.hpp"
 #include "teletune/sim/trace.hpp"
+
+namespace teletune::tuning_file {
+struct Tuning;
+}
 
 namespace teletune::sim {
 
@@ -249,6 +254,19 @@ struct TeleopScenario {
   VerdictSpec verdict;
   double metrics_start = 0.0;  ///< start of the window of RMS/std metrics [s]
   double metrics_end = kInf;   ///< its end [s]
+  /// The tuning file the design came from (set by apply_tuning). When set, simulate_teleop builds
+  /// the controllers the way a robot loading that file does: tuning_file::build_controllers (the
+  /// runtime factory) gives each device the file configures its DeviceSmc (and Levant velocity
+  /// differentiator: the controller then sees the velocity estimated from the position, and the
+  /// master sends that estimate to the slave) and the slave's ImpedanceScheduler. master/slave
+  /// .controller and `adaptation` then describe that design; validate() refuses a scenario whose
+  /// description was edited after apply_tuning so that it no longer matches the file.
+  struct Runtime {
+    std::shared_ptr<const tuning_file::Tuning> tuning;
+    std::string file;      ///< names the tuning file in errors
+    char profile = 'L';    ///< the slave profile of adaptation mode fixed ('L' or 'H')
+  };
+  std::shared_ptr<const Runtime> runtime;
 };
 
 /// Checks ranges; throws std::invalid_argument naming the field (callers map it to their error).
@@ -302,6 +320,9 @@ struct TeleopResult {
   std::string verdict_reason;
   double verdict_time = kInf;  ///< when the bound was left [s]
   TeleopMetrics metrics;
+  /// What ran, when the scenario has a Runtime (a tuning file): one line per device, e.g.
+  /// "slave: tuning file's smc.slave, runtime factory's DeviceSmc (super_twisting)". Empty otherwise.
+  std::vector<std::string> runtime_notes;
   /// t xm vm xs vs xm_d fh fe fm fs v_m sigma_m sigma_s x_ideal E_h E_e E_net E_obs trend profile am
   /// fe_wall (true wall force at the sample) ff_m ff_s (plant friction forces) um us (actuator
   /// forces applied to the plants: after dead time and filter) [SI]
