@@ -53,7 +53,7 @@ struct ReplayCmd {
   std::optional<double> sample_time, delay, kp, E0, mm, km, ms, ks, energy_threshold, recover_fraction, dwell;
   std::optional<double> trend_tau, contact_force, contact_release, slave_mass, slave_damping, momentum_gain;
   double time_tolerance = 0.01;
-  bool json = false, trapezoidal = false, no_two_state = false, no_contact_rule = false, fail_on_active = false;
+  bool json = false, trapezoidal = false, no_two_state = false, no_contact_rule = false, fail_on_active = false, unchecked = false;
   CLI::App* app = nullptr;
 
   // Column name of a ReplayLog field, for error messages.
@@ -75,7 +75,7 @@ struct ReplayCmd {
     if (profile != "H" && profile != "L") throw UsageError("--profile: expected H or L, got '" + profile + "'");
     if (!tuning_in.empty()) {
       inputs.push_back(tuning_in);
-      const tuning_file::Tuning t = tuning_file::load_tuning(tuning_in);
+      const tuning_file::Tuning t = load_tuning_input(tuning_in, unchecked, "replay");
       c.sample_time = t.sample_time;
       c.delay = t.design_delay;
       c.kp = t.kp;
@@ -459,6 +459,7 @@ void register_replay_commands(CLI::App& root, Registry& reg) {
   a->add_option("--f-e", cmd->col_fe, "Environment force column [N] (default f_e)");
   a->add_option("--u-s", cmd->col_us, "Slave force command column [N] for the momentum observer (default u_s)");
   a->add_option("--tuning", cmd->tuning_in, "Tuning file: sample_time, design_delay, kp, master, profiles, switching");
+  add_unchecked_option(a, cmd->unchecked);
   a->add_option("--profile", cmd->profile, "Slave profile of the tuning file for E_nc: H or L (default L)");
   a->add_option("--sample-time", cmd->sample_time,
                 "Controller sample time T [s] (default: from the time column); must agree with it");

@@ -22,7 +22,7 @@ namespace {
 struct SimulateCmd {
   std::string scenario, tuning_file, trace_file, plot_file, profile, dump_file;  // profile "": L, mode kept
   std::string markdown_figure;
-  bool list = false, json = false, markdown = false;
+  bool list = false, json = false, markdown = false, unchecked = false;
   double duration_scale = 1.0;
   int substeps = 0;  // 0: the scenario file's own (10 for a built-in)
 
@@ -66,7 +66,7 @@ struct SimulateCmd {
       if (!tuning_file.empty()) {
         inputs.push_back(tuning_file);
         const bool switching = profile == "switching";
-        sim::apply_tuning(s, tuning_file::load_tuning(tuning_file), profile == "H" ? 'H' : 'L', tuning_file);
+        sim::apply_tuning(s, load_tuning_input(tuning_file, unchecked, "simulate"), profile == "H" ? 'H' : 'L', tuning_file);
         // an explicit --profile chooses the run: "switching" the two-state variable impedance (4.5)
         // between the file's H and L (the scenario's observer settings), H or L the slave's impedance
         // fixed to that profile; without --profile the scenario's adaptation mode is kept
@@ -159,6 +159,7 @@ void register_simulate_commands(CLI::App& root, Registry& reg) {
   a->add_flag("--list", cmd->list, "List the built-in scenarios and exit");
   a->add_option("--tuning", cmd->tuning_file,
                 "Tuning file (teletune tune): sample time, kp, kf, master impedance, profiles H/L, switching");
+  add_unchecked_option(a, cmd->unchecked);
   a->add_option("--profile", cmd->profile,
                 "With --tuning: the slave's profile fixed to L or H, or 'switching' (the two-state adaptation "
                 "between them); without it the scenario's adaptation mode is kept, fixed at L");

@@ -33,6 +33,17 @@ CLI::App* command_group(CLI::App& root, const std::string& name, const std::stri
 void check_plot_extension(const std::string& path);
 
 }  // namespace teletune::cli
+namespace teletune::tuning_file {
+struct Tuning;
+}
+namespace teletune::cli {
+/// --unchecked of the commands that take --tuning for analysis (simulate, replay).
+CLI::Option* add_unchecked_option(CLI::App* a, bool& unchecked);
+/// load_tuning(file) through the stability gate, or without it when `unchecked` (the gate's note
+/// printed as "teletune <command>: warning: ...").
+tuning_file::Tuning load_tuning_input(const std::string& file, bool unchecked, const std::string& command);
+
+}  // namespace teletune::cli
 namespace teletune {
 enum class NonFinitePolicy : int;
 }

@@ -43,6 +43,23 @@ assert 1e6 > j["L"]["ks_bound"]'
 # simulate loads through the same gate
 expect_exit 4 "$TT" simulate "$SRC/data/scenarios/free_motion.json" --tuning bad.json
 expect_grep 'profiles.L is not absolutely stable' err.txt
+# ... and --unchecked studies the refused design, saying so (free motion: no contact, any verdict)
+set +e
+"$TT" simulate "$SRC/data/scenarios/free_motion.json" --tuning bad.json --unchecked --duration-scale 0.1 --json \
+  > out.txt 2> err.txt
+rc=$?
+set -e
+[ "$rc" = 0 ] || [ "$rc" = 4 ] || { echo "FAIL: simulate --unchecked exit $rc"; cat err.txt; exit 1; }
+expect_grep 'teletune simulate: warning: bad.json: profiles.L is not absolutely stable' err.txt
+expect_grep 'loaded unchecked' err.txt
+/usr/bin/python3 -c '
+import json
+j = json.load(open("out.txt"))
+notes = j["runs"][0]["metrics"]["runtime_controllers"]
+assert any("DeviceSmc" in n for n in notes), notes'
+# replay goes through the same gate
+expect_exit 4 "$TT" replay --log "$SRC/data/replay/teleop_log.csv" --tuning bad.json
+expect_grep 'profiles.L is not absolutely stable' err.txt
 
 # --- B. dead time: log samples at T_log -> controller samples at T -------------------------------
 # 2 samples of dead time in a 2 ms log, identified into a 1 ms tuning file: 4 controller samples

@@ -284,3 +284,22 @@ TEST(ImpedanceScheduler, ARefusedTargetIsReported) {
   EXPECT_EQ(s.target().kbar, 50.0);
   EXPECT_EQ(s.step(SlaveSignals{}, slave), StepStatus::kOk);  // nothing to apply
 }
+
+// The contact rule the scheduler and the offline replay share: f_e above the threshold starts a
+// contact, a bounce shorter than the release time keeps it, a release this long ends it.
+TEST(ContactDetector, BounceIsNotAReleaseAndTheReleaseTimeCounts) {
+  const double T = 0.01;
+  teletune::control::ContactDetector c(0.5, 0.1, T);  // release after 10 samples at or below 0.5 N
+  EXPECT_FALSE(c.step(0.0));
+  EXPECT_FALSE(c.step(0.5));  // at the threshold: not contact
+  EXPECT_TRUE(c.step(0.6));   // sample 2: contact
+  for (int i = 0; i < 5; ++i) EXPECT_TRUE(c.step(0.0)) << "bounce sample " << i;  // 5 samples off
+  EXPECT_TRUE(c.step(2.0));  // back in contact at sample 8
+  int released_after = -1;
+  for (int i = 1; i <= 20 && released_after < 0; ++i)
+    if (!c.step(0.0)) released_after = i;
+  EXPECT_EQ(released_after, 10);  // t - t_last = 10 T = 0.1 s is no longer < release time
+  c.reset();
+  EXPECT_FALSE(c.in_contact());
+  EXPECT_FALSE(c.step(0.4));
+}

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "teletune/control/impedance_scheduler.hpp"
 #include "teletune/control/momentum_observer.hpp"
 #include "teletune/control/passivity_observer.hpp"
 #include "teletune/core/error.hpp"
@@ -238,6 +239,26 @@ ReplayResult replay(const ReplayLog& log, const ReplayConfig& cfg) {
   twc.require_contact = cfg.require_contact;
   twc.restore_requires_no_contact = cfg.restore_requires_no_contact;
   tc::TwoStateImpedance two_state(twc);
+  // Source "slave" is what runs at the slave site: the runtime ImpedanceScheduler itself (its
+  // observer on the delayed master packet, contact detection and two-state law), stepped on the
+  // log's signals as the slave controller received them. The other sources are offline what-ifs
+  // (centralised observers a slave does not have) with the runtime's two-state law and contact rule.
+  std::optional<tc::ImpedanceScheduler> scheduler;
+  if (cfg.two_state && cfg.source == TwoStateSource::kSlaveObserver) {
+    tc::ImpedanceSchedulerConfig sc;
+    sc.T = T;
+    sc.mode = tc::AdaptationMode::kTwoState;
+    sc.observer = tc::AdaptationObserver::kSlaveReceived;
+    sc.two_state = twc;
+    sc.fixed = twc.L;
+    sc.trend_tau = cfg.trend_tau;
+    sc.contact_force = cfg.contact_force;
+    sc.contact_release_time = cfg.contact_release_time;
+    sc.master_target = {cfg.mbar_m, 0.0, cfg.kbar_m};
+    sc.kp = cfg.kp;
+    scheduler.emplace(sc);
+  }
+  tc::ContactDetector contact_detector(cfg.contact_force, cfg.contact_release_time, T);
   std::optional<tc::MomentumObserver1Dof> mo;
   if (momentum) mo.emplace(tc::MomentumObserver1DofConfig{cfg.momentum_gain, T});
 
@@ -312,8 +333,6 @@ ReplayResult replay(const ReplayLog& log, const ReplayConfig& cfg) {
     r.detectors[static_cast<std::size_t>(d)].ran = ran[static_cast<std::size_t>(d)];
   }
 
-  bool seen_contact = false;
-  double last_contact = 0.0;
   MomentumSummary& ms = r.momentum;
   double fe_filtered = 0.0, fe_prev = 0.0;
   double sum_e2 = 0.0, sum_ef2 = 0.0, sum_fe2 = 0.0;
@@ -402,19 +421,25 @@ ReplayResult replay(const ReplayLog& log, const ReplayConfig& cfg) {
     r.network_active = r.network_active || any_absolute;
 
     if (cfg.two_state) {
-      // contact rule of lib/sim's loop: f_e above contact_force, debounced by the release time
-      if (log.f_e[k] > cfg.contact_force) {
-        seen_contact = true;
-        last_contact = t;
+      bool contact;
+      tc::ImpedanceState before, after;
+      double trend;
+      if (scheduler) {
+        before = scheduler->state();
+        scheduler->step(tc::SlaveSignals{log.x_s[k], log.v_s[k], log.x_m[j], log.v_m[j], arrived ? log.f_h[j] : 0.0,
+                                         log.f_e[k], 0.0});
+        contact = scheduler->in_contact();
+        trend = scheduler->trend();
+        after = scheduler->state();
+      } else {
+        contact = contact_detector.step(log.f_e[k]);
+        trend = cfg.source == TwoStateSource::kTotal ? central.trend() : nc.trend();
+        before = two_state.state();
+        two_state.step(trend, contact);
+        after = two_state.state();
       }
-      const bool contact = seen_contact && t - last_contact < cfg.contact_release_time;
-      const double trend = cfg.source == TwoStateSource::kSlaveObserver ? slave_side.trend()
-                           : cfg.source == TwoStateSource::kTotal       ? central.trend()
-                                                                        : nc.trend();
-      const tc::ImpedanceState before = two_state.state();
-      two_state.step(trend, contact);
-      if (two_state.state() != before) r.switches.push_back({k, t, before, two_state.state(), trend, contact});
-      const bool L = two_state.state() == tc::ImpedanceState::kL;
+      if (after != before) r.switches.push_back({k, t, before, after, trend, contact});
+      const bool L = after == tc::ImpedanceState::kL;
       if (L) r.time_in_L += T;
       c_contact->push_back(contact ? 1.0 : 0.0);
       c_profile->push_back(L ? 1.0 : 0.0);

@@ -42,9 +42,10 @@
 //   fixed                <- slave.controller.target {mbar, bbar, kbar} as {ms, bs, ks}
 //   master_target        <- master.controller.target
 //   kp                   <- channel.kp
-// The trend threshold (trend_active()) is two_state.E_bar, as in the simulator. The one intended
-// difference from the simulator's inline block: its non_conservative observer uses the undelayed
-// master f_h, x_m, x_m' at the slave, which a real slave does not have; here they are the packet's.
+// The trend threshold (trend_active()) is two_state.E_bar. The simulator (lib/sim) and the offline
+// replay (source "slave") run this class itself; with a tuning file the simulator takes the one the
+// runtime factory builds. The non_conservative observer's master terms are the packet's (a real
+// slave has no undelayed master f_h, x_m, x_m').
 //
 // Real-time: header-only, Eigen-free, step() and the setters are noexcept and allocation-free.
 // A non-finite sample (any of x_s, x_s', f_e, x_m^d, x_m'^d, f_h^d) freezes the scheduler:
@@ -67,6 +68,42 @@ namespace teletune::control {
 enum class AdaptationMode : int { kFixed = 0, kTwoState = 1, kContinuous = 2 };
 /// What the energy trend is computed on (see the header comment).
 enum class AdaptationObserver : int { kSlaveReceived = 0, kNonConservative = 1 };
+
+/// Contact at the slave (4.5, the scheduler's step 2): in contact while the measured f_e exceeds
+/// `force` and until f_e has stayed at or below it for `release_time` (a bounce is not a release).
+/// The release time is counted in whole samples, R = ceil(release_time / T) (to 1e-9 of a sample,
+/// so 0.1 s at T = 0.01 s is 10 samples, not 10 or 11 by rounding): the contact ends at the R-th
+/// sample after the last one above the threshold; R = 0 never reports contact. Real-time: noexcept,
+/// no allocation; the caller validates the numbers (finite, release_time >= 0, T > 0).
+class ContactDetector {
+ public:
+  ContactDetector() = default;
+  ContactDetector(double force, double release_time, double T) noexcept
+      : force_(force), release_samples_(samples(release_time, T)) {}
+  void reset() noexcept {
+    since_ = -1;
+    contact_ = false;
+  }
+  /// One sample of f_e [N]; returns in_contact().
+  bool step(double fe) noexcept {
+    if (fe > force_) since_ = 0;
+    else if (since_ >= 0 && since_ < release_samples_) ++since_;
+    contact_ = since_ >= 0 && since_ < release_samples_;
+    return contact_;
+  }
+  bool in_contact() const noexcept { return contact_; }
+  long release_samples() const noexcept { return release_samples_; }
+
+ private:
+  static long samples(double release_time, double T) noexcept {
+    const double r = std::ceil(release_time / T - 1e-9);
+    return r > 0.0 && r < 1e15 ? static_cast<long>(r) : (r > 0.0 ? 1000000000000000L : 0L);
+  }
+  double force_ = 0.5;
+  long release_samples_ = 250;
+  long since_ = -1;  // samples since the last one above the threshold; -1: none yet
+  bool contact_ = false;
+};
 
 struct ImpedanceSchedulerConfig {
   double T = 0.004;  ///< sample time [s], > 0 (replaces two_state.T and continuous.T)
@@ -93,7 +130,8 @@ class ImpedanceScheduler {
         po_(po_config(c)),
         nc_(nc_config(c)),
         two_state_(two_state_config(c)),
-        continuous_(continuous_config(c)) {
+        continuous_(continuous_config(c)),
+        contact_detector_(c.contact_force, c.contact_release_time, c.T) {
     reset();
   }
   const Config& config() const noexcept { return cfg_; }
@@ -103,8 +141,7 @@ class ImpedanceScheduler {
     nc_.reset();
     two_state_.reset();
     continuous_.reset();
-    k_ = 0;
-    last_contact_ = -1.0;
+    contact_detector_.reset();
     contact_ = changed_ = false;
     first_ = true;
     trend_ = energy_ = indicator_ = time_in_L_ = 0.0;
@@ -117,8 +154,6 @@ class ImpedanceScheduler {
   StepStatus step(const SlaveSignals& s) noexcept {
     changed_ = false;
     if (!all_finite(s.xs, s.xsd, s.fe, s.xm_d, s.xmd_d, s.fh_d)) return StepStatus::kNonFiniteInput;
-    const double t = static_cast<double>(k_) * cfg_.T;
-    ++k_;
     po_.step(s.fh_d, s.xmd_d, s.fe, s.xsd);  // E^m(t - d) + E^s(t)
     trend_ = po_.trend();
     energy_ = po_.energy();
@@ -135,8 +170,7 @@ class ImpedanceScheduler {
       trend_ = nc_.trend();
       energy_ = nc_.energy_nc();
     }
-    if (s.fe > cfg_.contact_force) last_contact_ = t;
-    contact_ = last_contact_ >= 0.0 && t - last_contact_ < cfg_.contact_release_time;
+    contact_ = contact_detector_.step(s.fe);
     switch (cfg_.mode) {
       case AdaptationMode::kTwoState:
         two_state_.step(trend_, contact_);
@@ -268,8 +302,7 @@ class ImpedanceScheduler {
   NonConservativePassivityObserver nc_;
   TwoStateImpedance two_state_;
   ContinuousImpedanceAdaptation continuous_;
-  long k_ = 0;
-  double last_contact_ = -1.0;
+  ContactDetector contact_detector_;
   bool contact_ = false, changed_ = false, first_ = true;
   double trend_ = 0.0, energy_ = 0.0, indicator_ = 0.0, time_in_L_ = 0.0;
   ImpedanceProfile profile_{};
