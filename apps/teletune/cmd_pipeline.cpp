@@ -845,6 +845,12 @@ class Pipeline {
     md += fmt::format("Verdict: **{}** ({}).\n\n", j.value("verdict", ""), j.value("verdict_reason", ""));
     for (const auto& run : j.value("runs", Json::array())) {
       const Json m = run.value("metrics", Json::object());
+      if (m.contains("runtime_controllers") && m["runtime_controllers"].is_array()) {
+        md += "Controllers (what a robot loading the tuning file runs):\n\n";
+        for (const auto& l : m["runtime_controllers"])
+          if (l.is_string()) md += "- " + l.get<std::string>() + "\n";
+        md += "\n";
+      }
       std::string over = "-";
       if (m.contains("contact_force_overshoot") && m["contact_force_overshoot"].is_number())
         over = fmt::format("{} (peak / settled - 1; {} %)", fmt_num(m["contact_force_overshoot"].get<double>()),

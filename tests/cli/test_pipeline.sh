@@ -30,7 +30,9 @@ for h in "delay_contact.json, fixed L, d = 0.1 s" "delay_contact.json, fixed H, 
          "delay_contact.json, switching, d = 0.1 s" "free_motion.json, switching, d = 0.1 s" \
          "Run \*\*fixed H\*\* at d = 0.1 s" "Not gated" "slave actuator: identified second_order" \
          "dead time [0-9]* x 0.001 s" "slave friction: identified" "rotary through r = 0.1 m" \
-         "N m / r = 0.1 m" "peak / settled - 1" "--delay 0.101 "; do
+         "N m / r = 0.1 m" "peak / settled - 1" "--delay 0.101 " \
+         "slave: the tuning file.s smc.slave, built by the runtime factory (DeviceSmc" \
+         "master: the tuning file.s smc.master, built by the runtime factory (DeviceSmc"; do
   expect_grep "$h" rep/report.md
 done
 ! grep -q "N (m)" rep/report.md || { echo "FAIL: friction still divided by kg without units"; exit 1; }
