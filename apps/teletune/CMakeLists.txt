@@ -2,7 +2,7 @@
 file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(teletune ${_src})
 target_link_libraries(teletune PRIVATE teletune::core CLI11::CLI11 fmt::fmt Threads::Threads)
-foreach(_lib plot network tuning ident control control_io sim)
+foreach(_lib plot network tuning ident control control_io sim haptic)
   if(TARGET teletune_${_lib})
     target_link_libraries(teletune PRIVATE teletune::${_lib})
     string(TOUPPER ${_lib} _LIB)
