@@ -1,0 +1,5 @@
+file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(_f ${_src})
+  get_filename_component(_n ${_f} NAME_WE)
+  teletune_test(haptic_${_n} SOURCES ${_f} LIBS teletune::haptic)
+endforeach()
