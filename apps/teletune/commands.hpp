@@ -50,5 +50,6 @@ void register_friction_commands(CLI::App& root, Registry& reg); // identify fric
 void register_simulate_commands(CLI::App& root, Registry& reg); // simulate
 void register_replay_commands(CLI::App& root, Registry& reg);   // replay
 void register_pipeline_commands(CLI::App& root, Registry& reg); // pipeline
+void register_zwidth_commands(CLI::App& root, Registry& reg);   // zwidth
 
 }  // namespace teletune::cli

@@ -61,6 +61,7 @@ int run_cli(int argc, char** argv) {
   register_simulate_commands(app, reg);
   register_replay_commands(app, reg);
   register_pipeline_commands(app, reg);
+  register_zwidth_commands(app, reg);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
