@@ -108,8 +108,12 @@ struct ZWidthCmd {
       p.ylabel = "largest stiffness K [N/m]";
       std::vector<double> x, y, xo, yo;
       for (auto [B, K] : z.boundary) { x.push_back(B); y.push_back(K); }
-      for (auto [B, K] : zo.boundary) { xo.push_back(B); yo.push_back(K); }
-      p.series.push_back({std::string(to_string(crit)) + " boundary (renders below)", x, y});
+      for (auto [B, K] : zo.boundary) {  // up to where the other region ends (K_max = 0)
+        xo.push_back(B);
+        yo.push_back(K);
+        if (!(K > 0)) break;
+      }
+      p.series.push_back({std::string(to_string(crit)) + " boundary", x, y});
       p.series.push_back({std::string(to_string(other)) + " boundary", xo, yo, false, true});
       p.markers.push_back({0.0, z.k_max_at_b0, fmt::format("k_max = {:.6g}", z.k_max_at_b0)});
       plot::save(p, plot_file);
