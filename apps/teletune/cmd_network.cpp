@@ -52,6 +52,9 @@ struct StabilityCmd {
     // before any search (exit 2, naming the options and why).
     if (std::string e = pff_range_check(p); !e.empty()) throw UsageError(e);
     StabilityBand b = analyze_pff(p);
+    // The search's own cap (met only near a tangency) is a numerical limit (exit 1); parameters
+    // outside the representable range stay a bad command line (exit 2).
+    if (b.search_limit) throw ComputationError(pff_search_limit_message(p, b));
     if (b.range_error) throw UsageError(pff_range_message(p, b.range_error));
     if (json) {
       Json j;

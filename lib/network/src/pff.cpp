@@ -504,6 +504,14 @@ std::string pff_range_check(const PffParams& p) {
   return {};
 }
 
+std::string pff_search_limit_message(const PffParams& p, const StabilityBand& b) {
+  return fmt::format("numerical limit: {} ({} curve evaluations) at d = {} s, kp kf = {:.6g}: the Llewellyn curve "
+                     "nearly touches zero (a near-tangency), where its sign cannot be certified within the bound; "
+                     "the parameters are representable: move ks, bs or the delay slightly away from the tangency",
+                     b.range_error ? b.range_error : "the crossing search met its bound", b.evaluations, p.d,
+                     p.kp * p.kf);
+}
+
 std::string pff_range_message(const PffParams& p, const char* range_error) {
   std::string m = pff_range_check(p);
   if (!m.empty()) return m;
@@ -627,6 +635,7 @@ StabilityBand analyze_pff(const PffParams& p) noexcept {
   if (!done) {
     out.range_error = c.overrun ? "the crossing search exceeded its evaluation bound"
                                 : "the crossing search exceeded its bound on half-periods";
+    out.search_limit = true;
     return out;
   }
   if (c.underflow) {

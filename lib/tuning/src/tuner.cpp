@@ -456,6 +456,7 @@ TuneResult tune(const TuneOptions& o) {
   res.w2 = objective_value(p, o.objective, o.margin, o.gate_delay);
   res.w2_envelope = network::pff_envelope_roots(p).high;
   res.check = network::analyze_pff(p);
+  if (res.check.search_limit) throw ComputationError(network::pff_search_limit_message(p, res.check));
   if (res.check.range_error) throw UsageError(network::pff_range_message(p, res.check.range_error));
   res.ks_bound = network::pff_ks_bound(p);
   const bool robust = o.objective == Objective::kRobust && o.method == Method::kConstrained;

@@ -57,6 +57,10 @@ struct StabilityBand {
   /// underflowing at a zero of sin(w d)):
   /// the other fields are then meaningless. A static string (why); pff_range_check names options.
   const char* range_error = nullptr;
+  /// True when range_error is the search's own cap (kMaxPffEvaluations or its bound on
+  /// half-periods), met only near a tangency of the curve (Lambda touching 0): a numerical limit of
+  /// the search at representable parameters, not a range refusal (the CLI exits 1, not 2).
+  bool search_limit = false;
   int evaluations = 0;  ///< curve evaluations spent (for benchmarks); at most kMaxPffEvaluations
 };
 
@@ -92,6 +96,9 @@ bool pff_early_crossing(const PffParams& p) noexcept;
 std::string pff_range_check(const PffParams& p);
 /// Message for a range_error found by analyze_pff (names the options, the reason).
 std::string pff_range_message(const PffParams& p, const char* range_error);
+/// Message for an analysis that met the search's cap (StabilityBand::search_limit): a numerical
+/// limit near a tangency of the Llewellyn curve, with the figures of `b`.
+std::string pff_search_limit_message(const PffParams& p, const StabilityBand& b);
 
 /// Full analysis: w1, w2 of the actual curve, envelope, ks bound, early crossing, band.
 /// Guarantee (see pff.cpp): no sign change of Lambda is missed, whatever the delay, except a
