@@ -43,6 +43,7 @@ CLI::Option* add_nan_option(CLI::App* a, NonFinitePolicy& policy);
 void install_csv_note_printer();
 
 void register_network_commands(CLI::App& root, Registry& reg);  // stability transparency passivity sweep
+void register_margin_commands(CLI::App& root, Registry& reg);  // margin
 void register_tuning_commands(CLI::App& root, Registry& reg);   // tune check-config
 void register_smc_commands(CLI::App& root, Registry& reg);      // smc-gains
 void register_actuator_commands(CLI::App& root, Registry& reg); // identify actuator, synth actuator

@@ -54,6 +54,7 @@ int run_cli(int argc, char** argv) {
   app.add_flag("--version", version, "Print the version and git revision, then exit");
   Registry reg;
   register_network_commands(app, reg);
+  register_margin_commands(app, reg);
   register_tuning_commands(app, reg);
   register_smc_commands(app, reg);
   register_actuator_commands(app, reg);

@@ -184,3 +184,29 @@ TEST(PffBounded, RandomExtremeSetsAnswerOrRefuseInBoundedWork) {
   EXPECT_GT(answered, 5000);
   EXPECT_GT(refused, 5000);
 }
+
+// The evaluation cap (met only near a tangency: Lambda touching 0) is flagged as the search's own
+// limit, apart from the range refusals, so that the CLI can exit 1 (numerical) instead of 2.
+TEST(PffBounded, SearchLimitIsFlaggedApartFromRangeRefusals) {
+  PffParams p;
+  p.bm = 4;
+  p.ms = 1;
+  p.bs = 7.16425574;
+  p.ks = 9.7248065181492276;  // within 1e-9 of the ks where the curve touches 0 near w = 0.18
+  p.kp = 1;
+  p.kf = 0.303;
+  p.d = 1;
+  const StabilityBand b = analyze_pff(p);
+  ASSERT_NE(b.range_error, nullptr);
+  EXPECT_TRUE(b.search_limit);
+  EXPECT_GT(b.evaluations, kMaxPffEvaluations);
+  EXPECT_TRUE(pff_range_check(p).empty());  // representable parameters
+  const std::string m = pff_search_limit_message(p, b);
+  EXPECT_NE(m.find("numerical limit"), std::string::npos) << m;
+  EXPECT_NE(m.find("near-tangency"), std::string::npos) << m;
+  p.bm = 1e200;
+  p.bs = 1e-200;
+  const StabilityBand r = analyze_pff(p);
+  ASSERT_NE(r.range_error, nullptr);
+  EXPECT_FALSE(r.search_limit);
+}

@@ -178,7 +178,7 @@ DelayMargin pff_delay_margin(const PffParams& p, const MarginOptions& o) {
     return out;
   }
   out.mechanism = best_v == 0.0 ? MarginMechanism::kEarlyCrossing : MarginMechanism::kBandEnd;
-  out.frequency = best_v * s.w0;
+  out.frequency = std::min(best_v * s.w0, o.band);  // v * w0 may round above W
   return out;
 }
 
