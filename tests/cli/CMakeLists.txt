@@ -1,11 +1,23 @@
 # CLI integration tests: each tests/cli/test_*.sh runs as `bash script <teletune> <source dir>`
 # in a fresh temporary working directory and fails on a non-zero exit.
+# Labels: every test here has "cli"; "release-only" marks a test that checks timing and the CLI's
+# text only, where a sanitizer adds nothing (.ci/run's sanitizer pass runs `ctest -LE release-only`).
+# COST: these whole-CLI scripts are the suite's longest tests (tens of seconds, minutes under
+# ASan); a higher cost makes a parallel ctest start them first instead of leaving one for the end.
 file(GLOB _scripts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.sh)
 foreach(_s ${_scripts})
   get_filename_component(_n ${_s} NAME_WE)
   add_test(NAME cli_${_n}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_one.sh ${_s} $<TARGET_FILE:teletune> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(cli_${_n} PROPERTIES TIMEOUT 900)
+  set_tests_properties(cli_${_n} PROPERTIES TIMEOUT 900 LABELS cli COST 10)
 endforeach()
 # Issue 18: the seeded property test over 1e-300..1e300 (about 200 calls, each <= 2 s of CPU).
-set_tests_properties(cli_test_property_bounded PROPERTIES LABELS property)
+# Under the sanitizers it keeps the extreme inputs (UBSan's overflow/shift checks on them) but
+# draws 8 sets per command instead of 40: the 2 s bound and the breadth are Release's job.
+set_tests_properties(cli_test_property_bounded PROPERTIES LABELS "cli;property")
+if(TELETUNE_SANITIZE)
+  set_tests_properties(cli_test_property_bounded PROPERTIES ENVIRONMENT PROPERTY_CALLS=8)
+endif()
+# Signal latencies (SIGINT/SIGTERM within LIMIT_MS, no partial outputs): timing, and the same
+# clean-up code paths that every other CLI test runs under the sanitizers.
+set_tests_properties(cli_test_signals PROPERTIES LABELS "cli;release-only")
