@@ -136,6 +136,7 @@ TEST(TfFit, DefaultsAndValidation) {
   OeFitOptions o;
   EXPECT_EQ(o.max_iterations, 200);
   EXPECT_TRUE(o.multi_start);
+  EXPECT_EQ(o.start_selection_samples, 131072u);  // the documented default
   EXPECT_NO_THROW(o.validate());
   o.max_iterations = 0;
   EXPECT_THROW(o.validate(), teletune::UsageError);
@@ -144,18 +145,24 @@ TEST(TfFit, DefaultsAndValidation) {
 }
 
 TEST(TfFit, StartSelectionOnAPrefixGivesTheWholeLogOptimum) {
-  // 2400 s at 4 ms = 6e5 samples, more than twice the default 131072: the four starts compete on
-  // the prefix and only the winner is refined on the whole log. The result must be the optimum
-  // of running every start on the whole log (same basin, same minimum), for both orders.
+  // A log more than twice start_selection_samples long: the four starts compete on the prefix and
+  // only the winner is refined on the whole log. The result must be the optimum of running every
+  // start on the whole log (same basin, same minimum), for both orders. The prefix is 16384
+  // samples (65 s at 4 ms) instead of the default 131072, the log 300 s instead of 2400 s: the
+  // same code path and the same ratio of log to prefix at an eighth of the cost (the reference,
+  // four starts on the whole log, took 147 s under ASan+UBSan at 2400 s), and less data to pick
+  // the basin from than the default gives.
   SynthActuatorOptions o;
   o.seed = 21;
-  o.duration = 2400;
+  o.duration = 300;
   const SynthActuatorLog log = synth_actuator(o);
-  ASSERT_GT(log.input[0].size(), 2 * OeFitOptions{}.start_selection_samples);
+  OeFitOptions prefix;
+  prefix.start_selection_samples = 16384;
+  ASSERT_GT(log.input[0].size(), 2 * prefix.start_selection_samples);
   for (int order : {1, 2}) {
     OeFitOptions all;
     all.start_selection_samples = 0;
-    const OeFitResult fast = fit_output_error(log.input[0], log.output[0], kT, 1, order);
+    const OeFitResult fast = fit_output_error(log.input[0], log.output[0], kT, 1, order, prefix);
     const OeFitResult full = fit_output_error(log.input[0], log.output[0], kT, 1, order, all);
     EXPECT_TRUE(fast.converged) << order;
     EXPECT_NEAR(fast.sse, full.sse, 1e-9 * full.sse) << order;
