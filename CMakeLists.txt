@@ -55,6 +55,7 @@ endif()
 add_subdirectory(lib)
 add_subdirectory(apps)
 add_subdirectory(examples)
+include(TeletunePackage)  # install: CMake package, pkg-config files
 
 if(TELETUNE_BUILD_TESTS)
   find_package(GTest REQUIRED)

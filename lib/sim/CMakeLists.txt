@@ -2,4 +2,5 @@
 # scenarios (JSON and built-in reproductions of the thesis's simulations).
 # orocos-kdl evaluates the generic N-DOF arm (kdl_arm.cpp); PRIVATE: no KDL type in the headers.
 teletune_library(sim DEPS teletune::core teletune::control teletune::control_io Eigen3::Eigen
-                 PRIVATE_DEPS ${orocos_kdl_LIBRARIES})
+                 PRIVATE_DEPS ${orocos_kdl_LIBRARIES}
+                 PACKAGES "Eigen3 3.4 NO_MODULE" PC_REQUIRES eigen3 PC_REQUIRES_PRIVATE orocos-kdl)
