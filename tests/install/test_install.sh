@@ -6,7 +6,7 @@
 # files link the same object.
 # Usage: test_install.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
-build=$1 src=$2
+build=$(cd "$1" && pwd) src=$(cd "$2" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 P=$work/prefix
@@ -33,7 +33,7 @@ cmake -S "$src/tests/install/consumer" -B "$work/c" -DCMAKE_PREFIX_PATH="$P" -DC
 cmake --build "$work/c" > "$work/cb.log" 2>&1 || { cat "$work/cb.log"; fail "consumer build"; }
 
 cd "$work"
-"$P/bin/teletune" smc-gains --tuning "$src/data/replay/tuning.json" -o smc.json --m-hat 1.2 --b-hat 2.6 -q
+"$P/bin/teletune" smc-gains --tuning "$src/data/replay/tuning.json" -o smc.json --m-hat 1.2 --b-hat 2.6 -q > /dev/null
 "$work/c/load_and_step" smc.json > consumer.out 2> consumer.err || { cat consumer.err; fail "consumer run"; }
 grep -q "master law saturation" consumer.out || { cat consumer.out; fail "consumer output"; }
 "$build/bin/example_01_load_and_step" smc.json > intree.out 2> /dev/null
@@ -41,7 +41,8 @@ cmp -s consumer.out intree.out || { diff consumer.out intree.out | head; fail "c
 
 # pkg-config: the same object links with the .pc files' flags (static libraries: --static).
 export PKG_CONFIG_PATH=$(dirname "$(find "$P" -name teletune-control_io.pc | head -n1)")
-pkg-config --cflags teletune-control | grep -q -- "-I$P/include" || fail "pkg-config --cflags teletune-control"
+inc=$(pkg-config --cflags-only-I teletune-control | awk '{ print $1 }')
+[ "$(realpath "${inc#-I}")" = "$(realpath "$P/include")" ] || fail "pkg-config --cflags teletune-control: $inc"
 obj=$(find "$work/c" -name '01_load_and_step.cpp.o' | head -n1)
 # shellcheck disable=SC2046
 c++ "$obj" -o pc_load_and_step $(pkg-config --static --libs teletune-control_io) || fail "link with pkg-config"
