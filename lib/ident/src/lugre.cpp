@@ -9,6 +9,9 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include "presliding_internal.hpp"
+#include "teletune/ident/presliding.hpp"
+
 namespace teletune::ident {
 namespace {
 
@@ -137,15 +140,65 @@ SynthFrictionLog synth_lugre_log(const SynthJoint& joint, const LugreParams& p,
   return L;
 }
 
+const char* to_string(BristleDrive d) { return d == BristleDrive::kPosition ? "position" : "velocity"; }
+
+std::vector<double> lugre_friction_position(const control::FrictionModel& m, const LugreParams& p,
+                                            const FrictionData& d, double dt) {
+  const std::size_t n = d.q.size();
+  if (d.qd.size() != n || (!d.tau_f.empty() && d.tau_f.size() != n) || (!d.t.empty() && d.t.size() != n))
+    throw std::invalid_argument("lugre_friction_position: q, qd, tau_f and t sizes differ");
+  if (!(dt > 0) && d.t.size() != n) throw std::invalid_argument("lugre_friction_position: dt must be > 0");
+  if (!(p.sigma0 > 0) || !(p.sigma1 >= 0))
+    throw std::invalid_argument("lugre_friction_position: sigma0 > 0, sigma1 >= 0 needed");
+  std::vector<double> out(n);
+  if (n == 0) return out;
+  const auto h = detail::sample_steps(d, dt);
+  // Normalised bristle state s = sigma0 z / |D| in [-1, 1]; tau_f = M + D s + sigma1 z'.
+  std::vector<double> s(n), scale(n), M(n), D(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    detail::branch_mid_gap(m, d.q[k], d.qd[k], M[k], D[k]);
+    scale[k] = detail::gap_floor(D[k]) / p.sigma0;  // presliding length delta = |D| / sigma0
+  }
+  s[0] = d.tau_f.empty() ? 0.0 : std::clamp((d.tau_f[0] - M[0]) / (D[0] >= 0 ? 1.0 : -1.0) / detail::gap_floor(D[0]), -1.0, 1.0);
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    const double dq = d.q[k + 1] - d.q[k];
+    if (dq == 0) {
+      s[k + 1] = s[k];
+      continue;
+    }
+    const double sg = dq > 0 ? 1.0 : -1.0;
+    const double delta = 0.5 * (scale[k] + scale[k + 1]);
+    s[k + 1] = sg + (s[k] - sg) * std::exp(-std::abs(dq) / delta);
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    double zdot = 0;
+    if (n > 1) {
+      const std::size_t a = k == 0 ? 0 : k - 1, b = k + 1 == n ? k : k + 1;
+      double span = 0;
+      for (std::size_t i = a; i < b; ++i) span += h[i];
+      if (span > 0) zdot = scale[k] * (s[b] - s[a]) / span;
+    }
+    out[k] = M[k] + D[k] * s[k] + p.sigma1 * zdot;
+  }
+  return out;
+}
+
 namespace {
+// x = {log sigma0, sigma1 / sigma1_ref}.
 struct LugreResidual {
   const control::FrictionModel* m;
   const FrictionData* d;
   double dt;
   int substeps;
+  BristleDrive drive;
+  double sigma1_ref;
+  std::vector<double> eval(const double* x) const {
+    const LugreParams p{std::exp(x[0]), std::max(0.0, x[1]) * sigma1_ref};
+    if (drive == BristleDrive::kPosition) return lugre_friction_position(*m, p, *d, dt);
+    return lugre_friction(*m, p, d->q, d->qd, dt, substeps, d->tau_f.empty() ? 0.0 : d->tau_f.front());
+  }
   bool operator()(double const* const* x, double* r) const {
-    LugreParams p{std::exp(x[0][0]), std::exp(x[0][1])};
-    const auto f = lugre_friction(*m, p, d->q, d->qd, dt, substeps, d->tau_f.empty() ? 0.0 : d->tau_f.front());
+    const auto f = eval(x[0]);
     for (std::size_t i = 0; i < f.size(); ++i) r[i] = f[i] - d->tau_f[i];
     return true;
   }
@@ -156,20 +209,62 @@ LugreFitResult fit_lugre_sigmas(const control::FrictionModel& stat, const Fricti
                                 const LugreFitOptions& o) {
   if (!(dt > 0)) throw std::invalid_argument("fit_lugre_sigmas: dt must be > 0");
   if (data.size() < 3) throw std::invalid_argument("fit_lugre_sigmas: at least 3 samples needed");
+  if (data.qd.size() != data.size() || data.tau_f.size() != data.size())
+    throw std::invalid_argument("fit_lugre_sigmas: q, qd and tau_f sizes differ");
   if (!(o.start.sigma0 > 0) || !(o.start.sigma1 > 0))
     throw std::invalid_argument("fit_lugre_sigmas: start sigma0 and sigma1 must be > 0");
+  if (o.scan_points < 2) throw std::invalid_argument("fit_lugre_sigmas: scan_points must be >= 2");
   LugreFitResult res;
-  double x[2] = {std::log(o.start.sigma0), std::log(o.start.sigma1)};
-  auto* cost = new ceres::DynamicNumericDiffCostFunction<LugreResidual, ceres::CENTRAL>(
-      new LugreResidual{&stat, &data, dt, o.substeps});
+  res.drive = o.drive;
+  const double N = static_cast<double>(data.size());
+  // Scales from the data: break-away level g, presliding range, rms speed.
+  const PreslidingEstimate pe = estimate_presliding(stat, data);
+  const double g = pe.g > 0 ? pe.g : 1.0;
+  double v2 = 0;
+  for (double v : data.qd) v2 += v * v;
+  const double vrms = std::max(std::sqrt(v2 / N), 1e-9);
+  const double sigma1_ref = g / vrms;  // sigma1 of this size changes the torque by ~g at rms speed
+  double s0lo = o.sigma0_min, s0hi = o.sigma0_max;
+  const bool position = o.drive == BristleDrive::kPosition;
+  if (!(s0lo > 0)) s0lo = position && pe.range > 0 ? g / (0.25 * pe.range) : 1e-6;
+  if (!(s0hi > 0)) s0hi = position && pe.resolution > 0 ? g / (0.5 * pe.resolution) : 1e9;
+  if (!(s0hi > s0lo)) s0hi = 10 * s0lo;
+  res.sigma0_min = s0lo;
+  res.sigma0_max = s0hi;
+  res.sigma0_transitions = pe.sigma0;
+  LugreResidual fun{&stat, &data, dt, o.substeps, o.drive, sigma1_ref};
+  auto sse_of = [&](const double* x) {
+    const auto f = fun.eval(x);
+    double s = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) s += (f[i] - data.tau_f[i]) * (f[i] - data.tau_f[i]);
+    return s;
+  };
+  double x[2] = {std::log(std::clamp(o.start.sigma0, s0lo, s0hi)), o.start.sigma1 / sigma1_ref};
+  if (o.scan) {
+    // Candidates: the start, the transition estimate, a log grid over the bounds (all with the
+    // start's sigma1 and with sigma1 = 0); the best one starts the refinement.
+    std::vector<double> cand = {o.start.sigma0};
+    if (pe.sigma0 > 0) cand.push_back(pe.sigma0);
+    for (int i = 0; i < o.scan_points; ++i)
+      cand.push_back(s0lo * std::pow(s0hi / s0lo, static_cast<double>(i) / (o.scan_points - 1)));
+    double best = std::numeric_limits<double>::infinity();
+    for (double c : cand)
+      for (double s1 : {0.0, o.start.sigma1 / sigma1_ref}) {
+        const double xc[2] = {std::log(std::clamp(c, s0lo, s0hi)), s1};
+        const double s = sse_of(xc);
+        if (s < best) best = s, x[0] = xc[0], x[1] = xc[1];
+      }
+  }
+  res.sigma0_initial = std::exp(x[0]);
+  auto* cost = new ceres::DynamicNumericDiffCostFunction<LugreResidual, ceres::CENTRAL>(new LugreResidual(fun));
   cost->AddParameterBlock(2);
   cost->SetNumResiduals(static_cast<int>(data.size()));
   ceres::Problem prob;
   prob.AddResidualBlock(cost, nullptr, x);
-  prob.SetParameterLowerBound(x, 0, std::log(1e-6));
-  prob.SetParameterUpperBound(x, 0, std::log(1e9));
-  prob.SetParameterLowerBound(x, 1, std::log(1e-9));
-  prob.SetParameterUpperBound(x, 1, std::log(1e6));
+  prob.SetParameterLowerBound(x, 0, std::log(s0lo));
+  prob.SetParameterUpperBound(x, 0, std::log(s0hi));
+  prob.SetParameterLowerBound(x, 1, 0.0);
+  prob.SetParameterUpperBound(x, 1, 1e6);
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = o.max_iterations;
@@ -179,9 +274,9 @@ LugreFitResult fit_lugre_sigmas(const control::FrictionModel& stat, const Fricti
   ceres::Solve(so, &prob, &sum);
   res.converged = sum.termination_type == ceres::CONVERGENCE;
   res.message = sum.BriefReport();
-  res.params = {std::exp(x[0]), std::exp(x[1])};
-  const double N = static_cast<double>(data.size());
+  res.params = {std::exp(x[0]), std::max(0.0, x[1]) * sigma1_ref};
   res.rms = std::sqrt(2.0 * sum.final_cost / N);
+  res.at_bound = std::abs(x[0] - std::log(s0lo)) < 1e-9 || std::abs(x[0] - std::log(s0hi)) < 1e-9;
   double ss = 0;
   for (std::size_t i = 0; i < data.size(); ++i) {
     const double e = data.tau_f[i] - control::friction_torque(stat, data.q[i], data.qd[i]);
@@ -193,13 +288,16 @@ LugreFitResult fit_lugre_sigmas(const control::FrictionModel& stat, const Fricti
   ceres::Covariance cov(co);
   std::vector<std::pair<const double*, const double*>> blocks = {{x, x}};
   res.std_sigma0 = res.std_sigma1 = kNaN;
-  if (cov.Compute(blocks, &prob)) {
+  if (!res.at_bound && cov.Compute(blocks, &prob)) {
     double c[4];
     cov.GetCovarianceBlock(x, x, c);
     const double s2 = 2.0 * sum.final_cost / std::max(1.0, N - 2);
     res.std_sigma0 = res.params.sigma0 * std::sqrt(std::max(0.0, c[0] * s2));
-    res.std_sigma1 = res.params.sigma1 * std::sqrt(std::max(0.0, c[3] * s2));
+    res.std_sigma1 = sigma1_ref * std::sqrt(std::max(0.0, c[3] * s2));
   }
+  if (res.at_bound)
+    res.message += fmt::format("; sigma0 ended on its bound [{:.3g}, {:.3g}] N m/rad: not determined by this log",
+                               s0lo, s0hi);
   res.stability = lugre_stability(stat, res.params, data.qd, dt);
   return res;
 }

@@ -35,6 +35,8 @@ struct FrictionData {
   std::vector<double> tau_f;  ///< friction torque [N m] (B.1)
   std::vector<double> qdd;    ///< optional acceleration [rad/s^2]: enables the inertia-confounding
                               ///< diagnostic (FrictionFitResult::inertia_r2); empty = not given
+  std::vector<double> t;      ///< optional time stamps [s] (jittered logs): the dynamic models use
+                              ///< them for rates; empty = uniform sample time given to the fit
   std::size_t size() const { return q.size(); }
 };
 

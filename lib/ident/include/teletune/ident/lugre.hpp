@@ -45,10 +45,38 @@ std::vector<double> lugre_friction(const control::FrictionModel& stat, const Lug
 SynthFrictionLog synth_lugre_log(const SynthJoint& joint, const LugreParams& p,
                                  const SynthFrictionOptions& options, int joint_index = 0);
 
+/// LuGre driven by the logged position increments (see presliding.hpp), normalised on the two
+/// branches of the static model: with B+- the (B.4) branches at (q, qd), M = (B+ + B-)/2 and
+/// D = (B+ - B-)/2, the bristle state s = sigma0 z / |D| in [-1, 1] gives
+///   tau_f = M + D s + sigma1 z',   ds/dx = (sgn(dx) - s) / delta,   delta = |D| / sigma0,
+/// solved exactly over each sample interval, s -> sgn(dq) + (s - sgn(dq)) exp(-|dq| / delta).
+/// In steady sliding (s = +-1) it is the static model (B.4) of the direction; through a reversal
+/// the switch between the branches (Coulomb, Stribeck, and the viscous and spring terms of the two
+/// sides) follows the bristles, not the sign of a noisy qd. For a symmetric model without spring
+/// (M = kappa qd, D = g) it is (B.3) with z' = qd - sigma0 |qd| z / g. z' is the central difference
+/// of z over the time stamps (d.t, else dt). s starts at (tau_f[0] - M) / D clipped (0 without tau_f).
+std::vector<double> lugre_friction_position(const control::FrictionModel& stat, const LugreParams& p,
+                                            const FrictionData& d, double dt);
+
+/// What moves the bristle state in the fit.
+enum class BristleDrive {
+  kPosition,  ///< the position increments (lugre_friction_position): robust to velocity noise at rest
+  kVelocity,  ///< the logged velocity (lugre_friction), as (B.3) is written
+};
+const char* to_string(BristleDrive d);
+
 struct LugreFitOptions {
-  LugreParams start;        ///< initial sigma0, sigma1
+  LugreParams start;        ///< a start candidate for sigma0, sigma1 (also scanned: see scan)
+  BristleDrive drive = BristleDrive::kPosition;
+  bool scan = true;         ///< scan log sigma0 over its bounds (sigma1 = 0) before the refinement,
+                            ///< with the start and the stiction-transition estimate as candidates
+  int scan_points = 31;     ///< log-spaced sigma0 candidates of the scan
+  double sigma0_min = 0;    ///< [N m/rad] bound; 0 = g / (range / 4) (presliding at most a quarter
+                            ///< of the travel)
+  double sigma0_max = 0;    ///< [N m/rad] bound; 0 = g / (quantum / 2) (presliding at least half the
+                            ///< position quantum); kVelocity without bounds: [1e-6, 1e9]
   int max_iterations = 100;
-  int substeps = 10;        ///< z updates per sample in the fit
+  int substeps = 10;        ///< z updates per sample in the fit (kVelocity)
 };
 struct LugreFitResult {
   LugreParams params;
@@ -58,8 +86,15 @@ struct LugreFitResult {
   bool converged = false;
   std::string message;
   LugreStability stability;  ///< explicit Euler at the log's dt with the fitted sigma0
+  BristleDrive drive = BristleDrive::kPosition;
+  double sigma0_initial = 0;     ///< the start of the refinement (best scanned candidate)
+  double sigma0_transitions = 0; ///< ln 2 g / x0 from the stiction transitions (0 = none found)
+  double sigma0_min = 0, sigma0_max = 0;  ///< bounds used [N m/rad]
+  bool at_bound = false;   ///< sigma0 ended on a bound: the data do not determine it
 };
-/// Fits sigma0, sigma1 (log-parametrised, so positive) with the static part fixed (B.3).
+/// Fits sigma0 (log-parametrised, bounded from the data) and sigma1 >= 0 (scaled by g / rms speed)
+/// with the static part fixed (B.3). The scan over log sigma0 keeps the refinement away from the
+/// flat ends (sigma0 -> infinity is the unsmoothed static model). Uses d.t when given.
 /// std::invalid_argument for dt <= 0 or empty data.
 LugreFitResult fit_lugre_sigmas(const control::FrictionModel& stat, const FrictionData& data, double dt,
                                 const LugreFitOptions& options = {});
