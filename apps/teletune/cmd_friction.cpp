@@ -18,7 +18,9 @@
 #include "teletune/core/joints.hpp"
 #include "teletune/core/json.hpp"
 #include "teletune/ident/friction_fit.hpp"
+#include "teletune/ident/friction_select.hpp"
 #include "teletune/ident/lugre.hpp"
+#include "teletune/ident/presliding.hpp"
 #include "teletune/ident/synth_friction.hpp"
 #include "teletune/plot/plot.hpp"
 
@@ -114,8 +116,9 @@ struct IdentifyFrictionCmd {
   unsigned threads = 0;
   DifferentiationOptions diff;
   FrictionFitOptions opt;
-  bool no_refine = false, json = false, fit_lugre = false;
+  bool no_refine = false, json = false, fit_lugre = false, fit_gms = false, fit_dynamic = false;
   LugreParams lugre_start;
+  MaxwellSlipFitOptions gms_opt;
   std::string curve_file, plot_file, tuning_in, out_file;
   CLI::App* app = nullptr;
 
@@ -125,12 +128,19 @@ struct IdentifyFrictionCmd {
     std::vector<std::vector<double>> qdd;     // per joint
     std::vector<bool> differentiated;
     double dt = 0;
+    // Sampling of the time column (when read): median step T and max |dt - T|.
+    std::string time_column;
+    std::size_t steps = 0;
+    double max_jitter = 0, min_step = 0, max_step = 0;
+    bool resampled_for_derivatives = false;
   };
   struct JointRun {
     int joint = 0;
     FrictionFitResult fit;
     std::optional<FrictionValidation> validation;
     std::optional<LugreFitResult> lugre;
+    std::optional<MaxwellSlipFitResult> gms;
+    std::optional<FrictionModelSelection> selection;
     double qdd_q_corr = 0;
     std::string inertia_note;
   };
@@ -178,7 +188,8 @@ struct IdentifyFrictionCmd {
       if (have_qdd) names.push_back(col(qdd_col, j));
       if (!gravity_col.empty()) names.push_back(col(gravity_col, j));
       if (!model_torque_col.empty()) names.push_back(col(model_torque_col, j));
-      if ((!have_qd || !have_qdd || fit_lugre) && !sample_time) names.push_back(col(tcol, j));
+      if ((!have_qd || !have_qdd || dynamic() || reader.has_column(col(tcol, j))) && !sample_time)
+        names.push_back(col(tcol, j));
     }
     std::sort(names.begin(), names.end());
     names.erase(std::unique(names.begin(), names.end()), names.end());
@@ -204,24 +215,38 @@ struct IdentifyFrictionCmd {
       d.q = take(cq);
       std::vector<double> qdd;
       double dt = sample_time.value_or(0.0);
-      if ((need_dt || fit_lugre) && !sample_time) {
+      const bool have_t = !sample_time && std::find(t.names.begin(), t.names.end(), col(tcol, j)) != t.names.end();
+      if (have_t) {
         const auto& tc = t.column(col(tcol, j));
         std::vector<double> steps;
         for (std::size_t i = 1; i < tc.size(); ++i) {
           if (!(tc[i] > tc[i - 1]))
             throw InputError(InputLocation(file, t.line_of_row[i], 0, col(tcol, j)),
-                             "time does not increase (needed to differentiate position)");
+                             "time does not increase (needed to differentiate position and by the dynamic friction models)");
           steps.push_back(tc[i] - tc[i - 1]);
         }
+        const auto [mn, mx] = std::minmax_element(steps.begin(), steps.end());
+        L.min_step = *mn;
+        L.max_step = *mx;
+        L.steps = steps.size();
         std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
         dt = steps[steps.size() / 2];
+        L.max_jitter = std::max(L.max_step - dt, dt - L.min_step);
+        L.time_column = col(tcol, j);
+        d.t = tc;
+      } else if (need_dt || dynamic()) {
+        if (!sample_time)
+          throw InputError({file}, fmt::format("no time column '{}' (give --time COL or --sample-time T)", col(tcol, j)));
       }
       if (!(dt > 0)) dt = 0;
       if (need_dt) {
         DifferentiationOptions o = diff;
         o.method = diff_method_from_string(differentiate);
         o.dt = dt;
-        Derivatives der = differentiate_position(d.q, o);
+        // Jittered stamps: differentiate on the uniform grid of the median step, back on the stamps.
+        const bool jittered = have_t && L.max_jitter > 0.01 * dt;
+        L.resampled_for_derivatives = L.resampled_for_derivatives || jittered;
+        Derivatives der = jittered ? differentiate_position_stamped(d.q, d.t, o) : differentiate_position(d.q, o);
         d.qd = have_qd ? take(cqd) : std::move(der.qd);
         qdd = have_qdd ? take(cqdd) : std::move(der.qdd);
         std::cerr << fmt::format("teletune identify friction: {}{}: {} estimated from {} by the {} "
@@ -265,6 +290,8 @@ struct IdentifyFrictionCmd {
     if (!(diff.bandwidth >= 0 && std::isfinite(diff.bandwidth)))
       throw UsageError(fmt::format("--diff-bandwidth {} must be > 0 [rad/s] (or omitted: 0.1 pi/dt)", diff.bandwidth));
     opt.refine = !no_refine;
+    if (fit_dynamic) fit_lugre = fit_gms = true;
+    if (const std::string why = gms_opt.validate(); !why.empty()) throw UsageError("--gms-elements: " + why);
     if (fit_lugre && !(lugre_start.sigma0 > 0 && lugre_start.sigma1 > 0))
       throw UsageError("--lugre-sigma0 and --lugre-sigma1 (start values) must be > 0");
     if (const std::string why = opt.validate(); !why.empty()) throw UsageError("invalid option: " + why);
@@ -308,6 +335,20 @@ struct IdentifyFrictionCmd {
         LugreFitOptions lo;
         lo.start = lugre_start;
         r.lugre = fit_lugre_sigmas(r.fit.model, log.data[ji], log.dt, lo);
+        if (r.lugre->at_bound) r.fit.warnings.push_back("LuGre: " + r.lugre->message);
+      }
+      if (fit_gms) {
+        MaxwellSlipFitOptions go = gms_opt;
+        go.min_speed = opt.min_speed;
+        r.gms = fit_maxwell_slip(r.fit.model, log.data[ji], go);
+        if (r.gms->at_bound) r.fit.warnings.push_back("Maxwell-slip: " + r.gms->message);
+      }
+      if (vlog) {
+        DynamicFrictionFits dyn;
+        dyn.dt = vlog->dt;
+        if (r.lugre) dyn.lugre = &r.lugre->params;
+        if (r.gms) dyn.maxwell_slip = &r.gms->model;
+        r.selection = select_friction_model(r.fit, vlog->data[ji], dyn);
       }
       for (int k = 0; k < kNumFrictionParams; ++k) {
         const auto& p = r.fit.params[static_cast<std::size_t>(k)];
@@ -320,7 +361,7 @@ struct IdentifyFrictionCmd {
     }
 
     if (json)
-      print_json(runs);
+      print_json(runs, log);
     else
       print_table(runs);
     std::vector<std::string> inputs;
@@ -390,6 +431,23 @@ struct IdentifyFrictionCmd {
                          {"max_abs", json_number(v.max_abs)}, {"rms_moving", json_number(v.rms_moving)},
                          {"rms_simplified", json_number(v.rms_simple)},
                          {"max_abs_simplified", json_number(v.max_abs_simple)}, {"speed_bins", bins}};
+      if (r.selection) {
+        Json models = Json::array();
+        for (const auto& m : r.selection->models) {
+          Json mb = Json::array();
+          for (const auto& b : m.bins)
+            mb.push_back({{"qd_lo", json_number(b.lo)}, {"qd_hi", json_number(b.hi)}, {"count", b.count},
+                          {"rms", json_number(b.rms)}, {"mean", json_number(b.mean)}});
+          models.push_back({{"name", m.name}, {"parameters", m.parameters}, {"rms", json_number(m.rms)},
+                            {"rms_moving", json_number(m.rms_moving)}, {"max_abs", json_number(m.max_abs)},
+                            {"aic", json_number(m.aic)}, {"bic", json_number(m.bic)}, {"speed_bins", mb}});
+        }
+        j["validation"]["models"] = models;
+        j["validation"]["best"] = r.selection->best;
+        j["validation"]["best_aic"] = r.selection->best_aic;
+        j["validation"]["best_bic"] = r.selection->best_bic;
+        j["validation"]["held_out"] = validate_file != log_file;
+      }
     }
     if (r.lugre) {
       const auto& l = *r.lugre;
@@ -397,18 +455,40 @@ struct IdentifyFrictionCmd {
                     {"std_sigma0", json_number(l.std_sigma0)}, {"std_sigma1", json_number(l.std_sigma1)},
                     {"rms_static", json_number(l.rms_static)}, {"rms_lugre", json_number(l.rms)},
                     {"converged", l.converged}, {"euler_dt_max", json_number(l.stability.dt_max_euler)},
-                    {"euler_stable_at_log_dt", l.stability.euler_stable}, {"message", l.message}};
+                    {"euler_stable_at_log_dt", l.stability.euler_stable}, {"message", l.message},
+                    {"drive", to_string(l.drive)}, {"at_bound", l.at_bound},
+                    {"sigma0_initial", json_number(l.sigma0_initial)},
+                    {"sigma0_transitions", json_number(l.sigma0_transitions)},
+                    {"sigma0_bounds", {json_number(l.sigma0_min), json_number(l.sigma0_max)}}};
+    }
+    if (r.gms) {
+      const auto& g = *r.gms;
+      j["maxwell_slip"] = {{"delta", g.model.delta}, {"weight", g.model.weight}, {"rms", json_number(g.rms)},
+                           {"rms_static", json_number(g.rms_static)}, {"stiffness", json_number(g.stiffness)},
+                           {"weight_sum", json_number(g.weight_sum)}, {"at_bound", g.at_bound},
+                           {"message", g.message}};
     }
     j["warnings"] = f.warnings;
     return j;
   }
 
-  void print_json(const std::vector<JointRun>& runs) const {
+  bool dynamic() const { return fit_lugre || fit_gms || fit_dynamic; }
+
+  static Json sampling_json(const Log& L) {
+    if (L.time_column.empty()) return Json{{"time_column", nullptr}, {"dt", json_number(L.dt)}};
+    return Json{{"time_column", L.time_column}, {"median_dt", json_number(L.dt)},
+                {"max_jitter", json_number(L.max_jitter)}, {"min_dt", json_number(L.min_step)},
+                {"max_dt", json_number(L.max_step)},
+                {"derivatives_from_stamps", L.resampled_for_derivatives}};
+  }
+
+  void print_json(const std::vector<JointRun>& runs, const Log& log) const {
     Json j;
     j["command"] = "identify friction";
     j["log"] = log_file;
     if (!elastic_file.empty()) j["elastic_log"] = elastic_file;
     if (!validate_file.empty()) j["validation_log"] = validate_file;
+    j["sampling"] = sampling_json(log);
     j["model"] =
         "(B.4) per speed sign: tau_c + (tau_s - tau_c) exp(-alpha |qd|) + kappa qd + eta (q + q_o), "
         "negative-side tau_c, tau_s negative; smoothed by (B.7) inside +-qd_threshold; simplified (6.13)";
@@ -453,6 +533,22 @@ struct IdentifyFrictionCmd {
         for (const auto& b : r.validation->bins)
           fmt::print("    {:>22} {:>8} {:>10.4g} {:>10.4g} {:>10.4g}\n", fmt::format("[{:g}, {:g})", b.lo, b.hi),
                      b.count, b.rms, b.mean, b.max_abs);
+      }
+      if (r.gms)
+        fmt::print("  Maxwell-slip ({} elements), static part fixed: delta_1 = {:.4g} rad, weights {}, stiffness "
+                   "{:.4g} N m/rad; RMS {:.4g} N m (static {:.4g})\n",
+                   r.gms->model.delta.size(), r.gms->model.delta.front(), [&] {
+                     std::string w;
+                     for (double x : r.gms->model.weight) w += fmt::format("{}{:.3g}", w.empty() ? "" : " ", x);
+                     return w;
+                   }(),
+                   r.gms->stiffness, r.gms->rms, r.gms->rms_static);
+      if (r.selection) {
+        fmt::print("  models on {} (best first by RMS; best AIC {}, best BIC {}):\n", validate_file,
+                   r.selection->best_aic, r.selection->best_bic);
+        for (const auto& m : r.selection->models)
+          fmt::print("    {:<16} RMS {:.4g} N m (moving {:.4g}), AIC {:.6g}, BIC {:.6g}, k = {}\n", m.name, m.rms,
+                     m.rms_moving, m.aic, m.bic, m.parameters);
       }
       if (r.lugre)
         fmt::print("  LuGre (B.3), static part fixed: sigma0 = {:.5g} +- {:.2g} N m/rad, sigma1 = {:.5g} +- {:.2g} "
@@ -707,6 +803,10 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
     a->add_flag("--lugre", cmd->fit_lugre, "Also fit LuGre sigma0, sigma1 (B.3) with the static part fixed");
     a->add_option("--lugre-sigma0", cmd->lugre_start.sigma0, "LuGre start sigma0 [N m/rad] (default 200)");
     a->add_option("--lugre-sigma1", cmd->lugre_start.sigma1, "LuGre start sigma1 [N m s/rad] (default 1)");
+    a->add_flag("--maxwell-slip", cmd->fit_gms,
+                "Also fit a generalized Maxwell-slip presliding model (static part fixed, position-driven)");
+    a->add_option("--gms-elements", cmd->gms_opt.elements, "Maxwell-slip elements (default 4)");
+    a->add_flag("--dynamic", cmd->fit_dynamic, "Fit both dynamic models (--lugre --maxwell-slip)");
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     a->add_option("--curve", cmd->curve_file, "CSV: qd, q, measured friction, model (B.7), simplified (6.13)");
     a->add_option("--plot", cmd->plot_file, "Friction-velocity (Fig. B.11) and friction-position maps (PNG or SVG)");

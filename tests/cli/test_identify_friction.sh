@@ -113,3 +113,53 @@ expect_exit 0 $TT identify friction --log lug.csv --inertia 0.01 --lugre
 expect_grep "LuGre (B.3)" out.txt
 expect_grep "explicit Euler stable for dt <" out.txt
 expect_exit 2 $TT identify friction --log lug.csv --inertia 0.01 --lugre --lugre-sigma0 -1
+
+# Dynamic models and model selection (issue 15): position-driven LuGre and Maxwell-slip, scored on
+# a held-out log; the existing B.4 validation keys stay where they are; the log's sampling reported.
+expect_exit 0 $TT synth friction --lugre-sigma0 200 --lugre-sigma1 1 --dt 0.002 --duration 12 --seed 5 --noise-tau 0.005 -o lugv.csv
+expect_exit 0 $TT identify friction --log lug.csv --inertia 0.01 --dynamic --validate lugv.csv --json
+/usr/bin/python3 - out.txt <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+j = d["joints"][0]
+v = j["validation"]
+names = [m["name"] for m in v["models"]]
+assert sorted(names) == ["lugre", "maxwell_slip", "simplified_613", "static_b4"], names
+assert v["best"] == names[0] and v["held_out"] is True
+rms = [m["rms"] for m in v["models"]]
+assert rms == sorted(rms), rms
+for m in v["models"]:
+    assert set(["name", "rms", "rms_moving", "aic", "bic", "speed_bins"]) <= set(m), m
+st = [m for m in v["models"] if m["name"] == "static_b4"][0]
+assert abs(st["rms"] - j["validation_rms"]) < 1e-12 and abs(st["rms"] - v["rms"]) < 1e-12
+assert "rms_moving" in v and "speed_bins" in v
+# The dynamic models hold on LuGre data: not degenerate, better than the static model.
+assert not j["lugre"]["at_bound"] and j["lugre"]["drive"] == "position", j["lugre"]
+assert 100 < j["lugre"]["sigma0"] < 400, j["lugre"]["sigma0"]
+assert j["lugre"]["rms_lugre"] <= j["lugre"]["rms_static"]
+assert j["maxwell_slip"]["rms"] <= j["maxwell_slip"]["rms_static"]
+assert v["best"] in ("lugre", "maxwell_slip"), v["best"]
+s = d["sampling"]
+assert s["time_column"] == "t" and abs(s["median_dt"] - 0.001) < 1e-12 and s["max_jitter"] < 1e-9, s
+PY
+expect_exit 0 $TT identify friction --log lug.csv --inertia 0.01 --maxwell-slip --validate lugv.csv
+expect_grep "Maxwell-slip (4 elements)" out.txt
+expect_grep "models on lugv.csv" out.txt
+expect_exit 2 $TT identify friction --log lug.csv --inertia 0.01 --maxwell-slip --gms-elements 0
+
+# Jittered time stamps with differentiated qd/qdd: reported, and the derivatives use the stamps.
+/usr/bin/python3 - $D/torque_j7.csv <<'PY'
+import sys, random
+random.seed(1)
+lines = [l for l in open(sys.argv[1]) if not l.startswith('#')]
+with open('jit.csv', 'w') as f:
+    f.write('time,q,tau\n')
+    for i, l in enumerate(lines[1:]):
+        c = l.strip().split(',')
+        f.write(f"{float(c[0]) + (random.uniform(-0.0004, 0.0004) if i else 0):.7f},{c[1]},{c[4]}\n")
+PY
+expect_exit 0 $TT identify friction --log jit.csv --inertia $J --min-speed 0.02 --json
+/usr/bin/python3 -c "
+import json; d=json.load(open('out.txt')); s=d['sampling']
+assert s['time_column'] == 'time' and s['derivatives_from_stamps'] is True, s
+assert 0.0006 < s['max_jitter'] < 0.0008 + 1e-6, s"

@@ -85,4 +85,41 @@ Derivatives differentiate_position(const std::vector<double>& q, const Different
   return d;
 }
 
+namespace {
+// Linear interpolation of (x, y) at the increasing abscissae xs (clamped at the ends).
+std::vector<double> interp(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& xs) {
+  std::vector<double> out(xs.size());
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < xs.size(); ++i) {
+    while (j + 2 < x.size() && x[j + 1] < xs[i]) ++j;
+    const double a = std::clamp((xs[i] - x[j]) / (x[j + 1] - x[j]), 0.0, 1.0);
+    out[i] = y[j] + a * (y[j + 1] - y[j]);
+  }
+  return out;
+}
+}  // namespace
+
+Derivatives differentiate_position_stamped(const std::vector<double>& q, const std::vector<double>& t,
+                                           DifferentiationOptions opt) {
+  if (t.size() != q.size()) throw std::invalid_argument("differentiation: time stamps and q sizes differ");
+  if (q.size() < 2) return differentiate_position(q, opt);
+  std::vector<double> steps(q.size() - 1);
+  for (std::size_t k = 0; k + 1 < q.size(); ++k) {
+    steps[k] = t[k + 1] - t[k];
+    if (!(steps[k] > 0)) throw std::invalid_argument("differentiation: time stamps must increase");
+  }
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  opt.dt = steps[steps.size() / 2];
+  const auto n = static_cast<std::size_t>(std::floor((t.back() - t.front()) / opt.dt)) + 1;
+  std::vector<double> grid(n);
+  for (std::size_t k = 0; k < n; ++k) grid[k] = t.front() + static_cast<double>(k) * opt.dt;
+  const Derivatives u = differentiate_position(interp(t, q, grid), opt);
+  Derivatives d;
+  d.lipschitz_used = u.lipschitz_used;
+  if (n < 2) return differentiate_position(q, opt);
+  d.qd = interp(grid, u.qd, t);
+  d.qdd = interp(grid, u.qdd, t);
+  return d;
+}
+
 }  // namespace teletune::ident

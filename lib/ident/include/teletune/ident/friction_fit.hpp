@@ -71,6 +71,13 @@ struct Derivatives {
 /// Estimates qd and qdd from q. std::invalid_argument for a bad option.
 Derivatives differentiate_position(const std::vector<double>& q, const DifferentiationOptions& opt);
 
+/// The same for a log with jittered time stamps t (strictly increasing, size of q): q is
+/// interpolated linearly onto the uniform grid of the median step (opt.dt is replaced by it),
+/// differentiated there, and qd, qdd are interpolated back onto the stamps.
+/// std::invalid_argument for bad sizes or non-increasing t.
+Derivatives differentiate_position_stamped(const std::vector<double>& q, const std::vector<double>& t,
+                                           DifferentiationOptions opt);
+
 /// (B.4) without smoothing: the side is chosen by the sign of qd (qd >= 0: positive, as B.6).
 double stribeck_spring_torque(const control::FrictionModel& m, double q, double qd) noexcept;
 

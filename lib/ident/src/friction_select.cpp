@@ -1,0 +1,96 @@
+#include "teletune/ident/friction_select.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace teletune::ident {
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}
+
+FrictionModelScore score_friction_prediction(const std::string& name, std::size_t k,
+                                             const std::vector<double>& pred, const FrictionData& d,
+                                             double th, std::vector<double> edges) {
+  if (pred.size() != d.size() || d.tau_f.size() != d.size() || d.qd.size() != d.size())
+    throw std::invalid_argument("score_friction_prediction: sizes differ");
+  if (edges.empty()) {
+    const double e = th > 0 ? th : 1e-3;
+    edges = {-kInf, -1.0, -0.1, -0.01, -e, e, 0.01, 0.1, 1.0, kInf};
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  }
+  if (!std::is_sorted(edges.begin(), edges.end()) || edges.size() < 2)
+    throw std::invalid_argument("score_friction_prediction: bin edges must be increasing");
+  FrictionModelScore s;
+  s.name = name;
+  s.parameters = k;
+  s.samples = d.size();
+  s.bins.resize(edges.size() - 1);
+  for (std::size_t b = 0; b + 1 < edges.size(); ++b) s.bins[b].lo = edges[b], s.bins[b].hi = edges[b + 1];
+  std::vector<double> sq(s.bins.size(), 0), sum(s.bins.size(), 0);
+  double ss = 0, ssm = 0;
+  std::size_t nm = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    const double e = d.tau_f[i] - pred[i];
+    ss += e * e;
+    s.max_abs = std::max(s.max_abs, std::abs(e));
+    if (std::abs(d.qd[i]) >= th) ssm += e * e, ++nm;
+    auto it = std::upper_bound(edges.begin(), edges.end(), d.qd[i]);
+    if (it == edges.begin() || it == edges.end()) continue;
+    const auto b = static_cast<std::size_t>(it - edges.begin() - 1);
+    ++s.bins[b].count;
+    sq[b] += e * e;
+    sum[b] += e;
+    s.bins[b].max_abs = std::max(s.bins[b].max_abs, std::abs(e));
+  }
+  const double N = static_cast<double>(std::max<std::size_t>(1, d.size()));
+  s.rms = std::sqrt(ss / N);
+  s.rms_moving = nm ? std::sqrt(ssm / static_cast<double>(nm)) : 0.0;
+  const double rss = std::max(ss, 1e-300);
+  s.aic = N * std::log(rss / N) + 2.0 * static_cast<double>(k);
+  s.bic = N * std::log(rss / N) + static_cast<double>(k) * std::log(N);
+  for (std::size_t b = 0; b < s.bins.size(); ++b)
+    if (s.bins[b].count) {
+      const double c = static_cast<double>(s.bins[b].count);
+      s.bins[b].rms = std::sqrt(sq[b] / c);
+      s.bins[b].mean = sum[b] / c;
+    }
+  return s;
+}
+
+FrictionModelSelection select_friction_model(const FrictionFitResult& fit, const FrictionData& d,
+                                             const DynamicFrictionFits& dyn) {
+  const std::size_t n = d.size();
+  if (d.qd.size() != n || d.tau_f.size() != n) throw std::invalid_argument("select_friction_model: sizes differ");
+  std::size_t k_static = 0;
+  for (const auto& p : fit.params)
+    if (p.status != Identifiability::kFixed && p.status != Identifiability::kNoData &&
+        p.status != Identifiability::kRankDeficient)
+      ++k_static;
+  const double th = fit.model.qd_threshold;
+  FrictionModelSelection sel;
+  std::vector<double> pred(n);
+  for (std::size_t i = 0; i < n; ++i) pred[i] = control::friction_torque(fit.model, d.q[i], d.qd[i]);
+  sel.models.push_back(score_friction_prediction("static_b4", k_static, pred, d, th));
+  for (std::size_t i = 0; i < n; ++i) pred[i] = control::friction_torque_simplified(fit.simple, d.qd[i]);
+  sel.models.push_back(score_friction_prediction("simplified_613", 4, pred, d, th));
+  if (dyn.lugre)
+    sel.models.push_back(score_friction_prediction("lugre", k_static + 2,
+                                                   lugre_friction_position(fit.model, *dyn.lugre, d, dyn.dt), d, th));
+  if (dyn.maxwell_slip)
+    sel.models.push_back(score_friction_prediction("maxwell_slip", k_static + dyn.maxwell_slip->delta.size() + 1,
+                                                   maxwell_slip_friction(fit.model, *dyn.maxwell_slip, d), d, th));
+  std::stable_sort(sel.models.begin(), sel.models.end(),
+                   [](const FrictionModelScore& a, const FrictionModelScore& b) { return a.rms < b.rms; });
+  sel.best = sel.models.front().name;
+  auto by = [&](auto key) {
+    return std::min_element(sel.models.begin(), sel.models.end(), [&](const auto& a, const auto& b) { return key(a) < key(b); })->name;
+  };
+  sel.best_aic = by([](const FrictionModelScore& s) { return s.aic; });
+  sel.best_bic = by([](const FrictionModelScore& s) { return s.bic; });
+  return sel;
+}
+
+}  // namespace teletune::ident
