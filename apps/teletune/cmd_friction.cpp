@@ -141,6 +141,7 @@ struct IdentifyFrictionCmd {
     std::optional<LugreFitResult> lugre;
     std::optional<MaxwellSlipFitResult> gms;
     std::optional<FrictionModelSelection> selection;
+    std::optional<FrictionConsistency> consistency;
     double qdd_q_corr = 0;
     std::string inertia_note;
   };
@@ -349,6 +350,15 @@ struct IdentifyFrictionCmd {
         if (r.lugre) dyn.lugre = &r.lugre->params;
         if (r.gms) dyn.maxwell_slip = &r.gms->model;
         r.selection = select_friction_model(r.fit, vlog->data[ji], dyn);
+        if (validate_file != log_file) {
+          // Cross-log consistency: the same fit on the validation log, parameter by parameter.
+          try {
+            r.consistency = friction_consistency(r.fit, fit_friction(vlog->data[ji], nullptr, opt));
+            if (r.consistency->position_term_suspect) r.fit.warnings.push_back("position term: " + r.consistency->reason);
+          } catch (const ComputationError& e) {
+            r.fit.warnings.push_back(std::string("cross-log consistency not computed: ") + e.what());
+          }
+        }
       }
       for (int k = 0; k < kNumFrictionParams; ++k) {
         const auto& p = r.fit.params[static_cast<std::size_t>(k)];
@@ -460,6 +470,14 @@ struct IdentifyFrictionCmd {
                     {"sigma0_initial", json_number(l.sigma0_initial)},
                     {"sigma0_transitions", json_number(l.sigma0_transitions)},
                     {"sigma0_bounds", {json_number(l.sigma0_min), json_number(l.sigma0_max)}}};
+    }
+    if (r.consistency) {
+      Json ps = Json::object();
+      for (const auto& p : r.consistency->params)
+        ps[p.name] = {{"fit_log", json_number(p.a)}, {"validation_log", json_number(p.b)},
+                      {"difference", json_number(p.difference)}, {"z", json_number(p.z)}};
+      j["consistency"] = {{"parameters", ps}, {"position_term_suspect", r.consistency->position_term_suspect},
+                          {"reason", r.consistency->reason}};
     }
     if (r.gms) {
       const auto& g = *r.gms;

@@ -163,3 +163,10 @@ expect_exit 0 $TT identify friction --log jit.csv --inertia $J --min-speed 0.02 
 import json; d=json.load(open('out.txt')); s=d['sampling']
 assert s['time_column'] == 'time' and s['derivatives_from_stamps'] is True, s
 assert 0.0006 < s['max_jitter'] < 0.0008 + 1e-6, s"
+
+# Cross-log consistency: the validation log fitted too; a consistent spring is not flagged.
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --validate $D/spline_j7.csv --json
+/usr/bin/python3 -c "
+import json; c=json.load(open('out.txt'))['joints'][0]['consistency']
+assert set(c['parameters']) >= {'eta+', 'eta-', 'tau_c+'} and 'z' in c['parameters']['eta+'], c
+assert c['position_term_suspect'] is False, c['reason']"

@@ -105,3 +105,33 @@ TEST(FrictionSampling, StampedDifferentiationUsesTheRealTimeStamps) {
   EXPECT_GT(en, 5 * es);
   EXPECT_THROW(differentiate_position_stamped(q, std::vector<double>(3), o), std::invalid_argument);
 }
+
+TEST(FrictionSelect, ConsistencyFlagsAPositionTermThatAbsorbsAModelError) {
+  auto fit_of = [](std::uint64_t seed, double gravity_error) {
+    SynthFrictionOptions o;
+    o.experiment = SynthExperiment::kSpline;
+    o.duration = 30;
+    o.seed = seed;
+    o.noise_tau = 0.005;
+    const auto L = synth_friction_log(SynthJoint{}, o);
+    FrictionData d;
+    d.q = L.q, d.qd = L.qd;
+    d.tau_f = friction_from_log(L.tau, L.qdd, 0.01);
+    // A rigid-body-model error: a gravity torque misestimated by gravity_error sin(q + 0.5).
+    for (std::size_t i = 0; i < d.size(); ++i) d.tau_f[i] += gravity_error * std::sin(d.q[i] + 0.5);
+    return fit_friction(d, nullptr);
+  };
+  const auto a = fit_of(3, 0.0), b = fit_of(4, 0.0), c = fit_of(4, 0.05);
+  const auto ok = friction_consistency(a, b);
+  ASSERT_EQ(ok.params.size(), 10u);
+  EXPECT_FALSE(ok.position_term_suspect) << ok.reason;
+  for (const auto& p : ok.params) {
+    if (std::isfinite(p.z)) {
+      EXPECT_LT(p.z, 4.0) << p.name;
+    }
+  }
+  EXPECT_NEAR(ok.params[kEtaPos].difference, b.params[kEtaPos].value - a.params[kEtaPos].value, 1e-15);
+  const auto bad = friction_consistency(a, c);
+  EXPECT_TRUE(bad.position_term_suspect);
+  EXPECT_NE(bad.reason.find("rigid-body"), std::string::npos);
+}

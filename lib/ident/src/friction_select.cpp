@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 namespace teletune::ident {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -91,6 +93,41 @@ FrictionModelSelection select_friction_model(const FrictionFitResult& fit, const
   sel.best_aic = by([](const FrictionModelScore& s) { return s.aic; });
   sel.best_bic = by([](const FrictionModelScore& s) { return s.bic; });
   return sel;
+}
+
+FrictionConsistency friction_consistency(const FrictionFitResult& a, const FrictionFitResult& b, double z_flag) {
+  FrictionConsistency c;
+  for (int k = 0; k < kKappaNeg + 5; ++k) {
+    const auto& pa = a.params[static_cast<std::size_t>(k)];
+    const auto& pb = b.params[static_cast<std::size_t>(k)];
+    ParameterSpread s;
+    s.name = param_name(k);
+    s.a = pa.value, s.b = pb.value, s.difference = pb.value - pa.value;
+    const double sd = std::sqrt(pa.std * pa.std + pb.std * pb.std);
+    s.z = std::isfinite(sd) && sd > 0 ? std::abs(s.difference) / sd : std::numeric_limits<double>::quiet_NaN();
+    c.params.push_back(s);
+  }
+  std::vector<std::string> why;
+  for (int side : {kEtaPos, kEtaNeg}) {
+    const auto& s = c.params[static_cast<std::size_t>(side)];
+    if (std::isfinite(s.a) && std::isfinite(s.b) && s.a * s.b < 0)
+      why.push_back(fmt::format("{} changes sign between the logs ({:.4g}, {:.4g})", s.name, s.a, s.b));
+    else if (std::isfinite(s.z) && s.z > z_flag)
+      why.push_back(fmt::format("{} differs by {:.1f} std between the logs ({:.4g}, {:.4g})", s.name, s.z, s.a, s.b));
+  }
+  for (const FrictionFitResult* f : {&a, &b}) {
+    const double ep = f->params[kEtaPos].value, en = f->params[kEtaNeg].value;
+    if (std::isfinite(ep) && std::isfinite(en) && ep * en < 0) {
+      why.push_back(fmt::format("eta+ = {:.4g} and eta- = {:.4g} have opposite signs in one fit", ep, en));
+      break;
+    }
+  }
+  c.position_term_suspect = !why.empty();
+  for (const auto& w : why) c.reason += (c.reason.empty() ? "" : "; ") + w;
+  if (c.position_term_suspect)
+    c.reason += ": a spring of the joint would be the same in both directions and on every log; the position "
+                "term more likely absorbs a rigid-body-model error (gravity, inertia or payload in tau - J qdd - g)";
+  return c;
 }
 
 }  // namespace teletune::ident

@@ -49,4 +49,22 @@ FrictionModelScore score_friction_prediction(const std::string& name, std::size_
 FrictionModelSelection select_friction_model(const FrictionFitResult& fit, const FrictionData& data,
                                              const DynamicFrictionFits& dynamic = {});
 
+/// Cross-log consistency of two static fits of one joint (e.g. the fitting log and the --validate
+/// log, or two speeds or directions of motion): per parameter the two values, their difference and
+/// z = |difference| / sqrt(std_a^2 + std_b^2). The torsional spring eta of (B.4) is a property of
+/// the joint: when it changes sign between the directions or between the logs, or differs by more
+/// than z_flag, the position term is flagged as absorbing a rigid-body-model error (gravity or
+/// inertia mismatch in tau_f = tau - J qdd - g) rather than a spring.
+struct ParameterSpread {
+  std::string name;
+  double a = 0, b = 0, difference = 0, z = 0;  ///< z NaN without both std
+};
+struct FrictionConsistency {
+  std::vector<ParameterSpread> params;  ///< the 10 side parameters
+  bool position_term_suspect = false;
+  std::string reason;                   ///< why, when suspect
+};
+FrictionConsistency friction_consistency(const FrictionFitResult& a, const FrictionFitResult& b,
+                                         double z_flag = 3.0);
+
 }  // namespace teletune::ident
