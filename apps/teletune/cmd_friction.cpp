@@ -216,16 +216,29 @@ struct IdentifyFrictionCmd {
       d.q = take(cq);
       std::vector<double> qdd;
       double dt = sample_time.value_or(0.0);
-      const bool have_t = !sample_time && std::find(t.names.begin(), t.names.end(), col(tcol, j)) != t.names.end();
+      bool have_t = !sample_time && std::find(t.names.begin(), t.names.end(), col(tcol, j)) != t.names.end();
       if (have_t) {
         const auto& tc = t.column(col(tcol, j));
         std::vector<double> steps;
         for (std::size_t i = 1; i < tc.size(); ++i) {
-          if (!(tc[i] > tc[i - 1]))
-            throw InputError(InputLocation(file, t.line_of_row[i], 0, col(tcol, j)),
-                             "time does not increase (needed to differentiate position and by the dynamic friction models)");
+          if (!(tc[i] > tc[i - 1])) {
+            if (need_dt || dynamic())
+              throw InputError(InputLocation(file, t.line_of_row[i], 0, col(tcol, j)),
+                               "time does not increase (needed to differentiate position and by the dynamic friction models)");
+            // Only for the sampling report: qd and qdd are logged, so the fit does not need it.
+            std::cerr << fmt::format("teletune identify friction: note: {}: time column '{}' does not increase at line {}; "
+                                     "sampling not reported (qd and qdd are logged, the fit does not use it)\n",
+                                     file, col(tcol, j), t.line_of_row[i]);
+            have_t = false;
+            break;
+          }
           steps.push_back(tc[i] - tc[i - 1]);
         }
+      }
+      if (have_t) {
+        const auto& tc = t.column(col(tcol, j));
+        std::vector<double> steps;
+        for (std::size_t i = 1; i < tc.size(); ++i) steps.push_back(tc[i] - tc[i - 1]);
         const auto [mn, mx] = std::minmax_element(steps.begin(), steps.end());
         L.min_step = *mn;
         L.max_step = *mx;

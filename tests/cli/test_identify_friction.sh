@@ -170,3 +170,20 @@ expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --valida
 import json; c=json.load(open('out.txt'))['joints'][0]['consistency']
 assert set(c['parameters']) >= {'eta+', 'eta-', 'tau_c+'} and 'z' in c['parameters']['eta+'], c
 assert c['position_term_suspect'] is False, c['reason']"
+
+# A time column that does not increase is no reason to refuse when qd and qdd are logged (a note);
+# it is when the dynamic models need it (exit 3 naming the line).
+/usr/bin/python3 - $D/torque_j7.csv <<'PY'
+import sys
+lines = [l for l in open(sys.argv[1]) if not l.startswith('#')]
+with open('backwards.csv', 'w') as f:
+    f.write(lines[0])
+    for i, l in enumerate(lines[1:]):
+        c = l.split(',')
+        if i == 100: c[0] = '0'
+        f.write(','.join(c))
+PY
+expect_exit 0 $TT identify friction --log backwards.csv --inertia $J
+expect_grep "does not increase" err.txt
+expect_exit 3 $TT identify friction --log backwards.csv --inertia $J --lugre
+expect_grep "backwards.csv" err.txt
