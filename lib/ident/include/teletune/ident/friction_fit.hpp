@@ -35,6 +35,8 @@ struct FrictionData {
   std::vector<double> tau_f;  ///< friction torque [N m] (B.1)
   std::vector<double> qdd;    ///< optional acceleration [rad/s^2]: enables the inertia-confounding
                               ///< diagnostic (FrictionFitResult::inertia_r2); empty = not given
+  std::vector<double> t;      ///< optional time stamps [s] (jittered logs): the dynamic models use
+                              ///< them for rates; empty = uniform sample time given to the fit
   std::size_t size() const { return q.size(); }
 };
 
@@ -68,6 +70,13 @@ struct Derivatives {
 };
 /// Estimates qd and qdd from q. std::invalid_argument for a bad option.
 Derivatives differentiate_position(const std::vector<double>& q, const DifferentiationOptions& opt);
+
+/// The same for a log with jittered time stamps t (strictly increasing, size of q): q is
+/// interpolated linearly onto the uniform grid of the median step (opt.dt is replaced by it),
+/// differentiated there, and qd, qdd are interpolated back onto the stamps.
+/// std::invalid_argument for bad sizes or non-increasing t.
+Derivatives differentiate_position_stamped(const std::vector<double>& q, const std::vector<double>& t,
+                                           DifferentiationOptions opt);
 
 /// (B.4) without smoothing: the side is chosen by the sign of qd (qd >= 0: positive, as B.6).
 double stribeck_spring_torque(const control::FrictionModel& m, double q, double qd) noexcept;
