@@ -1,5 +1,6 @@
 # Closed-loop simulation: plants, channel, wall, operator, the runtime controllers in the loop,
 # scenarios (JSON and built-in reproductions of the thesis's simulations).
+# lib/tuning designs the variable-impedance scenario's profiles in-process (tune's own L and H).
 # orocos-kdl evaluates the generic N-DOF arm (kdl_arm.cpp); PRIVATE: no KDL type in the headers.
-teletune_library(sim DEPS teletune::core teletune::control teletune::control_io Eigen3::Eigen
+teletune_library(sim DEPS teletune::core teletune::control teletune::control_io teletune::network teletune::tuning Eigen3::Eigen
                  PRIVATE_DEPS ${orocos_kdl_LIBRARIES})

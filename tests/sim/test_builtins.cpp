@@ -69,21 +69,48 @@ TEST(SimBuiltins, WallContact) {
   expect_claims(e, 1);
 }
 
-// 4.5: two-state renders the impact (peak above fixed L), bounces fewer times than fixed H over the
-// same span and stays stable where fixed H does not.
+// 4.5 with tune's own L and H (lib/tuning in-process) and the runtime scheduler: the report states
+// whether the thesis's claims hold; the test checks that the profiles are tune's (L absolutely
+// stable from w = 0 at d = 1 s is the design's promise, so fixed L must be stable in closed loop)
+// and that each claim's verdict is the one its runs imply.
 TEST(SimBuiltins, VariableImpedance) {
-  const auto e = ts::run_builtin("variable-impedance");
-  EXPECT_EQ(run(e, "two_state").verdict, ts::Verdict::kStable);
+  ts::ExperimentOptions o;
+  o.sweeps = false;  // the robustness map is the report's (180 runs per observer)
+  const auto e = ts::run_builtin("variable-impedance", o);
   EXPECT_EQ(run(e, "fixed_L").verdict, ts::Verdict::kStable);
-  EXPECT_EQ(run(e, "fixed_H").verdict, ts::Verdict::kUnstable);
-  EXPECT_GT(metric(e, "two_state", "peak_contact_force"), metric(e, "fixed_L", "peak_contact_force"));
-  EXPECT_GE(run(e, "two_state").metrics.at("profile_switches").get<int>(), 1);
-  // Fig. 4.22: fewer bounces than fixed H over the span where fixed H is still bounded
-  const double window = run(e, "fixed_H").verdict_time;
-  int ts = 0;
-  for (const auto& t : run(e, "two_state").metrics.at("bounce_times")) ts += t.get<double>() < window ? 1 : 0;
-  EXPECT_LT(ts, run(e, "fixed_H").metrics.at("bounces").get<int>());
-  expect_claims(e, 4);
+  ASSERT_EQ(e.claims.size(), 5u);  // four claims with the non-conservative observer, one with slave_received
+  const auto& L = run(e, "fixed_L");
+  const auto& H = run(e, "fixed_H");
+  const auto& two = run(e, "two_state");
+  const double window = std::min(H.verdict_time, 40.0);
+  int in_window = 0;
+  for (const auto& t : two.metrics.at("bounce_times")) in_window += t.get<double>() < window ? 1 : 0;
+  EXPECT_EQ(e.claims[0].holds, in_window < H.metrics.at("bounces").get<int>());
+  EXPECT_EQ(e.claims[1].holds, metric(e, "two_state", "peak_contact_force") > 1.05 * metric(e, "fixed_L", "peak_contact_force"));
+  EXPECT_EQ(e.claims[2].holds, two.verdict == ts::Verdict::kStable && H.verdict == ts::Verdict::kUnstable);
+  EXPECT_EQ(e.claims[3].holds, L.verdict == ts::Verdict::kStable && two.verdict == ts::Verdict::kStable);
+  EXPECT_GE(two.metrics.at("profile_switches").get<int>(), 1);
+  EXPECT_EQ(e.verdict == ts::Verdict::kStable, two.verdict == ts::Verdict::kStable);
+  // the setup names tune's design, not hand-picked profiles
+  EXPECT_NE(e.setup.find("teletune tune"), std::string::npos);
+  EXPECT_EQ(e.setup.find("nan"), std::string::npos);
+}
+
+// Every built-in renders the report's parts (setup, table, claims, runs, verdict, deviations) and
+// no NaN anywhere in the Markdown.
+TEST(SimBuiltins, ReportSectionsComplete) {
+  ts::ExperimentOptions o;
+  o.sweeps = false;
+  for (const auto& b : ts::builtin_experiments()) {
+    const auto e = ts::run_builtin(b.name, o);
+    const std::string md = ts::experiment_markdown(e, "figures/" + b.name + ".png");
+    for (const char* part : {"## ", "**Setup.**", "| quantity | thesis | ours | note |", "Runs: ", "Verdict: **",
+                             "**Deviations.**", "![" })
+      EXPECT_NE(md.find(part), std::string::npos) << b.name << " lacks " << part;
+    EXPECT_FALSE(e.claims.empty()) << b.name;
+    EXPECT_EQ(md.find("nan"), std::string::npos) << b.name;
+    EXPECT_EQ(md.find("0000000"), std::string::npos) << b.name << ": float noise in the prose";
+  }
 }
 
 TEST(SimBuiltins, PredictiveSmc) {
@@ -122,6 +149,7 @@ TEST(SimBuiltins, ShortRuns) {
   ts::ExperimentOptions o;
   o.duration_scale = 0.2;
   o.substeps = 4;
+  o.sweeps = false;
   for (const auto& b : ts::builtin_experiments()) {
     const auto e = ts::run_builtin(b.name, o);
     EXPECT_FALSE(e.runs.empty()) << b.name;

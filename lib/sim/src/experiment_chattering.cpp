@@ -3,6 +3,10 @@
 namespace teletune::sim::detail {
 
 // ------------------------------------------------------------------------------ 1 chattering
+namespace {
+constexpr double kK = 2.0, kPhi = 0.01, kK1 = 5.0, kK2 = 20.0, kUmax = 10.0, kAlpha = 0.5;
+}  // namespace
+
 ExperimentResult chattering(const ExperimentOptions& o) {
   ExperimentResult e;
   e.name = "chattering";
@@ -30,12 +34,12 @@ ExperimentResult chattering(const ExperimentOptions& o) {
     auto& c = s.master.controller;
     c.kind = v.kind;
     c.law.switching = v.sw;
-    c.law.K = 2.0;
-    c.law.phi = 0.01;
-    c.law.k1 = 5.0;
-    c.law.k2 = 20.0;
-    c.law.u_max = 10.0;
-    c.law.alpha_star = 0.5;
+    c.law.K = kK;
+    c.law.phi = kPhi;
+    c.law.k1 = kK1;
+    c.law.k2 = kK2;
+    c.law.u_max = kUmax;
+    c.law.alpha_star = kAlpha;
     e.runs.push_back(teleop_run(v.name, s));
   }
   {  // sampled nominal reference: the impedance law at T = 4 ms on an exactly known plant
@@ -44,15 +48,6 @@ ExperimentResult chattering(const ExperimentOptions& o) {
     s.master.controller.estimate = {s.master.m, s.master.b};
     e.runs.push_back(teleop_run("nominal_reference", s));
   }
-  e.setup =
-      "Master (3.5) with Table 3.1 (m = 1 kg, b = 2 N s/m; estimates 1.2, 2.6; desired 1, 4, 4), T = 4 ms, "
-      "ISMC on, 5 N step of f_h at 10 s, 20 s. The thesis gives no gains; ours: sigmoid SMC K = 2 m/s^2, "
-      "phi = 0.01 m/s; STA k1 = 5, k2 = 20; suboptimal U_max = 10, alpha* = 0.5 (Levant order 1 on Sigma); "
-      "sign SMC K = 2. K = 2 exceeds the bound (3.48) ~ (eta_max + 0.2 v_eq,max)/1.2 ~ 1.3 m/s^2 for this step "
-      "(|eta| = 0.6 |x'| <= 0.55, |v_eq| <= 5). RMS error over 10-20 s against the 'nominal_reference' run: the "
-      "desired impedance as the same 4 ms impedance controller realises it on an exactly known plant (the "
-      "sampling alone puts ~5e-4 m RMS between the continuous ideal and any 4 ms loop; that figure is reported "
-      "too, as rms_error_continuous_ideal). Control std of f_m over 15-20 s (after the transient).";
   const double tq = 15.0 * o.duration_scale, tend = dur * o.duration_scale;
   std::vector<double> rms(4), sd(4);
   for (std::size_t i = 0; i < 4; ++i) {
@@ -85,13 +80,45 @@ ExperimentResult chattering(const ExperimentOptions& o) {
     p2.series.push_back({i, "fm", vs[i].name});
   }
   e.plots = {p1, p2};
-  e.deviations =
-      "The ordering of Tables 3.2 and 3.3 is reproduced; absolute values differ. The thesis does not give its gains, "
-      "its reference trajectory or the window of its RMS, so ours are choices: against the continuous ideal every 4 ms "
-      "loop carries ~5e-4 m RMS of pure sampling lag (rms_error_continuous_ideal), which is why the error is measured "
-      "against the sampled nominal loop. Our RMS values are 2-4x the thesis's; the sigmoid's control std (4.7e-5 N) "
-      "matches Table 3.3 (4.76e-5 N), STA's and the suboptimal's are 3-5x larger (their ripple scales with k2 and "
-      "U_max, chosen here for tracking)";
+  {  // the gain bound (3.48) for this step, from the sigmoid run: eta = (bhat - b) x' + (mhat - m) x''
+    const DeviceSpec& dv = base.master;
+    const Trace& tr = e.runs[0].trace;
+    const double db = dv.controller.estimate.b_hat - dv.b, mratio = dv.controller.estimate.m_hat / dv.m;
+    const double vmax = max_abs_window(tr, tr["vm"], t_step, tend), veq = max_abs_window(tr, tr["v_m"], t_step, tend);
+    const double eta = std::fabs(db) * vmax, bound = (eta + std::fabs(mratio - 1.0) * veq) / mratio;
+    e.setup = fmt::format(
+        "Master (3.5) with Table 3.1 (m = {} kg, b = {} N s/m; estimates {}, {}; desired {}, {}, {}), T = {} ms, "
+        "ISMC on, {} N step of f_h at {} s, {} s. The thesis gives no gains; ours: sigmoid SMC K = {} m/s^2, "
+        "phi = {} m/s; STA k1 = {}, k2 = {}; suboptimal U_max = {}, alpha* = {} (Levant order 1 on Sigma); "
+        "sign SMC K = {}. K = {} exceeds the bound (3.48) ~ (eta_max + {} v_eq,max)/{} = {} m/s^2 for this step "
+        "(sigmoid run: |eta| = {} |x'| <= {}, |v| <= {}). RMS error over {}-{} s against the 'nominal_reference' run: "
+        "the desired impedance as the same {} ms impedance controller realises it on an exactly known plant (the "
+        "sampling alone puts {} m RMS (sigmoid run) between the continuous ideal and a {} ms loop; reported as "
+        "rms_error_continuous_ideal). Control std of f_m over {}-{} s (after the transient).",
+        num(dv.m), num(dv.b), num(dv.controller.estimate.m_hat), num(dv.controller.estimate.b_hat), num(dv.controller.target.mbar),
+        num(dv.controller.target.bbar), num(dv.controller.target.kbar), num(base.T * 1e3), num(base.op.amplitude), num(t_step),
+        num(tend), num(kK), num(kPhi), num(kK1), num(kK2), num(kUmax), num(kAlpha), num(kK), num(kK),
+        num(std::fabs(mratio - 1.0)), num(mratio), g4(bound), num(std::fabs(db)), g4(eta), g4(veq), num(t_step),
+        num(tend), num(base.T * 1e3), g4(e.runs[0].metrics["rms_error_continuous_ideal"].get<double>()),
+        num(base.T * 1e3), num(tq), num(tend));
+  }
+  {
+    const double th_rms[3] = {1.3534e-4, 6.4577e-5, 4.5434e-4}, th_sd[3] = {4.7595e-5, 0.0151, 0.0282};
+    double rlo = 1e300, rhi = 0;
+    for (int i = 0; i < 3; ++i) {
+      rlo = std::min(rlo, rms[static_cast<std::size_t>(i)] / th_rms[i]);
+      rhi = std::max(rhi, rms[static_cast<std::size_t>(i)] / th_rms[i]);
+    }
+    e.deviations = fmt::format(
+        "Absolute values differ from Tables 3.2-3.3. The thesis does not give its gains, its reference trajectory or "
+        "the window of its RMS, so ours are choices: against the continuous ideal every {} ms loop carries pure "
+        "sampling lag (rms_error_continuous_ideal: {} m for the sigmoid run), which is why the error is measured "
+        "against the sampled nominal loop. Our RMS values are {}-{}x the thesis's; control std / Table 3.3: "
+        "sigmoid {}x, STA {}x, suboptimal {}x (STA's and the suboptimal's ripple scales with k2 and U_max, chosen "
+        "here for tracking). The orderings depend on the gains: see the gain grid below",
+        num(base.T * 1e3), g4(e.runs[0].metrics["rms_error_continuous_ideal"].get<double>()), g4(rlo), g4(rhi),
+        g4(sd[0] / th_sd[0]), g4(sd[1] / th_sd[1]), g4(sd[2] / th_sd[2]));
+  }
   finish(e);
   return e;
 }

@@ -41,7 +41,7 @@ ExperimentResult smpc(const ExperimentOptions& o) {
   e.table.push_back({"max |v| after the step [m/s^2], fixed", "exceeds 1 (Fig. 3.24a)", g4(vmax[0]), ""});
   e.table.push_back({"max |v| after the step [m/s^2], adaptive", "within [-1, 1] (Fig. 3.24a)", g4(vmax[1]), ""});
   e.table.push_back({"max |x''| [m/s^2], fixed / adaptive", "(not shown)", g4(amax[0]) + " / " + g4(amax[1]),
-                     "the plant's acceleration is 1.2 v + 0.6 x' (Table 3.1 errors): the limit binds the command"});
+                     "the plant's acceleration follows from the Table 3.1 errors (deviations): the limit binds the command"});
   const double tol = 0.02;
   e.claims.push_back({"adaptive SMPC keeps its control action v within [-1, 1] m/s^2; fixed ISMC violates it (Fig. 3.24a)",
                       vmax[1] <= 1.0 + tol && vmax[0] > 1.0 + tol,
@@ -49,12 +49,14 @@ ExperimentResult smpc(const ExperimentOptions& o) {
                           " (tolerance " + g4(tol) + ")"});
   e.plots = {PlotSpec{"commanded acceleration v", "t [s]", "m/s^2", {{0, "v_m", "fixed"}, {1, "v_m", "adaptive"}}, {-1.0, 1.0}},
              PlotSpec{"position", "t [s]", "m", {{0, "xm", "fixed"}, {1, "xm", "adaptive"}, {0, "x_ideal", "ideal", "t", true}}, {}}};
-  e.deviations =
+  const DeviceSpec dv = table31_device();
+  e.deviations = fmt::format(
       "The claim is on the commanded acceleration v (Fig. 3.24a's control action). The plant's own acceleration with the "
-      "adaptive scheme reaches 1.18 m/s^2: after inverse dynamics with the Table 3.1 errors x'' = 1.2 v + 0.6 x', and once "
+      "adaptive scheme reaches {} m/s^2: after inverse dynamics with the Table 3.1 errors x'' = {} v + {} x', and once "
       "lambda absorbs the constraint the sliding term no longer rejects that mismatch (the thesis notes the tracking "
       "degrades when the constraint is active). The box applies to v^eq as in the text's simulation; "
-      "box_includes_smc applies it to the total as printed in (3.69)";
+      "box_includes_smc applies it to the total as printed in (3.69)",
+      g4(amax[1]), num(dv.controller.estimate.m_hat / dv.m), num((dv.controller.estimate.b_hat - dv.b) / dv.m));
   finish(e);
   return e;
 }

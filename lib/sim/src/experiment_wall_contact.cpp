@@ -76,14 +76,17 @@ ExperimentResult wall_contact(const ExperimentOptions& o) {
                       "filtered-sensor run " + std::string(to_string(e.runs[0].verdict))});
   e.plots = {PlotSpec{"positions", "t [s]", "m", {{0, "xm", "master"}, {0, "xs", "slave"}}, {0.1}},
              PlotSpec{"contact force", "t [s]", "N", {{0, "fe", "f_e (filtered sensor)"}, {1, "fe", "f_e (ideal sensor)", "t", true}}, {}}};
-  e.deviations =
-      "With the raw wall force sampled at 4 ms (run ideal_force_sensor) the contact is not stable: the slave law feeds "
-      "f_e back through a zero-order hold (its -f_e/mbar_s term and the k_f f_e^dd of (3.12)), and a 1 kg slave on a "
-      "6e5 N/m wall rings at 775 rad/s, at the Nyquist rate of a 4 ms loop; the sampled feedback is active and the "
-      "bounces kick the master (kf = 1) without end. The thesis's statement (absolute stability without delay) comes "
-      "from the continuous-time network analysis, which ignores sampling. Measuring f_e through a 30 rad/s first-order "
-      "sensor filter restores a stable contact; the first impact still shows a train of small rebounds (counted with a "
-      "0.2 mm gap)";
+  e.deviations = fmt::format(
+      "With the raw wall force sampled at {} ms (run ideal_force_sensor) the contact is {}: the slave law feeds "
+      "f_e back through a zero-order hold (its -f_e/mbar_s term and the k_f f_e^dd of (3.12)), and a {} kg slave on a "
+      "{} N/m wall rings at sqrt(ke/ms) = {} rad/s, against the Nyquist rate pi/T = {} rad/s of the loop; the sampled "
+      "feedback is active and the bounces kick the master (kf = {}) without end. The thesis's statement (absolute "
+      "stability without delay) comes from the continuous-time network analysis, which ignores sampling. Measuring f_e "
+      "through a {} rad/s first-order sensor filter gives a {} contact; the first impact still shows a train of small "
+      "rebounds ({} counted)",
+      num(s.T * 1e3), to_string(e.runs[1].verdict), num(s.slave.m), num(s.wall.stiffness),
+      g4(std::sqrt(s.wall.stiffness / s.slave.m)), g4(M_PI / s.T), num(s.channel.kf), num(s.slave.force_sensor_bandwidth),
+      to_string(e.runs[0].verdict), m0["bounces"].get<int>());
   finish(e);
   return e;
 }

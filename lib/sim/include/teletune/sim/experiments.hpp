@@ -73,6 +73,9 @@ struct ExperimentResult {
 struct ExperimentOptions {
   double duration_scale = 1.0;  ///< multiplies each run's duration (short test runs), in (0, 1]
   int substeps = 10;            ///< RK4 steps per controller sample
+  /// Robustness maps, gain grids and random sweeps of the experiments that have them (the report
+  /// runs them; quick checks and unit tests may turn them off).
+  bool sweeps = true;
 };
 
 struct BuiltinInfo {
