@@ -30,7 +30,7 @@ trap 'rm -f "$tmp"' EXIT
 sections=$(mktemp)
 trap 'rm -f "$tmp" "$sections"' EXIT
 i=0
-for name in chattering ismc smpc wall-contact variable-impedance predictive-smc arm-2dof differentiators; do
+for name in chattering ismc smpc wall-contact variable-impedance predictive-smc arm-2dof differentiators stability-analysis; do
   i=$((i + 1))
   set +e
   "$tt" simulate "$name" --plot "$figs/$name.png" --markdown --markdown-figure "figures/$name.png" > "$sections.one"

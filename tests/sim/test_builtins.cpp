@@ -27,7 +27,7 @@ void expect_claims(const ts::ExperimentResult& e, std::size_t n_expected_to_hold
 }  // namespace
 
 TEST(SimBuiltins, ListedAndRunnable) {
-  EXPECT_EQ(ts::builtin_experiments().size(), 8u);
+  EXPECT_EQ(ts::builtin_experiments().size(), 9u);
   EXPECT_TRUE(ts::is_builtin("chattering"));
   EXPECT_FALSE(ts::is_builtin("nope"));
   EXPECT_THROW(ts::run_builtin("nope"), std::invalid_argument);
@@ -133,6 +133,23 @@ TEST(SimBuiltins, Arm2Dof) {
   expect_claims(e, 2);
 }
 
+// 4.2.2-4.2.3: the sensitivity sweep, the envelope counterexample and the optimum, checked against
+// independent evaluations of lib/network (not against typed numbers).
+TEST(SimBuiltins, StabilityAnalysis) {
+  ts::ExperimentOptions o;
+  o.sweeps = false;
+  const auto e = ts::run_builtin("stability-analysis", o);
+  const auto& m = run(e, "analysis").metrics;
+  // ks sweep at d = 0.1 s: w2 grows monotonically with ks, so the claim "almost no effect" is judged on the ends
+  const auto w2ks = m.at("w2_vs_ks").get<std::vector<double>>();
+  for (std::size_t i = 1; i < w2ks.size(); ++i) EXPECT_GT(w2ks[i], w2ks[i - 1]);
+  EXPECT_NEAR(m.at("ks_relative_change").get<double>(), (w2ks.back() - w2ks.front()) / w2ks.front(), 1e-12);
+  // the counterexample: its band from w = 0 ends before the envelope's root
+  EXPECT_LT(metric(e, "analysis", "counterexample_w2"), metric(e, "analysis", "counterexample_w2_envelope"));
+  // the substituted problem (4.24) has fewer degrees of freedom: its optimum cannot beat (4.23)'s
+  EXPECT_LE(metric(e, "analysis", "optimum_w2_substitute"), metric(e, "analysis", "optimum_w2_envelope") * (1 + 1e-9));
+}
+
 // Table A.2 within a factor of the thesis's values where they are reproducible.
 TEST(SimBuiltins, Differentiators) {
   const auto e = ts::run_builtin("differentiators");
@@ -153,6 +170,9 @@ TEST(SimBuiltins, ShortRuns) {
   for (const auto& b : ts::builtin_experiments()) {
     const auto e = ts::run_builtin(b.name, o);
     EXPECT_FALSE(e.runs.empty()) << b.name;
-    EXPECT_GT(e.runs[0].trace.rows(), 10u) << b.name;
+    if (b.name == "stability-analysis")  // network analysis: no trace, its figures are in the table
+      EXPECT_GE(e.table.size(), 6u);
+    else
+      EXPECT_GT(e.runs[0].trace.rows(), 10u) << b.name;
   }
 }

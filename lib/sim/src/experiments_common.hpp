@@ -49,5 +49,6 @@ ExperimentResult variable_impedance(const ExperimentOptions& o);
 ExperimentResult predictive(const ExperimentOptions& o);
 ExperimentResult arm_2dof(const ExperimentOptions& o);
 ExperimentResult differentiators(const ExperimentOptions& o);
+ExperimentResult stability_analysis(const ExperimentOptions& o);
 
 }  // namespace teletune::sim::detail

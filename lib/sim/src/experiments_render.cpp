@@ -17,6 +17,7 @@ const std::vector<BuiltinInfo>& builtin_experiments() {
       {"predictive-smc", "5.6, Fig. 5.11-5.13", "12 ms actuator delay: limit cycle with and without prediction"},
       {"arm-2dof", "5.4, Fig. 5.5-5.7", "2-DOF arm, operational-space SMC, redundancy with the null-space surface"},
       {"differentiators", "App. A.4, Table A.2", "linear and Levant differentiators with and without noise"},
+      {"stability-analysis", "4.2.1-4.2.3, Fig. 4.6-4.10", "sensitivity of w2, envelope conservatism, the (4.23) optimum (analysis)"},
   };
   return v;
 }
@@ -38,6 +39,7 @@ ExperimentResult run_builtin(const std::string& name, const ExperimentOptions& o
   if (name == "predictive-smc") return predictive(opt);
   if (name == "arm-2dof") return arm_2dof(opt);
   if (name == "differentiators") return differentiators(opt);
+  if (name == "stability-analysis") return stability_analysis(opt);
   throw std::invalid_argument("unknown built-in scenario '" + name + "'");
 }
 

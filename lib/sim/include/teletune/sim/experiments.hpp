@@ -9,6 +9,7 @@
 //   predictive-smc      5.6, Fig. 5.11, 5.13
 //   arm-2dof            5.4, Fig. 5.5-5.7
 //   differentiators     App. A.4, Table A.2
+//   stability-analysis  4.2.1-4.2.3, Fig. 4.6-4.10, (4.23)-(4.24) (network analysis, no simulation)
 // A teleoperation scenario file runs as a one-run experiment (run_scenario()).
 #include <limits>
 #include <string>
