@@ -293,3 +293,50 @@ TEST(Levant, FirstStepPrimes) {
   EXPECT_NEAR(d.estimate(0), 5.0, 1e-12);
   EXPECT_NEAR(d.estimate(1), 0.0, 1e-12);
 }
+
+// Explicit row coefficients (Table A.1's form): order 1 with Levant's values written out row by
+// row (1.5 on the z_0 row, 1.1 on the sign row) is the default differentiator, sample for sample;
+// Table A.1's printed order-1 set (1.1, 1.5) is a different one; bad entries are refused by name.
+TEST(Levant, ExplicitRowLambdas) {
+  const double dt = 0.004;
+  tc::LevantConfig def;
+  def.order = 1;
+  def.lipschitz = 10.0;
+  def.dt = dt;
+  tc::LevantConfig expl = def;
+  expl.row_lambda = {1.5, 1.1, 0, 0, 0, 0};
+  tc::LevantConfig table = def;
+  table.row_lambda = {1.1, 1.5, 0, 0, 0, 0};
+  tc::LevantDifferentiator a(def), b(expl), c(table);
+  double max_diff_ab = 0, max_diff_ac = 0;
+  for (int k = 0; k < 2500; ++k) {
+    const double t = k * dt, f = std::sin(t) + 0.01 * std::cos(10 * t);
+    a.step(f);
+    b.step(f);
+    c.step(f);
+    max_diff_ab = std::max(max_diff_ab, std::fabs(a.estimate(1) - b.estimate(1)));
+    max_diff_ac = std::max(max_diff_ac, std::fabs(a.estimate(1) - c.estimate(1)));
+  }
+  EXPECT_EQ(max_diff_ab, 0.0);
+  EXPECT_GT(max_diff_ac, 1e-6);
+  // order 2: Levant's (2, 1.5, 1.1) from the z_0 row is the default too
+  tc::LevantConfig d2 = def;
+  d2.order = 2;
+  tc::LevantConfig e2 = d2;
+  e2.row_lambda = {2.0, 1.5, 1.1, 0, 0, 0};
+  tc::LevantDifferentiator p(d2), q(e2);
+  for (int k = 0; k < 500; ++k) {
+    const double f = std::sin(k * dt);
+    p.step(f);
+    q.step(f);
+  }
+  EXPECT_EQ(p.estimate(1), q.estimate(1));
+  tc::LevantConfig bad = def;
+  bad.row_lambda = {1.5, 0, 0, 0, 0, 0};  // row 1 missing
+  try {
+    tc::LevantDifferentiator x(bad);
+    FAIL() << "accepted a zero row coefficient";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("row_lambda[1]"), std::string::npos);
+  }
+}

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace teletune::control {
 
@@ -21,11 +22,21 @@ LevantDifferentiator::LevantDifferentiator(const LevantConfig& config) : config_
     throw std::invalid_argument("LevantConfig.dt must be finite and > 0");
   if (config.substeps < 1) throw std::invalid_argument("LevantConfig.substeps must be >= 1");
   const int n = config.order;
+  bool explicit_lambda = false;
+  for (int i = 0; i <= n; ++i) explicit_lambda = explicit_lambda || config.row_lambda[static_cast<std::size_t>(i)] != 0.0;
+  if (explicit_lambda)
+    for (int i = 0; i <= n; ++i) {
+      const double l = config.row_lambda[static_cast<std::size_t>(i)];
+      if (!(l > 0.0) || !std::isfinite(l))
+        throw std::invalid_argument("LevantConfig.row_lambda[" + std::to_string(i) +
+                                    "] must be finite and > 0 (or all of rows 0..order zero for Levant's values)");
+    }
   h_ = config.dt / config.substeps;
   for (int i = 0; i <= n; ++i) {
     const double m = static_cast<double>(n + 1 - i);  // 1/m is the power of L on row i (A.6)
     gain_[static_cast<std::size_t>(i)] =
-        levant_standard_lambda(n - i) * std::pow(config.lipschitz, 1.0 / m);
+        (explicit_lambda ? config.row_lambda[static_cast<std::size_t>(i)] : levant_standard_lambda(n - i)) *
+        std::pow(config.lipschitz, 1.0 / m);
     power_[static_cast<std::size_t>(i)] = (m - 1.0) / m;
   }
 }

@@ -4,6 +4,8 @@
 #include "teletune/control/task_smc.hpp"
 #include "teletune/sim/arm2dof.hpp"
 
+#include <Eigen/LU>
+
 namespace teletune::sim::detail {
 
 // ------------------------------------------------------------------------------------ 7 2-DOF arm
@@ -149,6 +151,8 @@ Run arm_run(const std::string& name, const ArmRun& a) {
   const double tend = a.duration;
   run.metrics["final_x"] = n ? tr["x"].back() : 0.0;
   run.metrics["final_y"] = n ? tr["y"].back() : 0.0;
+  run.metrics["final_q1"] = n ? tr["q1"].back() : 0.0;
+  run.metrics["final_q2"] = n ? tr["q2"].back() : 0.0;
   run.metrics["rms_x_to_ideal"] = rms_window(tr, diff(tr["x"], tr["x_ideal"]), 0.0, tend);
   run.metrics["rms_y_to_ideal"] = rms_window(tr, diff(tr["y"], tr["y_ideal"]), 0.0, tend);
   run.metrics["max_abs_y_violation"] = a.redundant ? max_abs_window(tr, diff(tr["y"], tr["y_ref"]), 0.0, tend) : 0.0;
@@ -157,7 +161,60 @@ Run arm_run(const std::string& name, const ArmRun& a) {
   return run;
 }
 
+// Static balance of the no-SMC run (see experiments.hpp).
+Eigen::Vector2d static_residual(const Eigen::Vector2d& q, bool typo) {
+  const TwoLinkParams real = table51_nominal(), est = table51_estimated();
+  const Eigen::Vector2d goal(2.0, -2.0);
+  const double Mbar = 1.0, Kbar = 4.0;
+  TwoLinkArm<2> model(est), plant(real);
+  Eigen::Matrix2d B, J;
+  model.inertia(q, B);
+  if (typo) B(1, 0) = est.m2 * (est.I2 * est.I2 + est.a1 * est.l2 * std::cos(q(1))) + est.I2;  // printed (5.31)
+  two_link_jacobian(est, q, J);
+  Eigen::Vector2d x, g_est, g_real;
+  two_link_fk(est, q, x);
+  model.gravity(q, g_est);
+  plant.gravity(q, g_real);
+  const Eigen::Vector2d v = J.partialPivLu().solve(Kbar / Mbar * (goal - x));
+  return B * v + g_est - g_real;
+}
+
 }  // namespace
+
+ArmEquilibrium solve_arm_equilibrium(bool typo, double q1_0, double q2_0) {
+  ArmEquilibrium r;
+  Eigen::Vector2d q(q1_0, q2_0);
+  Eigen::Vector2d f = static_residual(q, typo);
+  for (r.iterations = 0; r.iterations < 100 && f.norm() > 1e-12; ++r.iterations) {
+    Eigen::Matrix2d Jf;
+    for (int j = 0; j < 2; ++j) {
+      const double h = 1e-6 * std::max(1.0, std::fabs(q(j)));
+      Eigen::Vector2d qp = q, qm = q;
+      qp(j) += h;
+      qm(j) -= h;
+      Jf.col(j) = (static_residual(qp, typo) - static_residual(qm, typo)) / (2 * h);
+    }
+    const Eigen::Vector2d step = Jf.partialPivLu().solve(-f);
+    double a = 1.0;  // backtracking: the residual must fall
+    Eigen::Vector2d qn = q + step, fn = static_residual(qn, typo);
+    while (!(fn.norm() < f.norm()) && a > 1e-6) {
+      a *= 0.5;
+      qn = q + a * step;
+      fn = static_residual(qn, typo);
+    }
+    q = qn;
+    f = fn;
+  }
+  r.q1 = q(0);
+  r.q2 = q(1);
+  Eigen::Vector2d x;
+  two_link_fk(table51_nominal(), q, x);
+  r.x = x(0);
+  r.y = x(1);
+  r.residual = f.norm();
+  r.converged = std::isfinite(r.residual) && r.residual < 1e-9;
+  return r;
+}
 
 ExperimentResult arm_2dof(const ExperimentOptions& o) {
   ExperimentResult e;
@@ -191,8 +248,24 @@ ExperimentResult arm_2dof(const ExperimentOptions& o) {
       "(5.27)-(5.30), w0 = 1.";
   const auto& m0 = e.runs[0].metrics;
   const auto& m1 = e.runs[1].metrics;
-  e.table.push_back({"final pose without SMC [m]", "[1.608, -0.977]",
+  // Newton from where the run ends: the static balance has more than one root (another one at
+  // about [2.03, -1.77] is reached from q0), the run's is the one it approaches.
+  const double q1e = m0["final_q1"].get<double>(), q2e = m0["final_q2"].get<double>();
+  const ArmEquilibrium eq = solve_arm_equilibrium(false, q1e, q2e);
+  const ArmEquilibrium eqt = solve_arm_equilibrium(true, q1e, q2e);
+  e.runs[0].metrics["equilibrium_x"] = eq.x;
+  e.runs[0].metrics["equilibrium_y"] = eq.y;
+  e.runs[0].metrics["equilibrium_residual"] = eq.residual;
+  e.runs[0].metrics["equilibrium_typo_x"] = eqt.x;
+  e.runs[0].metrics["equilibrium_typo_y"] = eqt.y;
+  e.table.push_back({"final pose without SMC [m], run after " + num(base.duration) + " s (still drifting)", "[1.608, -0.977]",
                      "[" + g4(m0["final_x"].get<double>()) + ", " + g4(m0["final_y"].get<double>()) + "]", ""});
+  e.table.push_back({"exact equilibrium without SMC [m], stated model (static balance, Newton)", "[1.608, -0.977]",
+                     fmt::format("[{:.3f}, {:.3f}]", eq.x, eq.y),
+                     fmt::format("residual {} N m, {} iterations from the run's end state", g4(eq.residual), eq.iterations)});
+  e.table.push_back({"exact equilibrium without SMC [m], printed (5.31) B21 = m2 (I2^2 + a1 l2 c2) + I2 in the controller's model",
+                     "[1.608, -0.977]", fmt::format("[{:.4f}, {:.4f}]", eqt.x, eqt.y),
+                     fmt::format("residual {} N m", g4(eqt.residual))});
   e.table.push_back({"final pose with STA + ISMC [m]", "goal [2, -2] tracked (Fig. 5.5)",
                      "[" + g4(m1["final_x"].get<double>()) + ", " + g4(m1["final_y"].get<double>()) + "]", ""});
   e.table.push_back({"RMS (x, y) to the ideal impedance [m], no SMC / STA",
@@ -210,6 +283,16 @@ ExperimentResult arm_2dof(const ExperimentOptions& o) {
   }
   const double err_no = std::hypot(m0["final_x"].get<double>() - 2.0, m0["final_y"].get<double>() + 2.0);
   const double err_sta = std::hypot(m1["final_x"].get<double>() - 2.0, m1["final_y"].get<double>() + 2.0);
+  const double typo_dev = std::max(std::fabs(eqt.x - 1.608), std::fabs(eqt.y + 0.977));
+  const bool typo_matches = typo_dev < 5e-4;
+  const bool stated_matches = std::fabs(eq.x - 1.608) < 5e-4 && std::fabs(eq.y + 0.977) < 5e-4;
+  e.claims.push_back({"the final pose without SMC is [1.608, -0.977] (5.4.1)", stated_matches,
+                      fmt::format("stated model: [{:.3f}, {:.3f}]; with the printed B21 typo in the controller's model: "
+                                  "[{:.4f}, {:.4f}] ({}: largest deviation {} m)",
+                                  eq.x, eq.y, eqt.x, eqt.y,
+                                  typo_matches ? "the thesis's to 3 decimals" : typo_dev < 2e-3 ? "the thesis's to within 2e-3 m"
+                                                                                              : "not the thesis's",
+                                  g4(typo_dev))});
   e.claims.push_back({"without SMC the final pose has a large static error; STA + ISMC reaches the goal",
                       err_no > 0.1 && err_sta < 0.1 * err_no,
                       "|x - x*| no SMC " + g4(err_no) + " m, STA " + g4(err_sta) + " m"});
@@ -221,15 +304,37 @@ ExperimentResult arm_2dof(const ExperimentOptions& o) {
              PlotSpec{"redundancy: y against its constraint", "t [s]", "m",
                       {{2, "y", "y=0, no sigma0"}, {3, "y", "y=0, sigma0"}, {4, "y", "TVP, no sigma0"}, {5, "y", "TVP, sigma0"},
                        {4, "y_ref", "TVP", "t", true}}, {}}};
-  e.deviations =
-      "Final pose without SMC [1.699, -1.057] against the thesis's [1.608, -0.977]: same direction and size of static "
-      "error; the thesis does not state its run length, the ideal-profile time constant or how the estimated model "
-      "enters (we use the estimated B, C, g in the inverse dynamics, friction unknown to the controller). The "
-      "Coriolis choice does not matter for the motion (same C qd). Redundancy: sigma_0 cuts the y violation by two "
-      "orders for both profiles; in our runs the violation without sigma_0 is dominated by the initial transient, so "
-      "the trapezoidal profile does not show a larger violation than y = 0 as Fig. 5.7b does";
+  e.deviations = fmt::format(
+      "Read the thesis's final pose without SMC as the static equilibrium of its model: solving the static balance of the "
+      "stated model (B symmetric, l2^2 in B21) gives [{:.3f}, {:.3f}], not [1.608, -0.977]; with the printed (5.31) "
+      "B21 (I2^2 where l2^2 is meant) in the controller's model it gives [{:.4f}, {:.4f}] ({} m from the thesis's), "
+      "so the thesis's run most likely had the typo in its controller model (the printed pose is at most a snapshot of "
+      "a run that was still settling, as ours is). Our {} s run has not settled (it ends at [{}, {}]). We use the estimated B, C, g in the inverse "
+      "dynamics, friction unknown to the controller; the Coriolis choice does not matter for the motion (same C qd). "
+      "Redundancy: sigma_0 cuts the RMS y violation by {}x (y = 0) and {}x (trapezoid); in our runs the violation "
+      "without sigma_0 is dominated by the initial transient, so the trapezoidal profile {} a larger violation than "
+      "y = 0 as Fig. 5.7b does",
+      eq.x, eq.y, eqt.x, eqt.y, g4(typo_dev), num(base.duration), g4(m0["final_x"].get<double>()), g4(m0["final_y"].get<double>()),
+      g4(viol[0] / viol[1]), g4(viol[2] / viol[3]), viol[2] > viol[0] ? "shows" : "does not show");
   finish(e);
   return e;
 }
 
 }  // namespace teletune::sim::detail
+
+namespace teletune::sim {
+
+ArmEquilibrium arm2dof_static_equilibrium(bool printed_b21_typo, double q1_0, double q2_0) {
+  return detail::solve_arm_equilibrium(printed_b21_typo, q1_0, q2_0);
+}
+
+std::vector<double> arm2dof_no_smc_pose(double duration) {
+  detail::ArmRun a;
+  a.smc = false;
+  a.duration = duration;
+  const Run r = detail::arm_run("no_smc", a);
+  return {r.metrics["final_x"].get<double>(), r.metrics["final_y"].get<double>(), r.metrics["final_q1"].get<double>(),
+          r.metrics["final_q2"].get<double>()};
+}
+
+}  // namespace teletune::sim

@@ -11,8 +11,10 @@
 // with L >= sup |f^(n+1)| and Levant's standard coefficients (indexed from the sign term up)
 //   lambda_0..5 = 1.1, 1.5, 2, 3, 5, 8.
 // For n = 1 this is the super-twisting differentiator (A.4) with 1.5 sqrt(L) and 1.1 L.
-// Note: Table A.1 of the thesis lists lambda in the opposite order (1.1 on the square-root term);
-// this class uses Levant's published values, which satisfy the convergence theorem.
+// Note: Table A.1 of the thesis prints, for order 1, Levant's two values in the opposite order (1.1
+// on the square-root term); its order-2 set (1.1, 2, 5 from the z_0 row) is not a permutation of
+// Levant's (2, 1.5, 1.1). By default this class uses Levant's published values, which satisfy the
+// convergence theorem; LevantConfig::row_lambda runs any other set (e.g. Table A.1's).
 // Discretisation (Livne & Levant 2014): explicit Euler with step tau = dt/substeps plus the
 // Taylor terms of the integrator chain, the sample f held over the substeps. After convergence
 // |z_k - f^(k)(t)| = O(L dt^{n+1-k}) at the sampling instants (plain Euler would leave a bias
@@ -31,6 +33,11 @@ struct LevantConfig {
   double lipschitz = 1.0;  ///< L > 0: bound on |f^(order+1)| [units of f / s^(order+1)]
   double dt = 0.004;       ///< sample time [s], > 0
   int substeps = 1;        ///< Euler substeps per sample, >= 1
+  /// Explicit coefficients by row, as Table A.1 prints them: row_lambda[i] multiplies L^{1/(n+1-i)}
+  /// in the z_i equation (row 0 = the z_0 equation, row n = the sign term), i = 0..order; each
+  /// finite and > 0. All zero (the default): Levant's standard values, row_lambda[i] =
+  /// levant_standard_lambda(order - i). Entries above `order` are ignored.
+  std::array<double, 6> row_lambda{};
 };
 
 /// Levant's standard coefficient lambda_j (j = 0 on the sign term), j = 0..5.

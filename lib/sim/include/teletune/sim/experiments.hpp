@@ -87,6 +87,24 @@ bool is_builtin(const std::string& name);
 /// Runs a built-in experiment; std::invalid_argument if the name is unknown.
 ExperimentResult run_builtin(const std::string& name, const ExperimentOptions& opt = {});
 
+/// Static equilibrium of the 5.4.1 arm without SMC (arm-2dof's run no_smc): the real Table 5.1 arm
+/// at rest under the torque of the impedance law (Mbar = I, Kbar = 4 I to x* = [2, -2]) computed
+/// with the estimated model, i.e. the root of the static balance
+///   r(q) = B_c(q) J(q)^-1 Mbar^-1 Kbar (x* - T(q)) + g_est(q) - g_real(q) = 0,
+/// solved by Newton (central-difference Jacobian) from q0. B_c is the estimated inertia, with the
+/// printed (5.31) (2,1) entry m2 (I2^2 + a1 l2 cos q2) + I2 when `printed_b21_typo`.
+struct ArmEquilibrium {
+  double q1 = 0, q2 = 0;  ///< joint angles [rad]
+  double x = 0, y = 0;    ///< end-effector position [m]
+  double residual = 0;    ///< |r(q)| at the root [N m]
+  int iterations = 0;
+  bool converged = false;
+};
+ArmEquilibrium arm2dof_static_equilibrium(bool printed_b21_typo = false, double q1_0 = -0.5, double q2_0 = 1.0);
+/// [x, y, q1, q2] after `duration` seconds of arm-2dof's run no_smc (any duration > 0). The static
+/// balance has several roots; Newton from this state finds the one the run approaches.
+std::vector<double> arm2dof_no_smc_pose(double duration);
+
 /// A scenario as a one-run experiment (default plots of positions, forces, energy, profile).
 ExperimentResult run_scenario(const TeleopScenario& s);
 
