@@ -33,7 +33,11 @@ i=0
 for name in chattering ismc smpc wall-contact variable-impedance predictive-smc arm-2dof differentiators stability-analysis; do
   i=$((i + 1))
   set +e
-  "$tt" simulate "$name" --plot "$figs/$name.png" --markdown --markdown-figure "figures/$name.png" > "$sections.one"
+  if [ "$name" = stability-analysis ]; then  # network analysis: a table, no trace to plot
+    "$tt" simulate "$name" --markdown > "$sections.one"
+  else
+    "$tt" simulate "$name" --plot "$figs/$name.png" --markdown --markdown-figure "figures/$name.png" > "$sections.one"
+  fi
   rc=$?
   set -e
   if [ "$rc" != 0 ] && [ "$rc" != 4 ]; then echo "$0: teletune simulate $name failed ($rc)" >&2; exit 1; fi
