@@ -27,7 +27,7 @@ void expect_claims(const ts::ExperimentResult& e, std::size_t n_expected_to_hold
 }  // namespace
 
 TEST(SimBuiltins, ListedAndRunnable) {
-  EXPECT_EQ(ts::builtin_experiments().size(), 8u);
+  EXPECT_EQ(ts::builtin_experiments().size(), 9u);
   EXPECT_TRUE(ts::is_builtin("chattering"));
   EXPECT_FALSE(ts::is_builtin("nope"));
   EXPECT_THROW(ts::run_builtin("nope"), std::invalid_argument);
@@ -69,21 +69,48 @@ TEST(SimBuiltins, WallContact) {
   expect_claims(e, 1);
 }
 
-// 4.5: two-state renders the impact (peak above fixed L), bounces fewer times than fixed H over the
-// same span and stays stable where fixed H does not.
+// 4.5 with tune's own L and H (lib/tuning in-process) and the runtime scheduler: the report states
+// whether the thesis's claims hold; the test checks that the profiles are tune's (L absolutely
+// stable from w = 0 at d = 1 s is the design's promise, so fixed L must be stable in closed loop)
+// and that each claim's verdict is the one its runs imply.
 TEST(SimBuiltins, VariableImpedance) {
-  const auto e = ts::run_builtin("variable-impedance");
-  EXPECT_EQ(run(e, "two_state").verdict, ts::Verdict::kStable);
+  ts::ExperimentOptions o;
+  o.sweeps = false;  // the robustness map is the report's (180 runs per observer)
+  const auto e = ts::run_builtin("variable-impedance", o);
   EXPECT_EQ(run(e, "fixed_L").verdict, ts::Verdict::kStable);
-  EXPECT_EQ(run(e, "fixed_H").verdict, ts::Verdict::kUnstable);
-  EXPECT_GT(metric(e, "two_state", "peak_contact_force"), metric(e, "fixed_L", "peak_contact_force"));
-  EXPECT_GE(run(e, "two_state").metrics.at("profile_switches").get<int>(), 1);
-  // Fig. 4.22: fewer bounces than fixed H over the span where fixed H is still bounded
-  const double window = run(e, "fixed_H").verdict_time;
-  int ts = 0;
-  for (const auto& t : run(e, "two_state").metrics.at("bounce_times")) ts += t.get<double>() < window ? 1 : 0;
-  EXPECT_LT(ts, run(e, "fixed_H").metrics.at("bounces").get<int>());
-  expect_claims(e, 4);
+  ASSERT_EQ(e.claims.size(), 5u);  // four claims with the non-conservative observer, one with slave_received
+  const auto& L = run(e, "fixed_L");
+  const auto& H = run(e, "fixed_H");
+  const auto& two = run(e, "two_state");
+  const double window = std::min(H.verdict_time, 40.0);
+  int in_window = 0;
+  for (const auto& t : two.metrics.at("bounce_times")) in_window += t.get<double>() < window ? 1 : 0;
+  EXPECT_EQ(e.claims[0].holds, in_window < H.metrics.at("bounces").get<int>());
+  EXPECT_EQ(e.claims[1].holds, metric(e, "two_state", "peak_contact_force") > 1.05 * metric(e, "fixed_L", "peak_contact_force"));
+  EXPECT_EQ(e.claims[2].holds, two.verdict == ts::Verdict::kStable && H.verdict == ts::Verdict::kUnstable);
+  EXPECT_EQ(e.claims[3].holds, L.verdict == ts::Verdict::kStable && two.verdict == ts::Verdict::kStable);
+  EXPECT_GE(two.metrics.at("profile_switches").get<int>(), 1);
+  EXPECT_EQ(e.verdict == ts::Verdict::kStable, two.verdict == ts::Verdict::kStable);
+  // the setup names tune's design, not hand-picked profiles
+  EXPECT_NE(e.setup.find("teletune tune"), std::string::npos);
+  EXPECT_EQ(e.setup.find("nan"), std::string::npos);
+}
+
+// Every built-in renders the report's parts (setup, table, claims, runs, verdict, deviations) and
+// no NaN anywhere in the Markdown.
+TEST(SimBuiltins, ReportSectionsComplete) {
+  ts::ExperimentOptions o;
+  o.sweeps = false;
+  for (const auto& b : ts::builtin_experiments()) {
+    const auto e = ts::run_builtin(b.name, o);
+    const std::string md = ts::experiment_markdown(e, "figures/" + b.name + ".png");
+    for (const char* part : {"## ", "**Setup.**", "| quantity | thesis | ours | note |", "Runs: ", "Verdict: **",
+                             "**Deviations.**", "![" })
+      EXPECT_NE(md.find(part), std::string::npos) << b.name << " lacks " << part;
+    EXPECT_FALSE(e.claims.empty()) << b.name;
+    EXPECT_EQ(md.find("nan"), std::string::npos) << b.name;
+    EXPECT_EQ(md.find("0000000"), std::string::npos) << b.name << ": float noise in the prose";
+  }
 }
 
 TEST(SimBuiltins, PredictiveSmc) {
@@ -106,6 +133,23 @@ TEST(SimBuiltins, Arm2Dof) {
   expect_claims(e, 2);
 }
 
+// 4.2.2-4.2.3: the sensitivity sweep, the envelope counterexample and the optimum, checked against
+// independent evaluations of lib/network (not against typed numbers).
+TEST(SimBuiltins, StabilityAnalysis) {
+  ts::ExperimentOptions o;
+  o.sweeps = false;
+  const auto e = ts::run_builtin("stability-analysis", o);
+  const auto& m = run(e, "analysis").metrics;
+  // ks sweep at d = 0.1 s: w2 grows monotonically with ks, so the claim "almost no effect" is judged on the ends
+  const auto w2ks = m.at("w2_vs_ks").get<std::vector<double>>();
+  for (std::size_t i = 1; i < w2ks.size(); ++i) EXPECT_GT(w2ks[i], w2ks[i - 1]);
+  EXPECT_NEAR(m.at("ks_relative_change").get<double>(), (w2ks.back() - w2ks.front()) / w2ks.front(), 1e-12);
+  // the counterexample: its band from w = 0 ends before the envelope's root
+  EXPECT_LT(metric(e, "analysis", "counterexample_w2"), metric(e, "analysis", "counterexample_w2_envelope"));
+  // the substituted problem (4.24) has fewer degrees of freedom: its optimum cannot beat (4.23)'s
+  EXPECT_LE(metric(e, "analysis", "optimum_w2_substitute"), metric(e, "analysis", "optimum_w2_envelope") * (1 + 1e-9));
+}
+
 // Table A.2 within a factor of the thesis's values where they are reproducible.
 TEST(SimBuiltins, Differentiators) {
   const auto e = ts::run_builtin("differentiators");
@@ -122,9 +166,13 @@ TEST(SimBuiltins, ShortRuns) {
   ts::ExperimentOptions o;
   o.duration_scale = 0.2;
   o.substeps = 4;
+  o.sweeps = false;
   for (const auto& b : ts::builtin_experiments()) {
     const auto e = ts::run_builtin(b.name, o);
     EXPECT_FALSE(e.runs.empty()) << b.name;
-    EXPECT_GT(e.runs[0].trace.rows(), 10u) << b.name;
+    if (b.name == "stability-analysis")  // network analysis: no trace, its figures are in the table
+      EXPECT_GE(e.table.size(), 6u);
+    else
+      EXPECT_GT(e.runs[0].trace.rows(), 10u) << b.name;
   }
 }
