@@ -107,9 +107,26 @@ Json vec_json(const std::vector<double>& v) {
   return a;
 }
 
+Json residual_json(const ResidualAnalysis& a) {
+  return Json{{"whiteness_pass", a.whiteness_pass},
+              {"independence_pass", a.independence_pass},
+              {"lags", a.lags},
+              {"bound_99", json_number(a.bound_99)},
+              {"cross_bound_99", json_number(a.cross_bound_99)},
+              {"simultaneous_bound_99", json_number(a.simultaneous_bound_99)},
+              {"cross_simultaneous_bound_99", json_number(a.cross_simultaneous_bound_99)},
+              {"max_autocorrelation", json_number(a.max_autocorrelation)},
+              {"max_cross_correlation", json_number(a.max_cross_correlation)},
+              {"autocorrelation_outside_99", a.autocorrelation_outside},
+              {"cross_correlation_outside_99", a.cross_correlation_outside},
+              {"autocorrelation", vec_json(a.autocorrelation)},
+              {"cross_correlation_lags", Json{{"from", -a.lags}, {"to", a.lags}}},
+              {"cross_correlation", vec_json(a.cross_correlation)}};
+}
+
 Json fir_json(const FirSummary& f) {
   return Json{{"taps", vec_json(f.model.taps)}, {"dc_gain", json_number(f.dc_gain)},
-              {"fit_percent", json_number(f.fit_percent)}};
+              {"fit_percent", json_number(f.fit_percent)}, {"residual_analysis", residual_json(f.residuals)}};
 }
 Json first_json(const ContinuousSummary& s) {
   return Json{{"gain", s.tf.num[0]},
@@ -119,7 +136,8 @@ Json first_json(const ContinuousSummary& s) {
               {"dc_gain", json_number(s.dc_gain)},
               {"bandwidth_3db", json_number(s.bandwidth_3db)},
               {"fit_percent", json_number(s.fit_percent)},
-              {"converged", s.converged}};
+              {"converged", s.converged},
+              {"residual_analysis", residual_json(s.residuals)}};
 }
 Json second_json(const ContinuousSummary& s) {
   return Json{{"numerator", vec_json(s.tf.num)},
@@ -128,7 +146,8 @@ Json second_json(const ContinuousSummary& s) {
               {"dc_gain", json_number(s.dc_gain)},
               {"bandwidth_3db", json_number(s.bandwidth_3db)},
               {"fit_percent", json_number(s.fit_percent)},
-              {"converged", s.converged}};
+              {"converged", s.converged},
+              {"residual_analysis", residual_json(s.residuals)}};
 }
 
 // ------------------------------------------------------------------------- identify actuator
@@ -357,6 +376,14 @@ struct IdentifyActuatorCmd {
                  fmt_poly(a.second.tf.num), fmt_poly(a.second.tf.den), ps, a.second.dc_gain,
                  fmt_w(a.second.bandwidth_3db), a.second.fit_percent,
                  vfit(r.validation ? r.validation->second : 0));
+      auto rs = [](const ResidualAnalysis& q) {
+        return fmt::format("{} (max |r_e| {:.3g}), {} (max |r_eu| {:.3g})", q.whiteness_pass ? "white" : "NOT white",
+                           q.max_autocorrelation, q.independence_pass ? "independent" : "NOT independent",
+                           q.max_cross_correlation);
+      };
+      fmt::print("  residuals     {} lags, simultaneous 99 % band {:.3g}: FIR {}; first order {}; second order {}\n",
+                 a.second.residuals.lags, a.second.residuals.simultaneous_bound_99, rs(a.fir.residuals),
+                 rs(a.first.residuals), rs(a.second.residuals));
     }
   }
 
@@ -574,6 +601,9 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
     a->add_option("--max-delay", cmd->opt.max_delay, "Largest dead time tried, samples (default 10)");
     a->add_option("--delay", cmd->opt.fixed_delay, "Use this dead time (samples) instead of searching")
         ->check(CLI::NonNegativeNumber);
+    a->add_option("--resid-lags", cmd->opt.residuals.lags,
+                  "Lags of the residual analysis (whiteness, input cross-correlation at -M..M; default 25, "
+                  "as MATLAB resid)");
     a->add_option("--window", cmd->window, "Welch window: hann (default), hamming, boxcar");
     a->add_option("--segment", cmd->segment, "Welch segment length in samples (default 256)");
     a->add_option("--overlap", cmd->opt.welch.overlap, "Welch segment overlap fraction in [0, 1) (default 0.5)");

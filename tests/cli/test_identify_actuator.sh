@@ -30,6 +30,14 @@ for k in ("numerator", "denominator", "dc_gain", "bandwidth_3db"):
     assert k in j["second_order"]
 assert abs(j["second_order"]["bandwidth_3db"] - 107.7) < 1.5
 assert j["second_order"]["validation_fit_percent"] > 95
+# residual analysis (resid): the right order is white and independent of the input
+for m in ("fir", "first_order", "second_order"):
+    ra = j[m]["residual_analysis"]
+    for k in ("whiteness_pass", "independence_pass", "lags", "bound_99"):
+        assert k in ra, (m, k)
+    assert ra["lags"] == 25 and len(ra["autocorrelation"]) == 26 and len(ra["cross_correlation"]) == 51
+assert j["second_order"]["residual_analysis"]["whiteness_pass"] is True
+assert j["first_order"]["residual_analysis"]["whiteness_pass"] is False
 PY
 expect_grep '^w,freq_hz,mag,phase_deg,coherence,pxx,pyy,fir_mag' curve.csv
 test -s bode.svg

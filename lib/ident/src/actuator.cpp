@@ -12,14 +12,23 @@
 namespace teletune::ident {
 namespace {
 
+std::vector<double> residual(const std::vector<double>& y, const std::vector<double>& yhat) {
+  std::vector<double> e(y.size());
+  for (std::size_t k = 0; k < y.size(); ++k) e[k] = y[k] - yhat[k];
+  return e;
+}
+
 ContinuousSummary summarise(const OeFitResult& f, const std::vector<double>& u,
-                            const std::vector<double>& y, double Ts, int delay) {
+                            const std::vector<double>& y, double Ts, int delay,
+                            const ResidualOptions& ro) {
   ContinuousSummary s;
   s.tf = f.tf;
   s.poles = f.tf.poles();
   s.dc_gain = f.tf.dc_gain();
   s.bandwidth_3db = f.tf.bandwidth_3db();
-  s.fit_percent = fit_percent(y, f.tf.simulate_zoh(u, Ts, delay));
+  const std::vector<double> yhat = f.tf.simulate_zoh(u, Ts, delay);
+  s.fit_percent = fit_percent(y, yhat);
+  s.residuals = analyse_residuals(u, residual(y, yhat), ro);
   s.converged = f.converged;
   s.iterations = f.iterations;
   return s;
@@ -48,6 +57,7 @@ std::vector<double> take_column(CsvTable& t, const std::string& name,
 void ActuatorIdentOptions::validate() const {
   welch.validate();
   fit.validate();
+  residuals.validate();
   if (fir_taps < 1 || fir_taps > 1000)
     throw UsageError(fmt::format("--fir-taps {} must be in 1..1000", fir_taps));
   if (max_delay < 0 || max_delay > 1000)
@@ -133,13 +143,17 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
   // 3. FIR (6.10).
   r.fir.model = fit_fir(u, y, d, opt.fir_taps);
   r.fir.dc_gain = r.fir.model.dc_gain();
-  r.fir.fit_percent = fit_percent(y, r.fir.model.simulate(u));
+  {
+    const std::vector<double> yhat = r.fir.model.simulate(u);
+    r.fir.fit_percent = fit_percent(y, yhat);
+    r.fir.residuals = analyse_residuals(u, residual(y, yhat), opt.residuals);
+  }
 
   // 4. Continuous models by output error on the ZOH discretisation (6.11)-(6.12).
   if (opt.progress) opt.progress("first-order output-error fit");
-  r.first = summarise(fit_output_error(u, y, Ts, d, 1, opt.fit), u, y, Ts, d);
+  r.first = summarise(fit_output_error(u, y, Ts, d, 1, opt.fit), u, y, Ts, d, opt.residuals);
   if (opt.progress) opt.progress("second-order output-error fit");
-  r.second = summarise(fit_output_error(u, y, Ts, d, 2, opt.fit), u, y, Ts, d);
+  r.second = summarise(fit_output_error(u, y, Ts, d, 2, opt.fit), u, y, Ts, d, opt.residuals);
   if (!r.first.converged)
     r.warnings.push_back("first-order fit stopped before convergence (iteration limit)");
   if (!r.second.converged)

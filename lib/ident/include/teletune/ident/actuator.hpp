@@ -8,7 +8,8 @@
 //   2. the empirical response F = Sxy/Sxx (6.8) and coherence, Welch-averaged (spectral.hpp);
 //   3. an FIR model (6.10) by least squares (fir.hpp);
 //   4. K/(s+p) (6.12) and (b1 s + b0)/(s^2 + a1 s + a0) (6.11) by output error (tf_fit.hpp);
-//   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data.
+//   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data;
+//   6. residual analysis of every model (residuals.hpp, MATLAB's resid).
 #include <cstddef>
 #include <functional>
 #include <string>
@@ -17,6 +18,7 @@
 
 #include "teletune/core/csv.hpp"
 #include "teletune/ident/fir.hpp"
+#include "teletune/ident/residuals.hpp"
 #include "teletune/ident/spectral.hpp"
 #include "teletune/ident/tf_fit.hpp"
 
@@ -31,6 +33,7 @@ struct ActuatorIdentOptions {
   int fixed_delay = -1;              ///< >= 0: use this dead time, skip the search
   double coherence_threshold = 0.5;  ///< bins below it are reported as unreliable (warning)
   OeFitOptions fit;                  ///< Ceres settings of the output-error fits
+  ResidualOptions residuals;         ///< lags (25) and level (99 %) of the residual analysis
   /// Called before each step ("dead-time search: d = 3 (4 of 11)", "Welch estimate", ...) so a
   /// caller can show progress on a long log; may be empty. Library code never prints.
   std::function<void(const std::string&)> progress;
@@ -42,6 +45,7 @@ struct FirSummary {
   FirModel model;
   double dc_gain = 0;
   double fit_percent = 0;
+  ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
 };
 
 struct ContinuousSummary {
@@ -52,6 +56,7 @@ struct ContinuousSummary {
   double fit_percent = 0;
   bool converged = false;
   int iterations = 0;
+  ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
 };
 
 enum class IdentStatus { kOk, kWarning };
