@@ -9,6 +9,7 @@
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -126,7 +127,8 @@ Json residual_json(const ResidualAnalysis& a) {
 
 Json fir_json(const FirSummary& f) {
   return Json{{"taps", vec_json(f.model.taps)}, {"dc_gain", json_number(f.dc_gain)},
-              {"fit_percent", json_number(f.fit_percent)}, {"residual_analysis", residual_json(f.residuals)}};
+              {"fit_percent", json_number(f.fit_percent)}, {"residual_analysis", residual_json(f.residuals)},
+              {"accepted", f.accepted}, {"reason", f.accepted ? Json(nullptr) : Json(f.reason)}};
 }
 Json first_json(const ContinuousSummary& s) {
   return Json{{"gain", s.tf.num[0]},
@@ -137,7 +139,9 @@ Json first_json(const ContinuousSummary& s) {
               {"bandwidth_3db", json_number(s.bandwidth_3db)},
               {"fit_percent", json_number(s.fit_percent)},
               {"converged", s.converged},
-              {"residual_analysis", residual_json(s.residuals)}};
+              {"residual_analysis", residual_json(s.residuals)},
+              {"accepted", s.accepted},
+              {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
 }
 Json second_json(const ContinuousSummary& s) {
   return Json{{"numerator", vec_json(s.tf.num)},
@@ -147,7 +151,9 @@ Json second_json(const ContinuousSummary& s) {
               {"bandwidth_3db", json_number(s.bandwidth_3db)},
               {"fit_percent", json_number(s.fit_percent)},
               {"converged", s.converged},
-              {"residual_analysis", residual_json(s.residuals)}};
+              {"residual_analysis", residual_json(s.residuals)},
+              {"accepted", s.accepted},
+              {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
 }
 
 // ------------------------------------------------------------------------- identify actuator
@@ -283,6 +289,27 @@ struct IdentifyActuatorCmd {
                                      "sample time, or set the dead time with --delay)",
                                      r.joint ? fmt::format("joint {}: ", r.joint) : std::string(), r.dead_time->message,
                                      out_file));
+    // Rejections: exit 1 (numerical failure) before any file is written when every model of a
+    // joint is rejected, or when the model chosen for -o is.
+    if (!spectrum_only)
+      for (const auto& r : runs) {
+        const std::string who = r.joint ? fmt::format("joint {}: ", r.joint) : std::string();
+        if (!r.result.any_accepted())
+          throw ComputationError(fmt::format("{}every model was rejected (FIR: {}; first order: {}; second order: {}); "
+                                             "no file written",
+                                             who, r.result.fir.reason, r.result.first.reason, r.result.second.reason));
+        const auto& a = r.result;
+        const bool ok = chosen == ActuatorModel::kFir ? a.fir.accepted
+                        : chosen == ActuatorModel::kFirstOrder ? a.first.accepted
+                                                               : a.second.accepted;
+        if (!out_file.empty() && !ok)
+          throw ComputationError(fmt::format("{}the --model {} chosen for -o was rejected ({}); not written to {}", who,
+                                             model,
+                                             chosen == ActuatorModel::kFir ? a.fir.reason
+                                             : chosen == ActuatorModel::kFirstOrder ? a.first.reason
+                                                                                   : a.second.reason,
+                                             out_file));
+      }
     std::vector<std::string> inputs;
     for (const auto& f : {log_file, validate_file, tuning_in})
       if (!f.empty()) inputs.push_back(f);
@@ -321,6 +348,13 @@ struct IdentifyActuatorCmd {
       j["first_order"]["validation_fit_percent"] = json_number(r.validation->first);
       j["second_order"]["validation_fit_percent"] = json_number(r.validation->second);
     }
+    j["excitation"] = {{"pe_order", a.excitation.pe_order},
+                       {"pe_order_tested", a.excitation.tested},
+                       {"eigenvalue_ratios", vec_json(a.excitation.eigenvalue_ratios)},
+                       {"rank_tolerance", opt.pe_rank_tolerance},
+                       {"coherent_fraction", json_number(a.coherent_fraction)},
+                       {"coherence_threshold", opt.coherence_threshold}};
+    j["any_accepted"] = a.any_accepted();
     Json bands = Json::array();
     for (auto [lo, hi] : a.low_coherence_bands) bands.push_back(Json::array({lo, hi}));
     j["low_coherence_bands"] = bands;
@@ -376,6 +410,14 @@ struct IdentifyActuatorCmd {
                  fmt_poly(a.second.tf.num), fmt_poly(a.second.tf.den), ps, a.second.dc_gain,
                  fmt_w(a.second.bandwidth_3db), a.second.fit_percent,
                  vfit(r.validation ? r.validation->second : 0));
+      fmt::print("  excitation    persistently exciting of order {}{} (tested up to {}); {:.0f} % of the bins with "
+                 "coherence >= {:g}\n",
+                 a.excitation.pe_order, a.excitation.pe_order == a.excitation.tested ? " or more" : "",
+                 a.excitation.tested, 100 * a.coherent_fraction, opt.coherence_threshold);
+      for (auto [name, ok, why] : {std::tuple{"FIR", a.fir.accepted, a.fir.reason},
+                                   std::tuple{"first order", a.first.accepted, a.first.reason},
+                                   std::tuple{"second order", a.second.accepted, a.second.reason}})
+        if (!ok) fmt::print("  REJECTED      {}: {}\n", name, why);
       auto rs = [](const ResidualAnalysis& q) {
         return fmt::format("{} (max |r_e| {:.3g}), {} (max |r_eu| {:.3g})", q.whiteness_pass ? "white" : "NOT white",
                            q.max_autocorrelation, q.independence_pass ? "independent" : "NOT independent",

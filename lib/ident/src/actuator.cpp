@@ -34,6 +34,31 @@ ContinuousSummary summarise(const OeFitResult& f, const std::vector<double>& u,
   return s;
 }
 
+void reject(bool& accepted, std::string& reason, const std::string& why) {
+  accepted = false;
+  reason += (reason.empty() ? "" : "; ") + why;
+}
+
+double rms(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x * x;
+  return v.empty() ? 0.0 : std::sqrt(s / static_cast<double>(v.size()));
+}
+
+/// The rejections common to every model: fit below the mean's, parameters the input cannot excite.
+void check_model(bool& accepted, std::string& reason, double fit, int params, const std::string& what,
+                 const Excitation& ex) {
+  if (std::isfinite(fit) && fit < 0)
+    reject(accepted, reason, fmt::format("it fits worse than the mean (fit {:.4g} %)", fit));
+  else if (!std::isfinite(fit) && accepted)
+    reject(accepted, reason, "its fit is not finite");
+  if (ex.pe_order < std::min(params, ex.tested))
+    reject(accepted, reason,
+           fmt::format("the input is persistently exciting of order {} only, the {} has {} parameters "
+                       "(excite more frequencies: noise, a chirp or a multisine)",
+                       ex.pe_order, what, params));
+}
+
 bool is_constant(const std::vector<double>& v) {
   if (v.empty()) return true;
   const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
@@ -63,6 +88,9 @@ void ActuatorIdentOptions::validate() const {
   if (max_delay < 0 || max_delay > 1000)
     throw UsageError(fmt::format("--max-delay {} must be in 0..1000", max_delay));
   if (fixed_delay > 1000) throw UsageError(fmt::format("--delay {} must be at most 1000", fixed_delay));
+  if (!(pe_rank_tolerance > 0 && pe_rank_tolerance < 1))
+    throw UsageError(fmt::format("excitation rank tolerance {} must be in (0, 1)", pe_rank_tolerance));
+  if (!(explode_ratio > 1)) throw UsageError(fmt::format("explode ratio {} must be > 1", explode_ratio));
   if (!(coherence_threshold >= 0 && coherence_threshold <= 1))
     throw UsageError(fmt::format("coherence threshold {} must be in [0, 1]", coherence_threshold));
 }
@@ -141,19 +169,62 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
   }
 
   // 3. FIR (6.10).
-  r.fir.model = fit_fir(u, y, d, opt.fir_taps);
-  r.fir.dc_gain = r.fir.model.dc_gain();
-  {
+  ExcitationOptions eo;
+  eo.order = std::max(opt.fir_taps, 6);
+  eo.rank_tolerance = opt.pe_rank_tolerance;
+  r.excitation = persistence_of_excitation(u, eo);
+  try {
+    r.fir.model = fit_fir(u, y, d, opt.fir_taps);
+    r.fir.dc_gain = r.fir.model.dc_gain();
     const std::vector<double> yhat = r.fir.model.simulate(u);
     r.fir.fit_percent = fit_percent(y, yhat);
     r.fir.residuals = analyse_residuals(u, residual(y, yhat), opt.residuals);
+  } catch (const ComputationError& e) {
+    r.fir.model.delay = d;
+    r.fir.dc_gain = r.fir.fit_percent = std::numeric_limits<double>::quiet_NaN();
+    reject(r.fir.accepted, r.fir.reason, fmt::format("the fit failed: {}", e.what()));
   }
+  if (r.fir.accepted) {
+    double l1 = 0;
+    for (double h : r.fir.model.taps) l1 += std::abs(h);
+    const double ru = rms(u), ry = rms(y);
+    if (!(l1 * ru <= opt.explode_ratio * ry))
+      reject(r.fir.accepted, r.fir.reason,
+             fmt::format("the taps explode: sum |h| rms(u) = {:.3g} is more than {:g} times rms(y) = {:.3g}",
+                         l1 * ru, opt.explode_ratio, ry));
+  }
+  check_model(r.fir.accepted, r.fir.reason, r.fir.fit_percent, opt.fir_taps,
+              fmt::format("{}-tap FIR", opt.fir_taps), r.excitation);
 
   // 4. Continuous models by output error on the ZOH discretisation (6.11)-(6.12).
-  if (opt.progress) opt.progress("first-order output-error fit");
-  r.first = summarise(fit_output_error(u, y, Ts, d, 1, opt.fit), u, y, Ts, d, opt.residuals);
-  if (opt.progress) opt.progress("second-order output-error fit");
-  r.second = summarise(fit_output_error(u, y, Ts, d, 2, opt.fit), u, y, Ts, d, opt.residuals);
+  for (int order : {1, 2}) {
+    if (opt.progress) opt.progress(order == 1 ? "first-order output-error fit" : "second-order output-error fit");
+    ContinuousSummary& cs = order == 1 ? r.first : r.second;
+    try {
+      cs = summarise(fit_output_error(u, y, Ts, d, order, opt.fit), u, y, Ts, d, opt.residuals);
+      cs.accepted = true;
+    } catch (const ComputationError& e) {
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      cs.tf = order == 1 ? first_order(nan, nan) : second_order(nan, nan, nan, nan);
+      cs.poles = cs.tf.poles();
+      cs.dc_gain = cs.bandwidth_3db = cs.fit_percent = nan;
+      cs.converged = false;
+      reject(cs.accepted, cs.reason, fmt::format("the fit failed: {}", e.what()));
+    }
+    check_model(cs.accepted, cs.reason, cs.fit_percent, 2 * order,
+                order == 1 ? "first-order model K/(s+p)" : "second-order model", r.excitation);
+  }
+  {
+    const auto& c = r.spectrum.coherence;
+    std::size_t good = 0;
+    for (std::size_t k = 1; k < c.size(); ++k) good += c[k] >= opt.coherence_threshold;
+    r.coherent_fraction = c.size() > 1 ? static_cast<double>(good) / static_cast<double>(c.size() - 1) : 0.0;
+  }
+  for (const auto* m : {&r.fir.reason, &r.first.reason, &r.second.reason})
+    if (!m->empty())
+      r.warnings.push_back(fmt::format("{} model rejected: {}",
+                                       m == &r.fir.reason ? "FIR" : m == &r.first.reason ? "first-order" : "second-order",
+                                       *m));
   if (!r.first.converged)
     r.warnings.push_back("first-order fit stopped before convergence (iteration limit)");
   if (!r.second.converged)

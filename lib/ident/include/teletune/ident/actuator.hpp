@@ -9,7 +9,12 @@
 //   3. an FIR model (6.10) by least squares (fir.hpp);
 //   4. K/(s+p) (6.12) and (b1 s + b0)/(s^2 + a1 s + a0) (6.11) by output error (tf_fit.hpp);
 //   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data;
-//   6. residual analysis of every model (residuals.hpp, MATLAB's resid).
+//   6. residual analysis of every model (residuals.hpp, MATLAB's resid);
+//   7. acceptance: a model is rejected (accepted = false, with the reason) when it fits worse
+//      than the mean (fit < 0 %), when its fit failed, when the input is not persistently
+//      exciting of the order its parameters need (excitation.hpp: n taps for an FIR, 2m for a
+//      continuous model of order m), or when the FIR's taps explode (sum |h_i| rms(u) larger
+//      than `explode_ratio` rms(y): an output that large is nowhere in the data).
 #include <cstddef>
 #include <functional>
 #include <string>
@@ -17,6 +22,7 @@
 #include <vector>
 
 #include "teletune/core/csv.hpp"
+#include "teletune/ident/excitation.hpp"
 #include "teletune/ident/fir.hpp"
 #include "teletune/ident/residuals.hpp"
 #include "teletune/ident/spectral.hpp"
@@ -34,6 +40,8 @@ struct ActuatorIdentOptions {
   double coherence_threshold = 0.5;  ///< bins below it are reported as unreliable (warning)
   OeFitOptions fit;                  ///< Ceres settings of the output-error fits
   ResidualOptions residuals;         ///< lags (25) and level (99 %) of the residual analysis
+  double pe_rank_tolerance = 1e-8;   ///< excitation.hpp: eigenvalue ratio counted as singular
+  double explode_ratio = 1e3;        ///< FIR rejected if sum |h| rms(u) > this rms(y)
   /// Called before each step ("dead-time search: d = 3 (4 of 11)", "Welch estimate", ...) so a
   /// caller can show progress on a long log; may be empty. Library code never prints.
   std::function<void(const std::string&)> progress;
@@ -46,6 +54,8 @@ struct FirSummary {
   double dc_gain = 0;
   double fit_percent = 0;
   ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
+  bool accepted = true;        ///< false: see reason (item 7 above)
+  std::string reason;          ///< why the model is rejected (empty if accepted)
 };
 
 struct ContinuousSummary {
@@ -57,6 +67,8 @@ struct ContinuousSummary {
   bool converged = false;
   int iterations = 0;
   ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
+  bool accepted = true;        ///< false: see reason (item 7 above)
+  std::string reason;          ///< why the model is rejected (empty if accepted)
 };
 
 enum class IdentStatus { kOk, kWarning };
@@ -70,6 +82,10 @@ struct ActuatorIdentResult {
   std::vector<double> delay_sse;      ///< second-order output-error SSE per tried dead time
   CrossSpectrum spectrum;
   std::vector<std::pair<double, double>> low_coherence_bands;  ///< [w_lo, w_hi] rad/s
+  Excitation excitation;         ///< persistence of excitation of the input (order tested: max(taps, 6))
+  double coherent_fraction = 0;  ///< share of the bins above DC with coherence >= the threshold
+  /// True when at least one model is accepted.
+  bool any_accepted() const { return fir.accepted || first.accepted || second.accepted; }
   FirSummary fir;
   ContinuousSummary first, second;
 };

@@ -1,0 +1,54 @@
+# CLI test of the validation of `identify actuator` (issue 15): rejection of models the data do
+# not support (exit 1 when every model is rejected), residual analysis in the JSON.
+# Sourced by run_one.sh: $TT is the binary, $SRC the source dir; runs in a temporary directory.
+
+# --- a sine-only excitation: the FIR and the second-order model are rejected, first order kept
+/usr/bin/python3 - <<'PY'
+import math, random
+random.seed(1)
+T = 0.004
+with open("sine.csv", "w") as f:
+    f.write("time,tau_fw,tau\n")
+    y1 = 0.0
+    for k in range(4000):
+        u = math.sin(2 * math.pi * 3 * k * T)
+        f.write(f"{k*T:.6f},{u:.9f},{y1 + 0.01 * random.gauss(0, 1):.9f}\n")
+        y1 = 0.7 * y1 + 0.3 * u  # a first-order filter with a one-sample lag
+with open("unrelated.csv", "w") as f:
+    f.write("time,tau_fw,tau\n")
+    for k in range(3000):
+        f.write(f"{k*T:.6f},{random.gauss(0, 1):.9f},{5 + random.gauss(0, 1):.9f}\n")
+PY
+expect_exit 0 "$TT" identify actuator --log sine.csv --input tau_fw --output tau --delay 0 --json
+cp out.txt sine.json
+/usr/bin/python3 - <<'PY'
+import json
+j = json.load(open("sine.json"))["joints"][0]
+assert j["excitation"]["pe_order"] == 2, j["excitation"]
+assert j["fir"]["accepted"] is False and "persistently exciting of order 2" in j["fir"]["reason"], j["fir"]
+assert j["second_order"]["accepted"] is False
+assert j["first_order"]["accepted"] is True and j["first_order"]["reason"] is None
+assert j["any_accepted"] is True
+PY
+expect_grep 'FIR model rejected' err.txt
+# the rejected FIR is not written as a model: exit 1, no file
+expect_exit 1 "$TT" identify actuator --log sine.csv --input tau_fw --output tau --delay 0 --model fir -o m.json
+expect_grep 'rejected' err.txt
+[ ! -e m.json ] || { echo "FAIL: a rejected model was written"; exit 1; }
+expect_exit 0 "$TT" identify actuator --log sine.csv --input tau_fw --output tau --delay 0 --model first -o m.json
+expect_grep '"first_order"' m.json
+
+# --- an output unrelated to the input: every model fits worse than the mean -> exit 1, no files
+expect_exit 1 "$TT" identify actuator --log unrelated.csv --input tau_fw --output tau --delay 1 --json \
+  --curve c.csv
+expect_grep 'every model was rejected' err.txt
+expect_grep 'worse than the mean' err.txt
+expect_grep '"accepted": false' out.txt
+[ ! -e c.csv ] || { echo "FAIL: --curve written although every model was rejected"; exit 1; }
+
+# --- a constant input stays exit 3 with a message saying so
+awk -F, -v OFS=, 'NR>1{$2="0.5"}1' unrelated.csv > const.csv
+expect_exit 3 "$TT" identify actuator --log const.csv --input tau_fw --output tau
+expect_grep 'constant' err.txt
+expect_grep 'nothing excites' err.txt
+echo "actuator validation CLI: all checks passed"
