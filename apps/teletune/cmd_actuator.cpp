@@ -162,6 +162,7 @@ struct IdentifyActuatorCmd {
   NonFinitePolicy nan = NonFinitePolicy::kError;
   std::optional<double> sample_time;
   double time_tolerance = 0.01;
+  double holdout = 0.25;  // without --validate: the last quarter of the log validates
   ActuatorIdentOptions opt;
   std::string window = "hann";
   std::size_t segment = 256;
@@ -175,6 +176,8 @@ struct IdentifyActuatorCmd {
     ActuatorChannel channel;
     ActuatorIdentResult result;
     std::optional<ValidationFits> validation;
+    std::size_t validation_samples = 0;  // with --validate
+    std::size_t holdout_first = 0;  // > 0: samples holdout_first.. of the log validated, not estimated
     std::optional<tuning_file::DeadTimeConversion> dead_time;  // to controller samples (with --tuning)
   };
 
@@ -266,8 +269,29 @@ struct IdentifyActuatorCmd {
         r.result.samples = log.rows;
         r.result.spectrum = welch_cross_spectrum(r.channel.input, r.channel.output, log.sample_time, opt.welch);
       } else {
-        r.result = identify_actuator(r.channel.input, r.channel.output, log.sample_time, opt);
-        if (vlog) r.validation = validate_actuator(r.result, vlog->channels[i].input, vlog->channels[i].output);
+        // Held-out validation: --validate FILE, else the last --holdout of this log.
+        const std::size_t split =
+            vlog ? 0
+                 : holdout_split(r.channel.input.size(), holdout, opt.welch.segment_length,
+                                 std::max<std::size_t>(2 * static_cast<std::size_t>(opt.residuals.lags + 1), 64));
+        if (split > 0) {
+          const std::vector<double> ue(r.channel.input.begin(), r.channel.input.begin() + static_cast<long>(split));
+          const std::vector<double> ye(r.channel.output.begin(), r.channel.output.begin() + static_cast<long>(split));
+          r.result = identify_actuator(ue, ye, log.sample_time, opt);
+          r.validation = validate_actuator_tail(r.result, r.channel.input, r.channel.output, split);
+          r.holdout_first = split;
+        } else {
+          r.result = identify_actuator(r.channel.input, r.channel.output, log.sample_time, opt);
+          if (vlog) {
+            r.validation = validate_actuator(r.result, vlog->channels[i].input, vlog->channels[i].output);
+            r.validation_samples = vlog->channels[i].input.size();
+          } else if (holdout > 0)
+            r.result.warnings.push_back(fmt::format(
+                "the log ({} samples) is too short for a held-out split of {:g} %: every sample estimates, "
+                "nothing validates (use --validate FILE)",
+                r.channel.input.size(), 100 * holdout));
+        }
+        if (r.validation) reject_on_validation(r.result, *r.validation);
       }
       for (const auto& w : r.result.warnings)
         std::cerr << fmt::format("teletune identify actuator: warning: {}{}\n",
@@ -325,7 +349,7 @@ struct IdentifyActuatorCmd {
     j["joint"] = r.joint ? Json(r.joint) : Json(nullptr);
     j["input"] = r.channel.input_column;
     j["output"] = r.channel.output_column;
-    j["samples"] = a.samples;
+    j["samples"] = r.channel.input.empty() ? a.samples : r.channel.input.size();
     j["sample_time"] = a.sample_time;
     j["welch"] = {{"window", window_name(opt.welch.window)},
                   {"segment_length", opt.welch.segment_length},
@@ -343,6 +367,16 @@ struct IdentifyActuatorCmd {
     j["fir"] = fir_json(a.fir);
     j["first_order"] = first_json(a.first);
     j["second_order"] = second_json(a.second);
+    j["estimation_samples"] = a.samples;
+    if (r.validation)
+      j["validation"] = {{"source", r.holdout_first > 0 ? "holdout" : "file"},
+                         {"file", r.holdout_first > 0 ? log_file : validate_file},
+                         {"first_sample", r.holdout_first},
+                         {"samples", r.holdout_first > 0 ? r.channel.input.size() - r.holdout_first
+                                                         : r.validation_samples},
+                         {"holdout_fraction", r.holdout_first > 0 ? Json(holdout) : Json(nullptr)}};
+    else
+      j["validation"] = {{"source", "none"}};
     if (r.validation) {
       j["fir"]["validation_fit_percent"] = json_number(r.validation->fir);
       j["first_order"]["validation_fit_percent"] = json_number(r.validation->first);
@@ -395,6 +429,12 @@ struct IdentifyActuatorCmd {
       else if (r.dead_time)
         fmt::print(" = {:.6g} controller samples at T = {:.6g} s: not a whole number", r.dead_time->exact, *T_ctrl);
       fmt::print("\n");
+      if (r.holdout_first > 0)
+        fmt::print("  validation    held out: the last {:g} % of the log ({} samples from sample {}); estimated on the "
+                   "first {} samples\n",
+                   100 * holdout, r.channel.input.size() - r.holdout_first, r.holdout_first, a.samples);
+      else if (r.validation)
+        fmt::print("  validation    {} ({} samples)\n", validate_file, r.validation_samples);
       std::string taps;
       for (double h : a.fir.model.taps) taps += fmt::format("{}{:.4g}", taps.empty() ? "" : ", ", h);
       auto vfit = [&](double v) { return r.validation ? fmt::format(", validation {:.2f} %", v) : std::string(); };
@@ -639,6 +679,10 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
                   "Allowed relative deviation of a time step from the median step (default 0.01)");
     a->add_option("--joints", cmd->joints_spec, "Joints to identify, e.g. 1..7 or 1,3: expands {i} in the column options");
     a->add_option("--validate", cmd->validate_file, "Second log: report each model's fit on it");
+    a->add_option("--holdout", cmd->holdout,
+                  "Without --validate: estimate on the first 1 - F of the log, validate on its last F "
+                  "(default 0.25; 0: estimate on every sample, no validation)")
+        ->check(CLI::Range(0.0, 0.9));
     a->add_option("--fir-taps", cmd->opt.fir_taps, "FIR length (default 4, as (6.10))");
     a->add_option("--max-delay", cmd->opt.max_delay, "Largest dead time tried, samples (default 10)");
     a->add_option("--delay", cmd->opt.fixed_delay, "Use this dead time (samples) instead of searching")

@@ -52,3 +52,31 @@ expect_exit 3 "$TT" identify actuator --log const.csv --input tau_fw --output ta
 expect_grep 'constant' err.txt
 expect_grep 'nothing excites' err.txt
 echo "actuator validation CLI: all checks passed"
+
+# --- held-out validation: automatic split of the last 25 %, --holdout 0, --validate FILE
+expect_exit 0 "$TT" synth actuator --filter f2 --seed 4 --duration 20 -o f2.csv
+expect_exit 0 "$TT" synth actuator --filter f2 --seed 5 --duration 10 -o f2v.csv
+expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --json
+cp out.txt h.json
+expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --json --holdout 0
+cp out.txt h0.json
+expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --json --validate f2v.csv
+cp out.txt hv.json
+/usr/bin/python3 - <<'PY'
+import json
+h = json.load(open("h.json"))["joints"][0]
+assert h["validation"]["source"] == "holdout" and h["validation"]["holdout_fraction"] == 0.25
+assert h["samples"] == 5001 and h["estimation_samples"] == 3751 and h["validation"]["samples"] == 1250
+assert h["validation"]["first_sample"] == 3751
+for m in ("fir", "first_order", "second_order"):
+    assert "fit_percent" in h[m] and "validation_fit_percent" in h[m], m
+assert h["second_order"]["validation_fit_percent"] > 95
+h0 = json.load(open("h0.json"))["joints"][0]
+assert h0["validation"]["source"] == "none" and h0["estimation_samples"] == 5001
+assert "validation_fit_percent" not in h0["second_order"]
+hv = json.load(open("hv.json"))["joints"][0]
+assert hv["validation"]["source"] == "file" and hv["validation"]["file"] == "f2v.csv"
+assert hv["validation"]["samples"] == 2501 and hv["estimation_samples"] == 5001
+PY
+expect_exit 2 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --holdout 0.95
+echo "actuator held-out validation CLI: all checks passed"

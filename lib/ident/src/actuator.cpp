@@ -241,10 +241,49 @@ ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector
   if (u.size() != y.size() || u.empty())
     throw InputError({}, "validation data: input and output must have the same, non-zero length");
   ValidationFits v;
-  v.fir = fit_percent(y, r.fir.model.simulate(u));
+  v.fir = r.fir.model.taps.empty() ? std::numeric_limits<double>::quiet_NaN() : fit_percent(y, r.fir.model.simulate(u));
   v.first = fit_percent(y, r.first.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
   v.second = fit_percent(y, r.second.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
   return v;
+}
+
+ValidationFits validate_actuator_tail(const ActuatorIdentResult& r, const std::vector<double>& u,
+                                      const std::vector<double>& y, std::size_t first) {
+  if (u.size() != y.size() || first >= u.size())
+    throw InputError({}, "held-out validation: the validation part is empty");
+  const auto tail = [&](const std::vector<double>& v) {
+    return std::vector<double>(v.begin() + static_cast<long>(first), v.end());
+  };
+  const std::vector<double> yv = tail(y);
+  ValidationFits v;
+  v.fir = r.fir.model.taps.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                   : fit_percent(yv, tail(r.fir.model.simulate(u)));
+  v.first = fit_percent(yv, tail(r.first.tf.simulate_zoh(u, r.sample_time, r.delay_samples)));
+  v.second = fit_percent(yv, tail(r.second.tf.simulate_zoh(u, r.sample_time, r.delay_samples)));
+  return v;
+}
+
+bool reject_on_validation(ActuatorIdentResult& r, const ValidationFits& v) {
+  bool any = false;
+  auto one = [&](bool& accepted, std::string& reason, double fit, const char* name) {
+    if (std::isfinite(fit) && fit < 0) {
+      reject(accepted, reason, fmt::format("it fits worse than the mean on the validation data (fit {:.4g} %)", fit));
+      r.warnings.push_back(fmt::format("{} model rejected: {}", name, reason));
+      r.status = IdentStatus::kWarning;
+      any = true;
+    }
+  };
+  one(r.fir.accepted, r.fir.reason, v.fir, "FIR");
+  one(r.first.accepted, r.first.reason, v.first, "first-order");
+  one(r.second.accepted, r.second.reason, v.second, "second-order");
+  return any;
+}
+
+std::size_t holdout_split(std::size_t n, double fraction, std::size_t min_est, std::size_t min_val) {
+  if (!(fraction > 0 && fraction < 1)) return 0;
+  const auto est = static_cast<std::size_t>(std::llround((1.0 - fraction) * static_cast<double>(n)));
+  if (est < min_est || est >= n || n - est < min_val) return 0;
+  return est;
 }
 
 ActuatorLog read_actuator_log(const std::string& path,

@@ -101,6 +101,20 @@ struct ValidationFits {
 /// Simulates each identified model (with its dead time) on another log.
 ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector<double>& u,
                                  const std::vector<double>& y);
+/// Held-out validation on the tail of the same log: each model is simulated over the whole
+/// input u (so its state at sample `first` follows from the inputs before it, as it would in the
+/// log: output error uses no measured output) and the fit is computed on samples first..end.
+ValidationFits validate_actuator_tail(const ActuatorIdentResult& r, const std::vector<double>& u,
+                                      const std::vector<double>& y, std::size_t first);
+/// Rejects (accepted = false, reason appended) every model that fits worse than the mean on the
+/// validation data; returns true if it rejected any.
+bool reject_on_validation(ActuatorIdentResult& r, const ValidationFits& v);
+
+/// The automatic held-out split: the first round((1 - fraction) N) samples estimate, the rest
+/// validate (as MATLAB users split ze/zv). Returns 0 (no split) when fraction is 0 or either part
+/// would be too short (estimation below min_estimation, validation below min_validation).
+std::size_t holdout_split(std::size_t samples, double fraction, std::size_t min_estimation,
+                          std::size_t min_validation);
 
 // ---- logs ----
 
