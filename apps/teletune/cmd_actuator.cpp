@@ -125,8 +125,12 @@ Json residual_json(const ResidualAnalysis& a) {
               {"cross_correlation", vec_json(a.cross_correlation)}};
 }
 
-Json fir_json(const FirSummary& f) {
+Json fir_json(const FirSummary& f, double Ts) {
   return Json{{"taps", vec_json(f.model.taps)}, {"dc_gain", json_number(f.dc_gain)},
+              {"first_lag", f.model.delay},
+              {"tap_std", vec_json(f.model.tap_std)},
+              {"delay_samples", f.delay_samples},
+              {"dead_time_s", f.delay_samples * Ts},
               {"fit_percent", json_number(f.fit_percent)}, {"residual_analysis", residual_json(f.residuals)},
               {"accepted", f.accepted}, {"reason", f.accepted ? Json(nullptr) : Json(f.reason)}};
 }
@@ -364,7 +368,12 @@ struct IdentifyActuatorCmd {
       j["dead_time_controller_samples_exact"] = r.dead_time->exact;
     }
     j["delay_search_sse"] = vec_json(a.delay_sse);
-    j["fir"] = fir_json(a.fir);
+    j["delay_samples_counts"] =
+        "whole log samples of dead time beyond the zero-order hold's one-sample step of the continuous models "
+        "(a strictly proper ZOH model already lags one sample: a one-sample read delay is 1); dead_time_s = "
+        "delay_samples * sample_time. fir.delay_samples: the FIR's own, the first lag (from 0, ZOH step "
+        "included) whose tap differs from 0 at 99 %";
+    j["fir"] = fir_json(a.fir, a.sample_time);
     j["first_order"] = first_json(a.first);
     j["second_order"] = second_json(a.second);
     j["estimation_samples"] = a.samples;
@@ -438,7 +447,8 @@ struct IdentifyActuatorCmd {
       std::string taps;
       for (double h : a.fir.model.taps) taps += fmt::format("{}{:.4g}", taps.empty() ? "" : ", ", h);
       auto vfit = [&](double v) { return r.validation ? fmt::format(", validation {:.2f} %", v) : std::string(); };
-      fmt::print("  FIR ({} taps) [{}], DC gain {:.4g}, fit {:.2f} %{}\n", a.fir.model.taps.size(), taps,
+      fmt::print("  FIR ({} taps, lags 0..{}, first significant lag {}) [{}], DC gain {:.4g}, fit {:.2f} %{}\n",
+                 a.fir.model.taps.size(), a.fir.model.taps.size() - 1, a.fir.delay_samples, taps,
                  a.fir.dc_gain, a.fir.fit_percent, vfit(r.validation ? r.validation->fir : 0));
       fmt::print("  first order   {} / ({}): pole {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}\n",
                  fmt_poly(a.first.tf.num), fmt_poly(a.first.tf.den), fmt_pole(a.first.poles[0]),
@@ -545,13 +555,23 @@ struct IdentifyActuatorCmd {
     j["output"] = r.channel.output_column;
     // The dead time with its units: seconds, controller samples at the tuning file's sample_time
     // (only with --tuning: a model file has no controller), and log samples at log_sample_time.
-    j["dead_time_s"] = r.dead_time ? r.dead_time->seconds : a.delay_samples * a.sample_time;
-    if (r.dead_time) j["dead_time_samples"] = r.dead_time->samples;
-    j["log_dead_time_samples"] = a.delay_samples;
-    Json body = m == ActuatorModel::kFir           ? fir_json(a.fir)
+    if (m == ActuatorModel::kFir) {  // the taps start at lag 0: no separate dead time
+      j["dead_time_s"] = 0.0;
+      if (r.dead_time) j["dead_time_samples"] = 0;
+      j["log_dead_time_samples"] = 0;
+    } else {
+      j["dead_time_s"] = r.dead_time ? r.dead_time->seconds : a.delay_samples * a.sample_time;
+      if (r.dead_time) j["dead_time_samples"] = r.dead_time->samples;
+      j["log_dead_time_samples"] = a.delay_samples;
+    }
+    Json body = m == ActuatorModel::kFir           ? fir_json(a.fir, a.sample_time)
                 : m == ActuatorModel::kFirstOrder ? first_json(a.first)
                                                   : second_json(a.second);
-    for (auto it = body.begin(); it != body.end(); ++it) j[it.key()] = it.value();
+    // Only the keys the tuning-file reader knows (control_io read_actuator): the diagnostics
+    // (residual_analysis, accepted, ...) stay in the --json report.
+    for (const char* k : {"taps", "gain", "pole", "numerator", "denominator", "poles", "dc_gain", "bandwidth_3db",
+                          "fit_percent", "converged"})
+      if (body.contains(k)) j[k] = body[k];
     return j;
   }
 
@@ -683,7 +703,7 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
                   "Without --validate: estimate on the first 1 - F of the log, validate on its last F "
                   "(default 0.25; 0: estimate on every sample, no validation)")
         ->check(CLI::Range(0.0, 0.9));
-    a->add_option("--fir-taps", cmd->opt.fir_taps, "FIR length (default 4, as (6.10))");
+    a->add_option("--fir-taps", cmd->opt.fir_taps, "FIR taps after the dead time d (default 4, as (6.10)); the FIR covers lags 0 .. d + N - 1");
     a->add_option("--max-delay", cmd->opt.max_delay, "Largest dead time tried, samples (default 10)");
     a->add_option("--delay", cmd->opt.fixed_delay, "Use this dead time (samples) instead of searching")
         ->check(CLI::NonNegativeNumber);

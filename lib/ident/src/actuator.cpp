@@ -170,17 +170,18 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
 
   // 3. FIR (6.10).
   ExcitationOptions eo;
-  eo.order = std::max(opt.fir_taps, 6);
+  eo.order = std::max(d + opt.fir_taps, 6);
   eo.rank_tolerance = opt.pe_rank_tolerance;
   r.excitation = persistence_of_excitation(u, eo);
   try {
-    r.fir.model = fit_fir(u, y, d, opt.fir_taps);
+    r.fir.model = fit_fir(u, y, 0, d + opt.fir_taps);
+    r.fir.delay_samples = std::max(0, r.fir.model.first_significant_lag(normal_quantile(0.995)));
     r.fir.dc_gain = r.fir.model.dc_gain();
     const std::vector<double> yhat = r.fir.model.simulate(u);
     r.fir.fit_percent = fit_percent(y, yhat);
     r.fir.residuals = analyse_residuals(u, residual(y, yhat), opt.residuals);
   } catch (const ComputationError& e) {
-    r.fir.model.delay = d;
+    r.fir.model.delay = 0;
     r.fir.dc_gain = r.fir.fit_percent = std::numeric_limits<double>::quiet_NaN();
     reject(r.fir.accepted, r.fir.reason, fmt::format("the fit failed: {}", e.what()));
   }
@@ -193,8 +194,8 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
              fmt::format("the taps explode: sum |h| rms(u) = {:.3g} is more than {:g} times rms(y) = {:.3g}",
                          l1 * ru, opt.explode_ratio, ry));
   }
-  check_model(r.fir.accepted, r.fir.reason, r.fir.fit_percent, opt.fir_taps,
-              fmt::format("{}-tap FIR", opt.fir_taps), r.excitation);
+  check_model(r.fir.accepted, r.fir.reason, r.fir.fit_percent, d + opt.fir_taps,
+              fmt::format("{}-tap FIR", d + opt.fir_taps), r.excitation);
 
   // 4. Continuous models by output error on the ZOH discretisation (6.11)-(6.12).
   for (int order : {1, 2}) {

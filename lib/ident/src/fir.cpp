@@ -72,7 +72,22 @@ FirModel fit_fir(const std::vector<double>& u, const std::vector<double>& y, int
   FirModel m;
   m.delay = delay;
   m.taps.assign(h.data(), h.data() + h.size());
+  double sse = 0;
+  const std::vector<double> yhat = m.simulate(u);
+  for (long k = first; k < n; ++k) {
+    const double e = y[static_cast<std::size_t>(k)] - yhat[static_cast<std::size_t>(k)];
+    sse += e * e;
+  }
+  const double s2 = sse / static_cast<double>(rows - taps);
+  const Eigen::MatrixXd C = lsq.inverse_normal_matrix();
+  for (long i = 0; i < taps; ++i) m.tap_std.push_back(std::sqrt(s2 * std::max(0.0, C(i, i))));
   return m;
+}
+
+int FirModel::first_significant_lag(double z) const {
+  for (std::size_t i = 0; i < taps.size() && i < tap_std.size(); ++i)
+    if (std::abs(taps[i]) > z * tap_std[i]) return delay + static_cast<int>(i);
+  return -1;
 }
 
 double fit_percent(const std::vector<double>& y, const std::vector<double>& yhat) {

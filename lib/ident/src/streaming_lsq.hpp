@@ -24,6 +24,14 @@ class StreamingLeastSquares {
     if (++rows_ == block_) fold();
   }
 
+  /// (A^T A)^-1 = R^-1 R^-T after solve() (full rank only): the unscaled covariance of x.
+  Eigen::MatrixXd inverse_normal_matrix() const {
+    const Eigen::MatrixXd R = M_.topRows(p_).triangularView<Eigen::Upper>();
+    const Eigen::MatrixXd Ri =
+        R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(p_, p_));
+    return Ri * Ri.transpose();
+  }
+
   /// Solves; `rank` receives the numerical rank (Eigen's default threshold).
   Eigen::VectorXd solve(Eigen::Index& rank) {
     if (rows_ > 0) fold();

@@ -6,7 +6,10 @@
 //      filter's own lag). The ZOH model of a strictly proper filter already lags one sample, so
 //      the thesis's one-sample read delay tau(t) = tau_fw(t - 1) appears as d = 1;
 //   2. the empirical response F = Sxy/Sxx (6.8) and coherence, Welch-averaged (spectral.hpp);
-//   3. an FIR model (6.10) by least squares (fir.hpp);
+//   3. an FIR model (6.10) by least squares (fir.hpp) over the lags 0 .. d + fir_taps - 1: from
+//      the first possible lag, so a small leading tap before the dead time d chosen for the
+//      continuous models is not cut off; its own dead time is the first lag whose tap differs
+//      from 0 at 99 % (FirSummary::delay_samples);
 //   4. K/(s+p) (6.12) and (b1 s + b0)/(s^2 + a1 s + a0) (6.11) by output error (tf_fit.hpp);
 //   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data;
 //   6. residual analysis of every model (residuals.hpp, MATLAB's resid);
@@ -34,7 +37,7 @@ enum class ActuatorModel { kFir, kFirstOrder, kSecondOrder };
 
 struct ActuatorIdentOptions {
   WelchOptions welch;                ///< Hann, 256 samples, 50 % overlap
-  int fir_taps = 4;                  ///< FIR length, as (6.10)
+  int fir_taps = 4;                  ///< FIR taps after the dead time d, as (6.10); d more cover lags 0..d-1
   int max_delay = 10;                ///< dead times 0..max_delay samples are tried
   int fixed_delay = -1;              ///< >= 0: use this dead time, skip the search
   double coherence_threshold = 0.5;  ///< bins below it are reported as unreliable (warning)
@@ -50,7 +53,8 @@ struct ActuatorIdentOptions {
 };
 
 struct FirSummary {
-  FirModel model;
+  FirModel model;  ///< model.delay = 0: the taps are lags 0, 1, ...
+  int delay_samples = 0;  ///< first lag with a tap != 0 at 99 % (0 if none is)
   double dc_gain = 0;
   double fit_percent = 0;
   ResidualAnalysis residuals;  ///< of y - yhat on the estimation data

@@ -11,6 +11,12 @@ namespace teletune::ident {
 struct FirModel {
   int delay = 0;              ///< dead time d in samples
   std::vector<double> taps;   ///< h_0 .. h_{n-1} (coefficients of z^-(d+i))
+  /// Standard deviations of the taps, sigma sqrt(diag (Phi^T Phi)^-1) with sigma^2 the residual
+  /// variance SSE / (rows - n) (white-residual assumption); empty unless fitted by fit_fir.
+  std::vector<double> tap_std;
+  /// The first lag d + i whose tap differs from 0 at the two-sided level z (|h_i| > z sd_i),
+  /// -1 if none: the FIR's own dead time in samples. Needs tap_std.
+  int first_significant_lag(double z) const;
   double dc_gain() const;     ///< sum of the taps
   /// Simulated output for input u (zero before the log starts).
   std::vector<double> simulate(const std::vector<double>& u) const;
