@@ -22,6 +22,7 @@
 #include "teletune/core/joints.hpp"
 #include "teletune/core/json.hpp"
 #include "teletune/ident/actuator.hpp"
+#include "teletune/ident/frd.hpp"
 #include "teletune/ident/synth_actuator.hpp"
 #include "teletune/plot/plot.hpp"
 
@@ -172,7 +173,7 @@ struct IdentifyActuatorCmd {
   std::size_t segment = 256;
   bool json = false, spectrum_only = false;
   unsigned threads = 0;
-  std::string curve_file, plot_file, model = "second", tuning_in, out_file;
+  std::string curve_file, plot_file, model = "second", tuning_in, out_file, frd_file;
   std::optional<double> T_ctrl;  // the --tuning file's controller sample time [s]
 
   struct JointRun {
@@ -342,6 +343,7 @@ struct IdentifyActuatorCmd {
     for (const auto& f : {log_file, validate_file, tuning_in})
       if (!f.empty()) inputs.push_back(f);
     if (!curve_file.empty()) write_curve(runs, inputs);
+    if (!frd_file.empty()) write_frd(runs, inputs);
     if (!plot_file.empty()) write_plot(runs);
     if (!out_file.empty()) write_model(runs, log, chosen, inputs);
     return 0;
@@ -511,6 +513,38 @@ struct IdentifyActuatorCmd {
         f.stream() << csv_row(row) << "\n";
       }
     }
+    f.commit();
+  }
+
+  void write_frd(const std::vector<JointRun>& runs, const std::vector<std::string>& inputs) const {
+    std::vector<FrdData> chans;
+    for (const auto& r : runs) {
+      const auto& a = r.result;
+      FrdData c;
+      c.joint = joints_spec.empty() ? 0 : r.joint;
+      c.sample_time = a.sample_time;
+      c.omega = a.spectrum.omega;
+      c.response = a.spectrum.F;
+      c.coherence = a.spectrum.coherence;
+      if (!spectrum_only) {  // accepted models only; continuous ones as c2d(tf(num, den, 'InputDelay', d T), T, 'zoh')
+        if (a.fir.accepted) {
+          FrdModel m{"fir", a.fir.model.taps, std::vector<double>(a.fir.model.taps.size(), 0.0), a.sample_time, 0.0};
+          m.den[0] = 1.0;
+          c.models.push_back(m);
+        }
+        const double delay = a.delay_samples * a.sample_time;
+        if (a.first.accepted) c.models.push_back({"first_order", a.first.tf.num, a.first.tf.den, 0.0, delay});
+        if (a.second.accepted) c.models.push_back({"second_order", a.second.tf.num, a.second.tf.den, 0.0, delay});
+      }
+      chans.push_back(std::move(c));
+    }
+    AtomicOutputFile f(frd_file, inputs);
+    const bool mat = frd_file.size() >= 4 && (frd_file.substr(frd_file.size() - 4) == ".mat" ||
+                                              frd_file.substr(frd_file.size() - 4) == ".MAT");
+    if (mat)
+      write_frd_mat(f.temp_path(), chans);  // matio writes the temporary file; commit() renames it
+    else
+      write_frd_csv(f.stream(), chans);
     f.commit();
   }
 
@@ -723,6 +757,10 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     a->add_option("--curve", cmd->curve_file,
                   "CSV: w, freq_hz, |F|, phase_deg, coherence, pxx, pyy and each model's ZOH response (with delay)");
+    a->add_option("--frd", cmd->frd_file,
+                  "Empirical frequency response and the accepted models (numerator/denominator) for MATLAB frd/tf "
+                  "and python-control: .mat (MATLAB 5) by extension, else CSV with columns omega_rad_s, real, imag, "
+                  "magnitude, phase_deg, coherence (see README)");
     a->add_option("--plot", cmd->plot_file, "Bode magnitude plot of data and models (PNG or SVG, Fig. 6.4)");
     a->add_option("--model", cmd->model, "Model written by -o: first, second (default) or fir");
     a->add_option("--tuning", cmd->tuning_in, "Tuning file to extend with section \"actuator\" (needs -o)");

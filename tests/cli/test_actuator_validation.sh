@@ -80,3 +80,24 @@ assert hv["validation"]["samples"] == 2501 and hv["estimation_samples"] == 5001
 PY
 expect_exit 2 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --holdout 0.95
 echo "actuator held-out validation CLI: all checks passed"
+
+# --- --frd: CSV and MAT (by extension) with the accepted models as numerator/denominator
+expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --frd f.csv
+expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --frd f.mat
+test -s f.mat
+expect_grep '^omega_rad_s,real,imag,magnitude,phase_deg,coherence$' f.csv
+expect_grep '^# model second_order: numerator = \[' f.csv
+/usr/bin/python3 - <<'PY'
+import csv, cmath, math
+rows = [r for r in csv.reader(l for l in open("f.csv") if not l.startswith("#"))]
+assert rows[0] == ["omega_rad_s", "real", "imag", "magnitude", "phase_deg", "coherence"]
+for r in rows[1:]:
+    w, re, im, mag, ph, coh = map(float, r)
+    z = complex(re, im)
+    assert abs(abs(z) - mag) <= 1e-12 * max(1, mag) and min(abs(d) for d in (math.degrees(cmath.phase(z)) - ph + s for s in (-360, 0, 360))) < 1e-9
+    assert 0 <= coh <= 1
+assert len(rows) == 1 + 129 and abs(float(rows[-1][0]) - math.pi / 0.004) < 1e-9  # header + bins 0..128
+PY
+# the MAT file starts with MATLAB 5's text header
+head -c 10 f.mat | grep -q 'MATLAB 5.0'
+echo "actuator --frd CLI: all checks passed"
