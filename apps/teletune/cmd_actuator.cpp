@@ -400,6 +400,21 @@ struct IdentifyActuatorCmd {
                        {"coherent_fraction", json_number(a.coherent_fraction)},
                        {"coherence_threshold", opt.coherence_threshold}};
     j["any_accepted"] = a.any_accepted();
+    {
+      Json t = Json::array();
+      for (const auto& c : a.candidates)
+        t.push_back({{"family", c.family}, {"order", c.order}, {"delay_samples", c.delay}, {"parameters", c.parameters},
+                     {"sse", json_number(c.sse)}, {"aic", json_number(c.aic)}, {"fpe", json_number(c.fpe)}});
+      auto best = [&](int i) -> Json {
+        if (i < 0) return nullptr;
+        const auto& c = a.candidates[static_cast<std::size_t>(i)];
+        return {{"order", c.order}, {"delay_samples", c.delay}, {"aic", json_number(c.aic)}};
+      };
+      j["order_selection"] = {{"criterion", "AIC = N ln(SSE/N) + 2k; FPE = SSE/N (1 + k/N)/(1 - k/N)"},
+                              {"candidates", t},
+                              {"best_fir", best(a.best_fir)},
+                              {"best_continuous", best(a.best_continuous)}};
+    }
     Json bands = Json::array();
     for (auto [lo, hi] : a.low_coherence_bands) bands.push_back(Json::array({lo, hi}));
     j["low_coherence_bands"] = bands;
@@ -470,6 +485,13 @@ struct IdentifyActuatorCmd {
                                    std::tuple{"first order", a.first.accepted, a.first.reason},
                                    std::tuple{"second order", a.second.accepted, a.second.reason}})
         if (!ok) fmt::print("  REJECTED      {}: {}\n", name, why);
+      if (a.best_fir >= 0 && a.best_continuous >= 0) {
+        const auto& bf = a.candidates[static_cast<std::size_t>(a.best_fir)];
+        const auto& bc = a.candidates[static_cast<std::size_t>(a.best_continuous)];
+        fmt::print("  AIC           best FIR {} taps (lags 0..{}); best continuous order {} at dead time {} "
+                   "({} candidates, --json lists them)\n",
+                   bf.order, bf.order - 1, bc.order, bc.delay, a.candidates.size());
+      }
       auto rs = [](const ResidualAnalysis& q) {
         return fmt::format("{} (max |r_e| {:.3g}), {} (max |r_eu| {:.3g})", q.whiteness_pass ? "white" : "NOT white",
                            q.max_autocorrelation, q.independence_pass ? "independent" : "NOT independent",

@@ -83,6 +83,8 @@ void ActuatorIdentOptions::validate() const {
   welch.validate();
   fit.validate();
   residuals.validate();
+  if (fir_max_taps < 0 || fir_max_taps > 1000)
+    throw UsageError(fmt::format("FIR lengths for AIC {} must be in 0..1000", fir_max_taps));
   if (fir_taps < 1 || fir_taps > 1000)
     throw UsageError(fmt::format("--fir-taps {} must be in 1..1000", fir_taps));
   if (max_delay < 0 || max_delay > 1000)
@@ -129,6 +131,12 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
       } catch (const ComputationError&) {
       }
       r.delay_sse.push_back(sse);
+      if (std::isfinite(sse)) r.candidates.push_back({"continuous", 2, d, 4, sse, 0, 0});
+      try {
+        const double s1 = fit_output_error(u, y, Ts, d, 1, quick).sse;
+        if (std::isfinite(s1)) r.candidates.push_back({"continuous", 1, d, 2, s1, 0, 0});
+      } catch (const ComputationError&) {
+      }
       if (sse < best) {
         best = sse;
         r.delay_samples = d;
@@ -214,6 +222,39 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
     }
     check_model(cs.accepted, cs.reason, cs.fit_percent, 2 * order,
                 order == 1 ? "first-order model K/(s+p)" : "second-order model", r.excitation);
+  }
+  // 5b. Order selection table.
+  if (opt.fixed_delay >= 0)
+    for (const ContinuousSummary* cs : {&r.first, &r.second})
+      if (std::isfinite(cs->fit_percent)) {
+        const std::vector<double> yhat = cs->tf.simulate_zoh(u, Ts, d);
+        double sse = 0;
+        for (std::size_t k = 0; k < y.size(); ++k) sse += (y[k] - yhat[k]) * (y[k] - yhat[k]);
+        r.candidates.push_back({"continuous", cs->tf.order(), d, 2 * cs->tf.order(), sse, 0, 0});
+      }
+  {
+    const int lmax = opt.fir_max_taps > 0 ? opt.fir_max_taps : std::min(64, std::max(2 * (d + opt.fir_taps), 12));
+    for (int L = 1; L <= lmax; ++L) {
+      check_interrupted();
+      try {
+        const FirModel m = fit_fir(u, y, 0, L);
+        const std::vector<double> yhat = m.simulate(u);
+        double sse = 0;
+        for (std::size_t k = 0; k < y.size(); ++k) sse += (y[k] - yhat[k]) * (y[k] - yhat[k]);
+        r.candidates.push_back({"fir", L, 0, L, sse, 0, 0});
+      } catch (const Error&) {
+        break;  // rank deficient or too short from here on
+      }
+    }
+    const double N = static_cast<double>(y.size());
+    for (std::size_t i = 0; i < r.candidates.size(); ++i) {
+      auto& c = r.candidates[i];
+      const double V = std::max(c.sse, std::numeric_limits<double>::min()) / N, k = c.parameters;
+      c.aic = N * std::log(V) + 2 * k;
+      c.fpe = k < N ? V * (1 + k / N) / (1 - k / N) : std::numeric_limits<double>::infinity();
+      int& best = c.family == "fir" ? r.best_fir : r.best_continuous;
+      if (best < 0 || c.aic < r.candidates[static_cast<std::size_t>(best)].aic) best = static_cast<int>(i);
+    }
   }
   {
     const auto& c = r.spectrum.coherence;

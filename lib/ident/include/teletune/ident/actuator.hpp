@@ -12,6 +12,11 @@
 //      from 0 at 99 % (FirSummary::delay_samples);
 //   4. K/(s+p) (6.12) and (b1 s + b0)/(s^2 + a1 s + a0) (6.11) by output error (tf_fit.hpp);
 //   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data;
+//   5b. order and delay selection (OrderCandidate): AIC = N ln(SSE/N) + 2k and FPE =
+//      SSE/N (1 + k/N)/(1 - k/N) (Ljung 16.4) over FIR lengths 1..fir_max_taps from lag 0
+//      (k = taps) and continuous orders 1-2 at every dead time tried (k = 2m); the table and the
+//      AIC-best of each family are reported (the models above stay those of --fir-taps and the
+//      dead-time search);
 //   6. residual analysis of every model (residuals.hpp, MATLAB's resid);
 //   7. acceptance: a model is rejected (accepted = false, with the reason) when it fits worse
 //      than the mean (fit < 0 %), when its fit failed, when the input is not persistently
@@ -45,6 +50,7 @@ struct ActuatorIdentOptions {
   ResidualOptions residuals;         ///< lags (25) and level (99 %) of the residual analysis
   double pe_rank_tolerance = 1e-8;   ///< excitation.hpp: eigenvalue ratio counted as singular
   double explode_ratio = 1e3;        ///< FIR rejected if sum |h| rms(u) > this rms(y)
+  int fir_max_taps = 0;              ///< FIR lengths tried by AIC: 1..this (0: max(2 (d + fir_taps), 12), <= 64)
   /// Called before each step ("dead-time search: d = 3 (4 of 11)", "Welch estimate", ...) so a
   /// caller can show progress on a long log; may be empty. Library code never prints.
   std::function<void(const std::string&)> progress;
@@ -77,6 +83,14 @@ struct ContinuousSummary {
 
 enum class IdentStatus { kOk, kWarning };
 
+struct OrderCandidate {
+  std::string family;  ///< "fir" or "continuous"
+  int order = 0;       ///< FIR: taps (lags 0..order-1); continuous: 1 or 2
+  int delay = 0;       ///< continuous: dead time in samples (beyond the ZOH step); FIR: 0
+  int parameters = 0;  ///< k
+  double sse = 0, aic = 0, fpe = 0;
+};
+
 struct ActuatorIdentResult {
   IdentStatus status = IdentStatus::kOk;
   std::vector<std::string> warnings;  ///< e.g. the band where coherence is low
@@ -92,6 +106,8 @@ struct ActuatorIdentResult {
   bool any_accepted() const { return fir.accepted || first.accepted || second.accepted; }
   FirSummary fir;
   ContinuousSummary first, second;
+  std::vector<OrderCandidate> candidates;  ///< 5b: every FIR length and (order, dead time) tried
+  int best_fir = -1, best_continuous = -1;  ///< indices into candidates of the AIC minima
 };
 
 /// Runs steps 1-5 on equally spaced samples. Throws InputError for unusable data (lengths,
