@@ -135,6 +135,24 @@ Json fir_json(const FirSummary& f, double Ts) {
               {"fit_percent", json_number(f.fit_percent)}, {"residual_analysis", residual_json(f.residuals)},
               {"accepted", f.accepted}, {"reason", f.accepted ? Json(nullptr) : Json(f.reason)}};
 }
+Json uncertainty_json(const ContinuousSummary& s) {
+  Json pole_std = Json::array();
+  for (auto z : s.pole_std) pole_std.push_back(Json::array({json_number(z.real()), json_number(z.imag())}));
+  return Json{{"parameter_covariance", vec_json(s.covariance)},
+              {"dc_gain_std", json_number(s.dc_gain_std)},
+              {"bandwidth_3db_std", json_number(s.bandwidth_std)},
+              {"pole_std", pole_std}};
+}
+
+Json bode_band_json(const BodeBand& b) {
+  return Json{{"z", b.z},
+              {"omega", vec_json(b.omega)},
+              {"magnitude", vec_json(b.magnitude)},
+              {"magnitude_std", vec_json(b.magnitude_std)},
+              {"phase_deg", vec_json(b.phase_deg)},
+              {"phase_std_deg", vec_json(b.phase_std_deg)}};
+}
+
 Json first_json(const ContinuousSummary& s) {
   return Json{{"gain", s.tf.num[0]},
               {"pole", s.tf.den[1]},
@@ -378,6 +396,12 @@ struct IdentifyActuatorCmd {
     j["fir"] = fir_json(a.fir, a.sample_time);
     j["first_order"] = first_json(a.first);
     j["second_order"] = second_json(a.second);
+    // Standard deviations (delta method from the output-error covariance) and the 99 % Bode band.
+    for (auto [key, cs] : {std::pair{"first_order", &a.first}, std::pair{"second_order", &a.second}}) {
+      j[key]["uncertainty"] = uncertainty_json(*cs);
+      if (!cs->covariance.empty())
+        j[key]["bode_band"] = bode_band_json(bode_band(*cs, a.spectrum.omega, a.sample_time, a.delay_samples));
+    }
     j["estimation_samples"] = a.samples;
     if (r.validation)
       j["validation"] = {{"source", r.holdout_first > 0 ? "holdout" : "file"},
@@ -595,6 +619,17 @@ struct IdentifyActuatorCmd {
                             mags(a.fir.model.response(S.omega, a.sample_time)), false, true});
         p.series.push_back({"first order", w, mags(a.first.tf.response_zoh(S.omega, a.sample_time, a.delay_samples))});
         p.series.push_back({"second order", w, mags(a.second.tf.response_zoh(S.omega, a.sample_time, a.delay_samples))});
+        if (!a.second.covariance.empty()) {  // the 99 % band of the second-order magnitude (delta method)
+          const BodeBand b = bode_band(a.second, S.omega, a.sample_time, a.delay_samples);
+          std::vector<double> lo, hi;
+          for (std::size_t k = 1; k < b.omega.size(); ++k) {
+            hi.push_back(20 * std::log10(b.magnitude[k] + b.z * b.magnitude_std[k]));
+            lo.push_back(20 * std::log10(std::max(b.magnitude[k] - b.z * b.magnitude_std[k], 1e-300)));
+          }
+          const int c = 8;
+          p.series.push_back({"second order 99 % band", w, hi, false, true, c});
+          p.series.push_back({"", w, lo, false, true, c});
+        }
         p.hlines.push_back(db(a.second.dc_gain) - 10 * std::log10(2.0));
         if (std::isfinite(a.second.bandwidth_3db)) p.vlines.push_back(a.second.bandwidth_3db);
       }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include <fmt/format.h>
 
@@ -29,6 +30,15 @@ ContinuousSummary summarise(const OeFitResult& f, const std::vector<double>& u,
   const std::vector<double> yhat = f.tf.simulate_zoh(u, Ts, delay);
   s.fit_percent = fit_percent(y, yhat);
   s.residuals = analyse_residuals(u, residual(y, yhat), ro);
+  s.covariance = oe_covariance(u, y, Ts, delay, f.tf);
+  s.dc_gain_std = delta_method_std(f.tf, s.covariance, [](const ContinuousTf& g) { return g.dc_gain(); });
+  s.bandwidth_std = delta_method_std(f.tf, s.covariance, [](const ContinuousTf& g) { return g.bandwidth_3db(); });
+  for (std::size_t i = 0; i < s.poles.size(); ++i) {
+    // Poles sorted by imaginary part descending in every perturbed model too, so index i follows pole i.
+    const double re = delta_method_std(f.tf, s.covariance, [i](const ContinuousTf& g) { return g.poles()[i].real(); });
+    const double im = delta_method_std(f.tf, s.covariance, [i](const ContinuousTf& g) { return g.poles()[i].imag(); });
+    s.pole_std.emplace_back(re, im);
+  }
   s.converged = f.converged;
   s.iterations = f.iterations;
   return s;
@@ -287,6 +297,26 @@ ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector
   v.first = fit_percent(y, r.first.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
   v.second = fit_percent(y, r.second.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
   return v;
+}
+
+BodeBand bode_band(const ContinuousSummary& m, const std::vector<double>& omega, double Ts, int delay) {
+  BodeBand b;
+  b.z = normal_quantile(0.995);
+  b.omega = omega;
+  const auto H = m.tf.response_zoh(omega, Ts, delay);
+  for (std::size_t k = 0; k < omega.size(); ++k) {
+    const std::vector<double> w1 = {omega[k]};
+    const double ph0 = std::arg(H[k]);
+    b.magnitude.push_back(std::abs(H[k]));
+    b.phase_deg.push_back(ph0 * 180 / std::numbers::pi);
+    b.magnitude_std.push_back(delta_method_std(
+        m.tf, m.covariance, [&](const ContinuousTf& g) { return std::abs(g.response_zoh(w1, Ts, delay)[0]); }));
+    // The phase relative to the nominal one (no wrap between the perturbed evaluations).
+    b.phase_std_deg.push_back(180 / std::numbers::pi * delta_method_std(m.tf, m.covariance, [&](const ContinuousTf& g) {
+      return std::arg(g.response_zoh(w1, Ts, delay)[0] / H[k]);
+    }));
+  }
+  return b;
 }
 
 ValidationFits validate_actuator_tail(const ActuatorIdentResult& r, const std::vector<double>& u,

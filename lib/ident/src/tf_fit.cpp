@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <type_traits>
 
@@ -461,6 +462,58 @@ OeFitResult fit_output_error(const std::vector<double>& u, const std::vector<dou
     throw ComputationError(fmt::format(
         "output-error fit of the order-{} model failed from every starting point", order));
   return best;
+}
+
+}  // namespace teletune::ident
+
+namespace teletune::ident {
+
+std::vector<double> oe_covariance(const std::vector<double>& u, const std::vector<double>& y, double Ts,
+                                  int delay, const ContinuousTf& model) {
+  const std::vector<double> q = params_of(model);
+  const int k = static_cast<int>(q.size());
+  if (u.size() != y.size() || u.size() <= static_cast<std::size_t>(k) + 1) return {};
+  std::unique_ptr<ceres::CostFunction> cost;
+  if (k == 2)
+    cost = std::make_unique<OeCost<1>>(u.data(), y.data(), u.size(), Ts, delay);
+  else
+    cost = std::make_unique<OeCost<2>>(u.data(), y.data(), u.size(), Ts, delay);
+  const int m = cost->num_residuals();
+  std::vector<double> r(static_cast<std::size_t>(m)), jac(static_cast<std::size_t>(m * k));
+  const double* params[] = {q.data()};
+  double* jacs[] = {jac.data()};
+  if (!cost->Evaluate(params, r.data(), jacs)) return {};
+  Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jac.data(), m, k);
+  double sse = 0;
+  for (double v : r) sse += v * v;  // the compressed residuals keep the sum of squares
+  const Eigen::MatrixXd JtJ = J.transpose() * J;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(JtJ);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return {};
+  const Eigen::MatrixXd C =
+      ldlt.solve(Eigen::MatrixXd::Identity(k, k)) * (sse / static_cast<double>(u.size() - static_cast<std::size_t>(k)));
+  std::vector<double> out(static_cast<std::size_t>(k * k));
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j) out[static_cast<std::size_t>(i * k + j)] = C(i, j);
+  return out;
+}
+
+double delta_method_std(const ContinuousTf& model, const std::vector<double>& C,
+                        const std::function<double(const ContinuousTf&)>& f) {
+  const std::vector<double> q = params_of(model);
+  const std::size_t k = q.size();
+  if (C.size() != k * k) return std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> g(k);
+  for (std::size_t i = 0; i < k; ++i) {
+    const double h = 1e-6 * std::max(std::abs(q[i]), 1e-3);
+    std::vector<double> a = q, b = q;
+    a[i] += h;
+    b[i] -= h;
+    g[i] = (f(tf_of(a)) - f(tf_of(b))) / (2 * h);
+  }
+  double v = 0;
+  for (std::size_t i = 0; i < k; ++i)
+    for (std::size_t j = 0; j < k; ++j) v += g[i] * C[i * k + j] * g[j];
+  return std::sqrt(std::max(0.0, v));
 }
 
 }  // namespace teletune::ident

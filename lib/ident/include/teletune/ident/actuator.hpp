@@ -79,7 +79,22 @@ struct ContinuousSummary {
   ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
   bool accepted = true;        ///< false: see reason (item 7 above)
   std::string reason;          ///< why the model is rejected (empty if accepted)
+  /// Parameter covariance (oe_covariance: {K, p} or {b1, b0, a1, a0}, row-major) and the
+  /// standard deviations it implies (delta method); NaN where unavailable.
+  std::vector<double> covariance;
+  double dc_gain_std = 0, bandwidth_std = 0;
+  std::vector<std::complex<double>> pole_std;  ///< sd of the real and of the imaginary part of each pole
 };
+
+/// Magnitude and phase of a continuous model's ZOH response with dead time at each w, with
+/// their standard deviations by the delta method from the parameter covariance; the band is
+/// value +- z sd with z = Phi^-1(0.995) (99 %).
+struct BodeBand {
+  std::vector<double> omega, magnitude, magnitude_std, phase_deg, phase_std_deg;
+  double z = 0;
+};
+BodeBand bode_band(const ContinuousSummary& model, const std::vector<double>& omega, double sample_time,
+                   int delay);
 
 enum class IdentStatus { kOk, kWarning };
 

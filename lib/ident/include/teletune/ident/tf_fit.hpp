@@ -14,6 +14,7 @@
 // window-leakage bias or segment-length resolution limit enters the parameters. Coherence is
 // still computed and used to flag the band where the empirical response is unreliable.
 #include <complex>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -81,5 +82,17 @@ OeFitResult fit_output_error(const std::vector<double>& u, const std::vector<dou
 OeFitResult fit_output_error_from(const std::vector<double>& u, const std::vector<double>& y,
                                   double sample_time, int delay, const ContinuousTf& start,
                                   const OeFitOptions& options = {});
+
+/// Asymptotic covariance of the output-error parameters at a fitted model (Ljung 9.17):
+///   cov(q) = sigma^2 (J^T J)^-1,  sigma^2 = SSE / (N - k),
+/// J the Jacobian of the simulated output with respect to q (order 1: {K, p}; order 2:
+/// {b1, b0, a1, a0}), white output noise assumed. Row-major k x k; empty if J^T J is singular.
+std::vector<double> oe_covariance(const std::vector<double>& u, const std::vector<double>& y,
+                                  double sample_time, int delay, const ContinuousTf& model);
+
+/// Standard deviations by the delta method: sd of f(q) = sqrt(g^T C g), g the central-difference
+/// gradient of f at the model's parameters (relative step 1e-6). NaN if C is empty.
+double delta_method_std(const ContinuousTf& model, const std::vector<double>& covariance,
+                        const std::function<double(const ContinuousTf&)>& f);
 
 }  // namespace teletune::ident
