@@ -186,6 +186,8 @@ struct IdentifyActuatorCmd {
   std::optional<double> sample_time;
   double time_tolerance = 0.01;
   double holdout = 0.25;  // without --validate: the last quarter of the log validates
+  std::string time_unit = "s";
+  double resample = 0;  // s; > 0: linear interpolation onto this uniform grid
   ActuatorIdentOptions opt;
   std::string window = "hann";
   std::size_t segment = 256;
@@ -246,6 +248,14 @@ struct IdentifyActuatorCmd {
     tb.column = joints_spec.empty() ? time_col : expand_joint(time_col, joints.front());
     tb.sample_time = sample_time.value_or(0.0);
     tb.tolerance = time_tolerance;
+    if (time_unit == "s") tb.unit = 1;
+    else if (time_unit == "ms") tb.unit = 1e-3;
+    else if (time_unit == "us") tb.unit = 1e-6;
+    else if (time_unit == "ns") tb.unit = 1e-9;
+    else throw UsageError(fmt::format("--time-unit '{}': expected s, ms, us or ns", time_unit));
+    if (resample < 0 || (resample > 0 && sample_time))
+      throw UsageError("--resample T needs a time column (not --sample-time) and T > 0");
+    tb.resample = resample;
 
     ActuatorLog log = read_actuator_log(log_file, cols, tb, opt.welch.segment_length, threads, nan);
     // The tuning file's controller sample time T: the dead time is stored in controller samples.
@@ -454,6 +464,15 @@ struct IdentifyActuatorCmd {
     j["method"] = spectrum_only ? "F = Sxy/Sxx (Welch) only" : kMethod;
     j["units"] = "s, rad/s; gains in output unit per input unit";
     j["sample_time"] = log.sample_time;
+    if (!sample_time)
+      j["sampling"] = {{"time_column_unit", time_unit},
+                       {"logged_rows", log.logged_rows},
+                       {"median_step", log.median_step},
+                       {"max_step_deviation", log.max_step_deviation},
+                       {"resampled", log.resampled},
+                       {"resample_method", log.resampled ? Json("linear interpolation between the two logged "
+                                                                "neighbours of each grid time")
+                                                         : Json(nullptr)}};
     Json arr = Json::array();
     for (const auto& r : runs) arr.push_back(joint_json(r));
     j["joints"] = arr;
@@ -463,6 +482,13 @@ struct IdentifyActuatorCmd {
   void print_summary(const std::vector<JointRun>& runs, const ActuatorLog& log) const {
     fmt::print("Actuator input-filter identification (thesis 6.3.1) of {}: {} samples, T = {:.6g} s\n",
                log_file, log.rows, log.sample_time);
+    if (!sample_time)
+      fmt::print("Sampling: median time step {:.6g} s, max |dt - median| {:.3g} s{}\n", log.median_step,
+                 log.max_step_deviation,
+                 log.resampled ? fmt::format("; resampled to T = {:.6g} s by linear interpolation ({} logged rows, {} "
+                                             "on the grid)",
+                                             log.sample_time, log.logged_rows, log.rows)
+                               : std::string());
     for (const auto& r : runs) {
       const auto& a = r.result;
       fmt::print("{}{} -> {}\n", r.joint ? fmt::format("joint {}: ", r.joint) : std::string(),
@@ -785,6 +811,10 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
     auto* t = a->add_option("--time", cmd->time_col,
                             "Time column in s (default 'time', else 't'); must increase regularly");
     add_nan_option(a, cmd->nan);
+    a->add_option("--time-unit", cmd->time_unit, "Unit of the time column: s (default), ms, us or ns");
+    a->add_option("--resample", cmd->resample,
+                  "Put a log with jittered time stamps on a uniform grid of step T s (linear interpolation) "
+                  "before the spectral and output-error methods");
     a->add_option("--sample-time", cmd->sample_time, "Sample time T in s (then no time column is read)")->excludes(t);
     a->add_option("--time-tolerance", cmd->time_tolerance,
                   "Allowed relative deviation of a time step from the median step (default 0.01)");

@@ -101,3 +101,30 @@ PY
 # the MAT file starts with MATLAB 5's text header
 head -c 10 f.mat | grep -q 'MATLAB 5.0'
 echo "actuator --frd CLI: all checks passed"
+
+# --- jittered time stamps in ms: refused with a hint, accepted with --resample; sampling in JSON
+/usr/bin/python3 - <<'PY'
+import random
+random.seed(3)
+y = 0.0
+with open("jit.csv", "w") as f:
+    f.write("time,tau_fw,tau\n")
+    for k in range(3000):
+        u = random.gauss(0, 1)
+        f.write(f"{(k * 0.004 + random.uniform(-4e-4, 4e-4)) * 1000:.6f},{u:.9f},{y:.9f}\n")
+        y = 0.8 * y + 0.2 * u
+PY
+expect_exit 3 "$TT" identify actuator --log jit.csv --input tau_fw --output tau --time-unit ms
+expect_grep 'irregular sampling' err.txt
+expect_grep '--resample T' err.txt
+expect_exit 0 "$TT" identify actuator --log jit.csv --input tau_fw --output tau --time-unit ms --resample 0.004 --json
+/usr/bin/python3 -c '
+import json
+j = json.load(open("out.txt"))
+s = j["sampling"]
+assert s["resampled"] is True and s["time_column_unit"] == "ms" and s["logged_rows"] == 3000, s
+assert abs(s["median_step"] - 0.004) < 2e-4 and 4e-4 < s["max_step_deviation"] <= 8e-4 + 1e-9, s
+assert j["sample_time"] == 0.004
+assert "linear interpolation" in s["resample_method"]'
+expect_exit 2 "$TT" identify actuator --log jit.csv --input tau_fw --output tau --time-unit min
+echo "actuator sampling CLI: all checks passed"

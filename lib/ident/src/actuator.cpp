@@ -395,8 +395,24 @@ ActuatorLog read_actuator_log(const std::string& path,
     throw InputError(InputLocation(path), fmt::format(
         "the log has {} data rows, fewer than one Welch segment ({} samples)", t.rows(),
         std::max<std::size_t>(min_rows, 3)));
+  if (!(time.unit > 0) || !(time.resample >= 0))
+    throw UsageError(fmt::format("time unit {} and resample step {} must be positive", time.unit, time.resample));
+  if (!use_time_column && !(time.sample_time >= kMinSampleTime && time.sample_time <= kMaxSampleTime))
+    throw UsageError(fmt::format("--sample-time {} s is implausible (outside {:g}..{:g} s)", time.sample_time,
+                                 kMinSampleTime, kMaxSampleTime));
+  if (time.resample > 0 && !(time.resample >= kMinSampleTime && time.resample <= kMaxSampleTime))
+    throw UsageError(fmt::format("--resample {} s is implausible (outside {:g}..{:g} s)", time.resample,
+                                 kMinSampleTime, kMaxSampleTime));
+  log.logged_rows = t.rows();
+  std::vector<double> grid;  // resampling: the uniform times, and per row the interval it falls in
+  std::vector<std::size_t> cell;
+  std::vector<double> frac;
   if (use_time_column) {
-    const auto& tc = t.column(time.column);
+    auto& tcm = t.columns[static_cast<std::size_t>(
+        std::find(t.names.begin(), t.names.end(), time.column) - t.names.begin())];
+    if (time.unit != 1.0)
+      for (double& v : tcm) v *= time.unit;
+    const auto& tc = tcm;
     for (std::size_t k = 1; k < tc.size(); ++k)
       if (!(tc[k] > tc[k - 1]))
         throw InputError(col_loc(time.column, t.line_of_row[k]),
@@ -406,18 +422,45 @@ ActuatorLog read_actuator_log(const std::string& path,
     for (std::size_t k = 1; k < tc.size(); ++k) steps[k - 1] = tc[k] - tc[k - 1];
     std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
     const double ref = steps[steps.size() / 2];
-    for (std::size_t k = 1; k < tc.size(); ++k) {
+    log.median_step = ref;
+    for (std::size_t k = 1; k < tc.size(); ++k)
+      log.max_step_deviation = std::max(log.max_step_deviation, std::abs(tc[k] - tc[k - 1] - ref));
+    if (!(ref >= kMinSampleTime && ref <= kMaxSampleTime))
+      throw InputError(col_loc(time.column, t.line_of_row[1]),
+                       fmt::format("implausible sample time: the median time step is {:.6g} s (outside {:g}..{:g} s); "
+                                   "is the time column in another unit (--time-unit ms|us|ns)?",
+                                   ref, kMinSampleTime, kMaxSampleTime));
+    for (std::size_t k = 1; k < tc.size() && !(time.resample > 0); ++k) {
       const double dt = tc[k] - tc[k - 1];
       if (std::abs(dt - ref) > time.tolerance * ref)
         throw InputError(col_loc(time.column, t.line_of_row[k]),
                          fmt::format("irregular sampling: time step {:.6g} s, the median step is "
-                                     "{:.6g} s (tolerance {:g} %); resample the log first{}",
+                                     "{:.6g} s (tolerance {:g} %); put the log on a uniform grid with --resample T (linear interpolation){}",
                                      dt, ref, 100 * time.tolerance,
                                      t.missing.rows_dropped > 0
                                          ? " (--nan drop removed rows; --nan interpolate keeps the grid)"
                                          : ""));
     }
     log.sample_time = (tc.back() - tc.front()) / static_cast<double>(tc.size() - 1);
+    if (time.resample > 0) {
+      const double T = time.resample;
+      const auto n = static_cast<std::size_t>(std::floor((tc.back() - tc.front()) / T * (1 + 1e-12))) + 1;
+      std::size_t j = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const double tk = std::min(tc.front() + static_cast<double>(k) * T, tc.back());
+        while (j + 2 < tc.size() && tc[j + 1] < tk) ++j;
+        grid.push_back(tk);
+        cell.push_back(j);
+        frac.push_back(std::clamp((tk - tc[j]) / (tc[j + 1] - tc[j]), 0.0, 1.0));
+      }
+      if (grid.size() < std::max<std::size_t>(min_rows, 3))
+        throw InputError(InputLocation(path), fmt::format("resampled at {} s the log has {} rows, fewer than one "
+                                                          "Welch segment ({} samples)",
+                                                          T, grid.size(), std::max<std::size_t>(min_rows, 3)));
+      log.sample_time = T;
+      log.rows = grid.size();
+      log.resampled = true;
+    }
   } else {
     log.sample_time = time.sample_time;
   }
@@ -427,6 +470,14 @@ ActuatorLog read_actuator_log(const std::string& path,
     c.output_column = out;
     c.input = take_column(t, in, columns);
     c.output = take_column(t, out, columns);
+    if (log.resampled) {  // linear interpolation between the two logged neighbours of each grid time
+      for (auto* v : {&c.input, &c.output}) {
+        std::vector<double> r(grid.size());
+        for (std::size_t k = 0; k < grid.size(); ++k)
+          r[k] = (*v)[cell[k]] + frac[k] * ((*v)[cell[k] + 1] - (*v)[cell[k]]);
+        *v = std::move(r);
+      }
+    }
     if (is_constant(c.input))
       throw InputError(col_loc(in, 0), "the input column is constant: nothing excites the filter");
     if (is_constant(c.output))

@@ -159,7 +159,15 @@ struct TimeBase {
   std::string column;          ///< empty: "time", else "t" (CsvReader::time_column)
   double sample_time = 0;   ///< s; > 0 overrides the column
   double tolerance = 0.01;  ///< allowed relative deviation of each time step from the mean step
+  double unit = 1.0;        ///< seconds per unit of the time column (--time-unit: 1, 1e-3, 1e-6, 1e-9)
+  /// > 0 [s]: put the log on the uniform grid t0, t0 + T, ... <= t_end by linear interpolation
+  /// of every column between the two neighbouring samples (jittered time stamps are then no
+  /// reason to refuse); 0: the time steps must be regular within `tolerance`.
+  double resample = 0;
 };
+
+/// Plausible sample times [s]: a log outside this range has the wrong --time-unit (or none).
+inline constexpr double kMinSampleTime = 1e-6, kMaxSampleTime = 10.0;
 
 struct ActuatorChannel {
   std::string input_column, output_column;
@@ -170,6 +178,10 @@ struct ActuatorLog {
   std::string file;
   double sample_time = 0;
   std::size_t rows = 0;
+  // Sampling as logged (with a time column): the median step and max |dt - median| [s].
+  double median_step = 0, max_step_deviation = 0;
+  std::size_t logged_rows = 0;  ///< rows before resampling
+  bool resampled = false;
   std::vector<ActuatorChannel> channels;
 };
 
