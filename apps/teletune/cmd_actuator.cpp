@@ -415,7 +415,7 @@ struct IdentifyActuatorCmd {
     j["estimation_samples"] = a.samples;
     if (r.validation)
       j["validation"] = {{"source", r.holdout_first > 0 ? "holdout" : "file"},
-                         {"file", r.holdout_first > 0 ? log_file : validate_file},
+                         {"file", r.holdout_first > 0 ? Json(nullptr) : Json(validate_file)},  // holdout: "log"
                          {"first_sample", r.holdout_first},
                          {"samples", r.holdout_first > 0 ? r.channel.input.size() - r.holdout_first
                                                          : r.validation_samples},
