@@ -9,6 +9,7 @@
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -21,6 +22,7 @@
 #include "teletune/core/joints.hpp"
 #include "teletune/core/json.hpp"
 #include "teletune/ident/actuator.hpp"
+#include "teletune/ident/frd.hpp"
 #include "teletune/ident/synth_actuator.hpp"
 #include "teletune/plot/plot.hpp"
 
@@ -107,10 +109,50 @@ Json vec_json(const std::vector<double>& v) {
   return a;
 }
 
-Json fir_json(const FirSummary& f) {
-  return Json{{"taps", vec_json(f.model.taps)}, {"dc_gain", json_number(f.dc_gain)},
-              {"fit_percent", json_number(f.fit_percent)}};
+Json residual_json(const ResidualAnalysis& a) {
+  return Json{{"whiteness_pass", a.whiteness_pass},
+              {"independence_pass", a.independence_pass},
+              {"lags", a.lags},
+              {"bound_99", json_number(a.bound_99)},
+              {"cross_bound_99", json_number(a.cross_bound_99)},
+              {"simultaneous_bound_99", json_number(a.simultaneous_bound_99)},
+              {"cross_simultaneous_bound_99", json_number(a.cross_simultaneous_bound_99)},
+              {"max_autocorrelation", json_number(a.max_autocorrelation)},
+              {"max_cross_correlation", json_number(a.max_cross_correlation)},
+              {"autocorrelation_outside_99", a.autocorrelation_outside},
+              {"cross_correlation_outside_99", a.cross_correlation_outside},
+              {"autocorrelation", vec_json(a.autocorrelation)},
+              {"cross_correlation_lags", Json{{"from", -a.lags}, {"to", a.lags}}},
+              {"cross_correlation", vec_json(a.cross_correlation)}};
 }
+
+Json fir_json(const FirSummary& f, double Ts) {
+  return Json{{"taps", vec_json(f.model.taps)}, {"dc_gain", json_number(f.dc_gain)},
+              {"first_lag", f.model.delay},
+              {"tap_std", vec_json(f.model.tap_std)},
+              {"delay_samples", f.delay_samples},
+              {"dead_time_s", f.delay_samples * Ts},
+              {"fit_percent", json_number(f.fit_percent)}, {"residual_analysis", residual_json(f.residuals)},
+              {"accepted", f.accepted}, {"reason", f.accepted ? Json(nullptr) : Json(f.reason)}};
+}
+Json uncertainty_json(const ContinuousSummary& s) {
+  Json pole_std = Json::array();
+  for (auto z : s.pole_std) pole_std.push_back(Json::array({json_number(z.real()), json_number(z.imag())}));
+  return Json{{"parameter_covariance", vec_json(s.covariance)},
+              {"dc_gain_std", json_number(s.dc_gain_std)},
+              {"bandwidth_3db_std", json_number(s.bandwidth_std)},
+              {"pole_std", pole_std}};
+}
+
+Json bode_band_json(const BodeBand& b) {
+  return Json{{"z", b.z},
+              {"omega", vec_json(b.omega)},
+              {"magnitude", vec_json(b.magnitude)},
+              {"magnitude_std", vec_json(b.magnitude_std)},
+              {"phase_deg", vec_json(b.phase_deg)},
+              {"phase_std_deg", vec_json(b.phase_std_deg)}};
+}
+
 Json first_json(const ContinuousSummary& s) {
   return Json{{"gain", s.tf.num[0]},
               {"pole", s.tf.den[1]},
@@ -119,7 +161,10 @@ Json first_json(const ContinuousSummary& s) {
               {"dc_gain", json_number(s.dc_gain)},
               {"bandwidth_3db", json_number(s.bandwidth_3db)},
               {"fit_percent", json_number(s.fit_percent)},
-              {"converged", s.converged}};
+              {"converged", s.converged},
+              {"residual_analysis", residual_json(s.residuals)},
+              {"accepted", s.accepted},
+              {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
 }
 Json second_json(const ContinuousSummary& s) {
   return Json{{"numerator", vec_json(s.tf.num)},
@@ -128,7 +173,10 @@ Json second_json(const ContinuousSummary& s) {
               {"dc_gain", json_number(s.dc_gain)},
               {"bandwidth_3db", json_number(s.bandwidth_3db)},
               {"fit_percent", json_number(s.fit_percent)},
-              {"converged", s.converged}};
+              {"converged", s.converged},
+              {"residual_analysis", residual_json(s.residuals)},
+              {"accepted", s.accepted},
+              {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
 }
 
 // ------------------------------------------------------------------------- identify actuator
@@ -137,12 +185,15 @@ struct IdentifyActuatorCmd {
   NonFinitePolicy nan = NonFinitePolicy::kError;
   std::optional<double> sample_time;
   double time_tolerance = 0.01;
+  double holdout = 0.25;  // without --validate: the last quarter of the log validates
+  std::string time_unit = "s";
+  double resample = 0;  // s; > 0: linear interpolation onto this uniform grid
   ActuatorIdentOptions opt;
   std::string window = "hann";
   std::size_t segment = 256;
   bool json = false, spectrum_only = false;
   unsigned threads = 0;
-  std::string curve_file, plot_file, model = "second", tuning_in, out_file;
+  std::string curve_file, plot_file, model = "second", tuning_in, out_file, frd_file;
   std::optional<double> T_ctrl;  // the --tuning file's controller sample time [s]
 
   struct JointRun {
@@ -150,6 +201,8 @@ struct IdentifyActuatorCmd {
     ActuatorChannel channel;
     ActuatorIdentResult result;
     std::optional<ValidationFits> validation;
+    std::size_t validation_samples = 0;  // with --validate
+    std::size_t holdout_first = 0;  // > 0: samples holdout_first.. of the log validated, not estimated
     std::optional<tuning_file::DeadTimeConversion> dead_time;  // to controller samples (with --tuning)
   };
 
@@ -195,6 +248,14 @@ struct IdentifyActuatorCmd {
     tb.column = joints_spec.empty() ? time_col : expand_joint(time_col, joints.front());
     tb.sample_time = sample_time.value_or(0.0);
     tb.tolerance = time_tolerance;
+    if (time_unit == "s") tb.unit = 1;
+    else if (time_unit == "ms") tb.unit = 1e-3;
+    else if (time_unit == "us") tb.unit = 1e-6;
+    else if (time_unit == "ns") tb.unit = 1e-9;
+    else throw UsageError(fmt::format("--time-unit '{}': expected s, ms, us or ns", time_unit));
+    if (resample < 0 || (resample > 0 && sample_time))
+      throw UsageError("--resample T needs a time column (not --sample-time) and T > 0");
+    tb.resample = resample;
 
     ActuatorLog log = read_actuator_log(log_file, cols, tb, opt.welch.segment_length, threads, nan);
     // The tuning file's controller sample time T: the dead time is stored in controller samples.
@@ -241,8 +302,29 @@ struct IdentifyActuatorCmd {
         r.result.samples = log.rows;
         r.result.spectrum = welch_cross_spectrum(r.channel.input, r.channel.output, log.sample_time, opt.welch);
       } else {
-        r.result = identify_actuator(r.channel.input, r.channel.output, log.sample_time, opt);
-        if (vlog) r.validation = validate_actuator(r.result, vlog->channels[i].input, vlog->channels[i].output);
+        // Held-out validation: --validate FILE, else the last --holdout of this log.
+        const std::size_t split =
+            vlog ? 0
+                 : holdout_split(r.channel.input.size(), holdout, opt.welch.segment_length,
+                                 std::max<std::size_t>(2 * static_cast<std::size_t>(opt.residuals.lags + 1), 64));
+        if (split > 0) {
+          const std::vector<double> ue(r.channel.input.begin(), r.channel.input.begin() + static_cast<long>(split));
+          const std::vector<double> ye(r.channel.output.begin(), r.channel.output.begin() + static_cast<long>(split));
+          r.result = identify_actuator(ue, ye, log.sample_time, opt);
+          r.validation = validate_actuator_tail(r.result, r.channel.input, r.channel.output, split);
+          r.holdout_first = split;
+        } else {
+          r.result = identify_actuator(r.channel.input, r.channel.output, log.sample_time, opt);
+          if (vlog) {
+            r.validation = validate_actuator(r.result, vlog->channels[i].input, vlog->channels[i].output);
+            r.validation_samples = vlog->channels[i].input.size();
+          } else if (holdout > 0)
+            r.result.warnings.push_back(fmt::format(
+                "the log ({} samples) is too short for a held-out split of {:g} %: every sample estimates, "
+                "nothing validates (use --validate FILE)",
+                r.channel.input.size(), 100 * holdout));
+        }
+        if (r.validation) reject_on_validation(r.result, *r.validation);
       }
       for (const auto& w : r.result.warnings)
         std::cerr << fmt::format("teletune identify actuator: warning: {}{}\n",
@@ -264,10 +346,32 @@ struct IdentifyActuatorCmd {
                                      "sample time, or set the dead time with --delay)",
                                      r.joint ? fmt::format("joint {}: ", r.joint) : std::string(), r.dead_time->message,
                                      out_file));
+    // Rejections: exit 1 (numerical failure) before any file is written when every model of a
+    // joint is rejected, or when the model chosen for -o is.
+    if (!spectrum_only)
+      for (const auto& r : runs) {
+        const std::string who = r.joint ? fmt::format("joint {}: ", r.joint) : std::string();
+        if (!r.result.any_accepted())
+          throw ComputationError(fmt::format("{}every model was rejected (FIR: {}; first order: {}; second order: {}); "
+                                             "no file written",
+                                             who, r.result.fir.reason, r.result.first.reason, r.result.second.reason));
+        const auto& a = r.result;
+        const bool ok = chosen == ActuatorModel::kFir ? a.fir.accepted
+                        : chosen == ActuatorModel::kFirstOrder ? a.first.accepted
+                                                               : a.second.accepted;
+        if (!out_file.empty() && !ok)
+          throw ComputationError(fmt::format("{}the --model {} chosen for -o was rejected ({}); not written to {}", who,
+                                             model,
+                                             chosen == ActuatorModel::kFir ? a.fir.reason
+                                             : chosen == ActuatorModel::kFirstOrder ? a.first.reason
+                                                                                   : a.second.reason,
+                                             out_file));
+      }
     std::vector<std::string> inputs;
     for (const auto& f : {log_file, validate_file, tuning_in})
       if (!f.empty()) inputs.push_back(f);
     if (!curve_file.empty()) write_curve(runs, inputs);
+    if (!frd_file.empty()) write_frd(runs, inputs);
     if (!plot_file.empty()) write_plot(runs);
     if (!out_file.empty()) write_model(runs, log, chosen, inputs);
     return 0;
@@ -279,7 +383,7 @@ struct IdentifyActuatorCmd {
     j["joint"] = r.joint ? Json(r.joint) : Json(nullptr);
     j["input"] = r.channel.input_column;
     j["output"] = r.channel.output_column;
-    j["samples"] = a.samples;
+    j["samples"] = r.channel.input.empty() ? a.samples : r.channel.input.size();
     j["sample_time"] = a.sample_time;
     j["welch"] = {{"window", window_name(opt.welch.window)},
                   {"segment_length", opt.welch.segment_length},
@@ -294,13 +398,56 @@ struct IdentifyActuatorCmd {
       j["dead_time_controller_samples_exact"] = r.dead_time->exact;
     }
     j["delay_search_sse"] = vec_json(a.delay_sse);
-    j["fir"] = fir_json(a.fir);
+    j["delay_samples_counts"] =
+        "whole log samples of dead time beyond the zero-order hold's one-sample step of the continuous models "
+        "(a strictly proper ZOH model already lags one sample: a one-sample read delay is 1); dead_time_s = "
+        "delay_samples * sample_time. fir.delay_samples: the FIR's own, the first lag (from 0, ZOH step "
+        "included) whose tap differs from 0 at 99 %";
+    j["fir"] = fir_json(a.fir, a.sample_time);
     j["first_order"] = first_json(a.first);
     j["second_order"] = second_json(a.second);
+    // Standard deviations (delta method from the output-error covariance) and the 99 % Bode band.
+    for (auto [key, cs] : {std::pair{"first_order", &a.first}, std::pair{"second_order", &a.second}}) {
+      j[key]["uncertainty"] = uncertainty_json(*cs);
+      if (!cs->covariance.empty())
+        j[key]["bode_band"] = bode_band_json(bode_band(*cs, a.spectrum.omega, a.sample_time, a.delay_samples));
+    }
+    j["estimation_samples"] = a.samples;
+    if (r.validation)
+      j["validation"] = {{"source", r.holdout_first > 0 ? "holdout" : "file"},
+                         {"file", r.holdout_first > 0 ? Json(nullptr) : Json(validate_file)},  // holdout: "log"
+                         {"first_sample", r.holdout_first},
+                         {"samples", r.holdout_first > 0 ? r.channel.input.size() - r.holdout_first
+                                                         : r.validation_samples},
+                         {"holdout_fraction", r.holdout_first > 0 ? Json(holdout) : Json(nullptr)}};
+    else
+      j["validation"] = {{"source", "none"}};
     if (r.validation) {
       j["fir"]["validation_fit_percent"] = json_number(r.validation->fir);
       j["first_order"]["validation_fit_percent"] = json_number(r.validation->first);
       j["second_order"]["validation_fit_percent"] = json_number(r.validation->second);
+    }
+    j["excitation"] = {{"pe_order", a.excitation.pe_order},
+                       {"pe_order_tested", a.excitation.tested},
+                       {"eigenvalue_ratios", vec_json(a.excitation.eigenvalue_ratios)},
+                       {"rank_tolerance", opt.pe_rank_tolerance},
+                       {"coherent_fraction", json_number(a.coherent_fraction)},
+                       {"coherence_threshold", opt.coherence_threshold}};
+    j["any_accepted"] = a.any_accepted();
+    {
+      Json t = Json::array();
+      for (const auto& c : a.candidates)
+        t.push_back({{"family", c.family}, {"order", c.order}, {"delay_samples", c.delay}, {"parameters", c.parameters},
+                     {"sse", json_number(c.sse)}, {"aic", json_number(c.aic)}, {"fpe", json_number(c.fpe)}});
+      auto best = [&](int i) -> Json {
+        if (i < 0) return nullptr;
+        const auto& c = a.candidates[static_cast<std::size_t>(i)];
+        return {{"order", c.order}, {"delay_samples", c.delay}, {"aic", json_number(c.aic)}};
+      };
+      j["order_selection"] = {{"criterion", "AIC = N ln(SSE/N) + 2k; FPE = SSE/N (1 + k/N)/(1 - k/N)"},
+                              {"candidates", t},
+                              {"best_fir", best(a.best_fir)},
+                              {"best_continuous", best(a.best_continuous)}};
     }
     Json bands = Json::array();
     for (auto [lo, hi] : a.low_coherence_bands) bands.push_back(Json::array({lo, hi}));
@@ -317,6 +464,15 @@ struct IdentifyActuatorCmd {
     j["method"] = spectrum_only ? "F = Sxy/Sxx (Welch) only" : kMethod;
     j["units"] = "s, rad/s; gains in output unit per input unit";
     j["sample_time"] = log.sample_time;
+    if (!sample_time)
+      j["sampling"] = {{"time_column_unit", time_unit},
+                       {"logged_rows", log.logged_rows},
+                       {"median_step", log.median_step},
+                       {"max_step_deviation", log.max_step_deviation},
+                       {"resampled", log.resampled},
+                       {"resample_method", log.resampled ? Json("linear interpolation between the two logged "
+                                                                "neighbours of each grid time")
+                                                         : Json(nullptr)}};
     Json arr = Json::array();
     for (const auto& r : runs) arr.push_back(joint_json(r));
     j["joints"] = arr;
@@ -326,6 +482,13 @@ struct IdentifyActuatorCmd {
   void print_summary(const std::vector<JointRun>& runs, const ActuatorLog& log) const {
     fmt::print("Actuator input-filter identification (thesis 6.3.1) of {}: {} samples, T = {:.6g} s\n",
                log_file, log.rows, log.sample_time);
+    if (!sample_time)
+      fmt::print("Sampling: median time step {:.6g} s, max |dt - median| {:.3g} s{}\n", log.median_step,
+                 log.max_step_deviation,
+                 log.resampled ? fmt::format("; resampled to T = {:.6g} s by linear interpolation ({} logged rows, {} "
+                                             "on the grid)",
+                                             log.sample_time, log.logged_rows, log.rows)
+                               : std::string());
     for (const auto& r : runs) {
       const auto& a = r.result;
       fmt::print("{}{} -> {}\n", r.joint ? fmt::format("joint {}: ", r.joint) : std::string(),
@@ -342,10 +505,17 @@ struct IdentifyActuatorCmd {
       else if (r.dead_time)
         fmt::print(" = {:.6g} controller samples at T = {:.6g} s: not a whole number", r.dead_time->exact, *T_ctrl);
       fmt::print("\n");
+      if (r.holdout_first > 0)
+        fmt::print("  validation    held out: the last {:g} % of the log ({} samples from sample {}); estimated on the "
+                   "first {} samples\n",
+                   100 * holdout, r.channel.input.size() - r.holdout_first, r.holdout_first, a.samples);
+      else if (r.validation)
+        fmt::print("  validation    {} ({} samples)\n", validate_file, r.validation_samples);
       std::string taps;
       for (double h : a.fir.model.taps) taps += fmt::format("{}{:.4g}", taps.empty() ? "" : ", ", h);
       auto vfit = [&](double v) { return r.validation ? fmt::format(", validation {:.2f} %", v) : std::string(); };
-      fmt::print("  FIR ({} taps) [{}], DC gain {:.4g}, fit {:.2f} %{}\n", a.fir.model.taps.size(), taps,
+      fmt::print("  FIR ({} taps, lags 0..{}, first significant lag {}) [{}], DC gain {:.4g}, fit {:.2f} %{}\n",
+                 a.fir.model.taps.size(), a.fir.model.taps.size() - 1, a.fir.delay_samples, taps,
                  a.fir.dc_gain, a.fir.fit_percent, vfit(r.validation ? r.validation->fir : 0));
       fmt::print("  first order   {} / ({}): pole {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}\n",
                  fmt_poly(a.first.tf.num), fmt_poly(a.first.tf.den), fmt_pole(a.first.poles[0]),
@@ -357,6 +527,29 @@ struct IdentifyActuatorCmd {
                  fmt_poly(a.second.tf.num), fmt_poly(a.second.tf.den), ps, a.second.dc_gain,
                  fmt_w(a.second.bandwidth_3db), a.second.fit_percent,
                  vfit(r.validation ? r.validation->second : 0));
+      fmt::print("  excitation    persistently exciting of order {}{} (tested up to {}); {:.0f} % of the bins with "
+                 "coherence >= {:g}\n",
+                 a.excitation.pe_order, a.excitation.pe_order == a.excitation.tested ? " or more" : "",
+                 a.excitation.tested, 100 * a.coherent_fraction, opt.coherence_threshold);
+      for (auto [name, ok, why] : {std::tuple{"FIR", a.fir.accepted, a.fir.reason},
+                                   std::tuple{"first order", a.first.accepted, a.first.reason},
+                                   std::tuple{"second order", a.second.accepted, a.second.reason}})
+        if (!ok) fmt::print("  REJECTED      {}: {}\n", name, why);
+      if (a.best_fir >= 0 && a.best_continuous >= 0) {
+        const auto& bf = a.candidates[static_cast<std::size_t>(a.best_fir)];
+        const auto& bc = a.candidates[static_cast<std::size_t>(a.best_continuous)];
+        fmt::print("  AIC           best FIR {} taps (lags 0..{}); best continuous order {} at dead time {} "
+                   "({} candidates, --json lists them)\n",
+                   bf.order, bf.order - 1, bc.order, bc.delay, a.candidates.size());
+      }
+      auto rs = [](const ResidualAnalysis& q) {
+        return fmt::format("{} (max |r_e| {:.3g}), {} (max |r_eu| {:.3g})", q.whiteness_pass ? "white" : "NOT white",
+                           q.max_autocorrelation, q.independence_pass ? "independent" : "NOT independent",
+                           q.max_cross_correlation);
+      };
+      fmt::print("  residuals     {} lags, simultaneous 99 % band {:.3g}: FIR {}; first order {}; second order {}\n",
+                 a.second.residuals.lags, a.second.residuals.simultaneous_bound_99, rs(a.fir.residuals),
+                 rs(a.first.residuals), rs(a.second.residuals));
     }
   }
 
@@ -395,6 +588,38 @@ struct IdentifyActuatorCmd {
     f.commit();
   }
 
+  void write_frd(const std::vector<JointRun>& runs, const std::vector<std::string>& inputs) const {
+    std::vector<FrdData> chans;
+    for (const auto& r : runs) {
+      const auto& a = r.result;
+      FrdData c;
+      c.joint = joints_spec.empty() ? 0 : r.joint;
+      c.sample_time = a.sample_time;
+      c.omega = a.spectrum.omega;
+      c.response = a.spectrum.F;
+      c.coherence = a.spectrum.coherence;
+      if (!spectrum_only) {  // accepted models only; continuous ones as c2d(tf(num, den, 'InputDelay', d T), T, 'zoh')
+        if (a.fir.accepted) {
+          FrdModel m{"fir", a.fir.model.taps, std::vector<double>(a.fir.model.taps.size(), 0.0), a.sample_time, 0.0};
+          m.den[0] = 1.0;
+          c.models.push_back(m);
+        }
+        const double delay = a.delay_samples * a.sample_time;
+        if (a.first.accepted) c.models.push_back({"first_order", a.first.tf.num, a.first.tf.den, 0.0, delay});
+        if (a.second.accepted) c.models.push_back({"second_order", a.second.tf.num, a.second.tf.den, 0.0, delay});
+      }
+      chans.push_back(std::move(c));
+    }
+    AtomicOutputFile f(frd_file, inputs);
+    const bool mat = frd_file.size() >= 4 && (frd_file.substr(frd_file.size() - 4) == ".mat" ||
+                                              frd_file.substr(frd_file.size() - 4) == ".MAT");
+    if (mat)
+      write_frd_mat(f.temp_path(), chans);  // matio writes the temporary file; commit() renames it
+    else
+      write_frd_csv(f.stream(), chans);
+    f.commit();
+  }
+
   void write_plot(const std::vector<JointRun>& runs) const {
     std::vector<plot::Panel> panels;
     auto db = [](std::complex<double> z) { return 20.0 * std::log10(std::abs(z)); };
@@ -420,6 +645,17 @@ struct IdentifyActuatorCmd {
                             mags(a.fir.model.response(S.omega, a.sample_time)), false, true});
         p.series.push_back({"first order", w, mags(a.first.tf.response_zoh(S.omega, a.sample_time, a.delay_samples))});
         p.series.push_back({"second order", w, mags(a.second.tf.response_zoh(S.omega, a.sample_time, a.delay_samples))});
+        if (!a.second.covariance.empty()) {  // the 99 % band of the second-order magnitude (delta method)
+          const BodeBand b = bode_band(a.second, S.omega, a.sample_time, a.delay_samples);
+          std::vector<double> lo, hi;
+          for (std::size_t k = 1; k < b.omega.size(); ++k) {
+            hi.push_back(20 * std::log10(b.magnitude[k] + b.z * b.magnitude_std[k]));
+            lo.push_back(20 * std::log10(std::max(b.magnitude[k] - b.z * b.magnitude_std[k], 1e-300)));
+          }
+          const int c = 8;
+          p.series.push_back({"second order 99 % band", w, hi, false, true, c});
+          p.series.push_back({"", w, lo, false, true, c});
+        }
         p.hlines.push_back(db(a.second.dc_gain) - 10 * std::log10(2.0));
         if (std::isfinite(a.second.bandwidth_3db)) p.vlines.push_back(a.second.bandwidth_3db);
       }
@@ -436,13 +672,23 @@ struct IdentifyActuatorCmd {
     j["output"] = r.channel.output_column;
     // The dead time with its units: seconds, controller samples at the tuning file's sample_time
     // (only with --tuning: a model file has no controller), and log samples at log_sample_time.
-    j["dead_time_s"] = r.dead_time ? r.dead_time->seconds : a.delay_samples * a.sample_time;
-    if (r.dead_time) j["dead_time_samples"] = r.dead_time->samples;
-    j["log_dead_time_samples"] = a.delay_samples;
-    Json body = m == ActuatorModel::kFir           ? fir_json(a.fir)
+    if (m == ActuatorModel::kFir) {  // the taps start at lag 0: no separate dead time
+      j["dead_time_s"] = 0.0;
+      if (r.dead_time) j["dead_time_samples"] = 0;
+      j["log_dead_time_samples"] = 0;
+    } else {
+      j["dead_time_s"] = r.dead_time ? r.dead_time->seconds : a.delay_samples * a.sample_time;
+      if (r.dead_time) j["dead_time_samples"] = r.dead_time->samples;
+      j["log_dead_time_samples"] = a.delay_samples;
+    }
+    Json body = m == ActuatorModel::kFir           ? fir_json(a.fir, a.sample_time)
                 : m == ActuatorModel::kFirstOrder ? first_json(a.first)
                                                   : second_json(a.second);
-    for (auto it = body.begin(); it != body.end(); ++it) j[it.key()] = it.value();
+    // Only the keys the tuning-file reader knows (control_io read_actuator): the diagnostics
+    // (residual_analysis, accepted, ...) stay in the --json report.
+    for (const char* k : {"taps", "gain", "pole", "numerator", "denominator", "poles", "dc_gain", "bandwidth_3db",
+                          "fit_percent", "converged"})
+      if (body.contains(k)) j[k] = body[k];
     return j;
   }
 
@@ -565,15 +811,26 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
     auto* t = a->add_option("--time", cmd->time_col,
                             "Time column in s (default 'time', else 't'); must increase regularly");
     add_nan_option(a, cmd->nan);
+    a->add_option("--time-unit", cmd->time_unit, "Unit of the time column: s (default), ms, us or ns");
+    a->add_option("--resample", cmd->resample,
+                  "Put a log with jittered time stamps on a uniform grid of step T s (linear interpolation) "
+                  "before the spectral and output-error methods");
     a->add_option("--sample-time", cmd->sample_time, "Sample time T in s (then no time column is read)")->excludes(t);
     a->add_option("--time-tolerance", cmd->time_tolerance,
                   "Allowed relative deviation of a time step from the median step (default 0.01)");
     a->add_option("--joints", cmd->joints_spec, "Joints to identify, e.g. 1..7 or 1,3: expands {i} in the column options");
     a->add_option("--validate", cmd->validate_file, "Second log: report each model's fit on it");
-    a->add_option("--fir-taps", cmd->opt.fir_taps, "FIR length (default 4, as (6.10))");
+    a->add_option("--holdout", cmd->holdout,
+                  "Without --validate: estimate on the first 1 - F of the log, validate on its last F "
+                  "(default 0.25; 0: estimate on every sample, no validation)")
+        ->check(CLI::Range(0.0, 0.9));
+    a->add_option("--fir-taps", cmd->opt.fir_taps, "FIR taps after the dead time d (default 4, as (6.10)); the FIR covers lags 0 .. d + N - 1");
     a->add_option("--max-delay", cmd->opt.max_delay, "Largest dead time tried, samples (default 10)");
     a->add_option("--delay", cmd->opt.fixed_delay, "Use this dead time (samples) instead of searching")
         ->check(CLI::NonNegativeNumber);
+    a->add_option("--resid-lags", cmd->opt.residuals.lags,
+                  "Lags of the residual analysis (whiteness, input cross-correlation at -M..M; default 25, "
+                  "as MATLAB resid)");
     a->add_option("--window", cmd->window, "Welch window: hann (default), hamming, boxcar");
     a->add_option("--segment", cmd->segment, "Welch segment length in samples (default 256)");
     a->add_option("--overlap", cmd->opt.welch.overlap, "Welch segment overlap fraction in [0, 1) (default 0.5)");
@@ -587,6 +844,10 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     a->add_option("--curve", cmd->curve_file,
                   "CSV: w, freq_hz, |F|, phase_deg, coherence, pxx, pyy and each model's ZOH response (with delay)");
+    a->add_option("--frd", cmd->frd_file,
+                  "Empirical frequency response and the accepted models (numerator/denominator) for MATLAB frd/tf "
+                  "and python-control: .mat (MATLAB 5) by extension, else CSV with columns omega_rad_s, real, imag, "
+                  "magnitude, phase_deg, coherence (see README)");
     a->add_option("--plot", cmd->plot_file, "Bode magnitude plot of data and models (PNG or SVG, Fig. 6.4)");
     a->add_option("--model", cmd->model, "Model written by -o: first, second (default) or fir");
     a->add_option("--tuning", cmd->tuning_in, "Tuning file to extend with section \"actuator\" (needs -o)");

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include <fmt/format.h>
 
@@ -12,17 +13,60 @@
 namespace teletune::ident {
 namespace {
 
+std::vector<double> residual(const std::vector<double>& y, const std::vector<double>& yhat) {
+  std::vector<double> e(y.size());
+  for (std::size_t k = 0; k < y.size(); ++k) e[k] = y[k] - yhat[k];
+  return e;
+}
+
 ContinuousSummary summarise(const OeFitResult& f, const std::vector<double>& u,
-                            const std::vector<double>& y, double Ts, int delay) {
+                            const std::vector<double>& y, double Ts, int delay,
+                            const ResidualOptions& ro) {
   ContinuousSummary s;
   s.tf = f.tf;
   s.poles = f.tf.poles();
   s.dc_gain = f.tf.dc_gain();
   s.bandwidth_3db = f.tf.bandwidth_3db();
-  s.fit_percent = fit_percent(y, f.tf.simulate_zoh(u, Ts, delay));
+  const std::vector<double> yhat = f.tf.simulate_zoh(u, Ts, delay);
+  s.fit_percent = fit_percent(y, yhat);
+  s.residuals = analyse_residuals(u, residual(y, yhat), ro);
+  s.covariance = oe_covariance(u, y, Ts, delay, f.tf);
+  s.dc_gain_std = delta_method_std(f.tf, s.covariance, [](const ContinuousTf& g) { return g.dc_gain(); });
+  s.bandwidth_std = delta_method_std(f.tf, s.covariance, [](const ContinuousTf& g) { return g.bandwidth_3db(); });
+  for (std::size_t i = 0; i < s.poles.size(); ++i) {
+    // Poles sorted by imaginary part descending in every perturbed model too, so index i follows pole i.
+    const double re = delta_method_std(f.tf, s.covariance, [i](const ContinuousTf& g) { return g.poles()[i].real(); });
+    const double im = delta_method_std(f.tf, s.covariance, [i](const ContinuousTf& g) { return g.poles()[i].imag(); });
+    s.pole_std.emplace_back(re, im);
+  }
   s.converged = f.converged;
   s.iterations = f.iterations;
   return s;
+}
+
+void reject(bool& accepted, std::string& reason, const std::string& why) {
+  accepted = false;
+  reason += (reason.empty() ? "" : "; ") + why;
+}
+
+double rms(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x * x;
+  return v.empty() ? 0.0 : std::sqrt(s / static_cast<double>(v.size()));
+}
+
+/// The rejections common to every model: fit below the mean's, parameters the input cannot excite.
+void check_model(bool& accepted, std::string& reason, double fit, int params, const std::string& what,
+                 const Excitation& ex) {
+  if (std::isfinite(fit) && fit < 0)
+    reject(accepted, reason, fmt::format("it fits worse than the mean (fit {:.4g} %)", fit));
+  else if (!std::isfinite(fit) && accepted)
+    reject(accepted, reason, "its fit is not finite");
+  if (ex.pe_order < std::min(params, ex.tested))
+    reject(accepted, reason,
+           fmt::format("the input is persistently exciting of order {} only, the {} has {} parameters "
+                       "(excite more frequencies: noise, a chirp or a multisine)",
+                       ex.pe_order, what, params));
 }
 
 bool is_constant(const std::vector<double>& v) {
@@ -48,11 +92,17 @@ std::vector<double> take_column(CsvTable& t, const std::string& name,
 void ActuatorIdentOptions::validate() const {
   welch.validate();
   fit.validate();
+  residuals.validate();
+  if (fir_max_taps < 0 || fir_max_taps > 1000)
+    throw UsageError(fmt::format("FIR lengths for AIC {} must be in 0..1000", fir_max_taps));
   if (fir_taps < 1 || fir_taps > 1000)
     throw UsageError(fmt::format("--fir-taps {} must be in 1..1000", fir_taps));
   if (max_delay < 0 || max_delay > 1000)
     throw UsageError(fmt::format("--max-delay {} must be in 0..1000", max_delay));
   if (fixed_delay > 1000) throw UsageError(fmt::format("--delay {} must be at most 1000", fixed_delay));
+  if (!(pe_rank_tolerance > 0 && pe_rank_tolerance < 1))
+    throw UsageError(fmt::format("excitation rank tolerance {} must be in (0, 1)", pe_rank_tolerance));
+  if (!(explode_ratio > 1)) throw UsageError(fmt::format("explode ratio {} must be > 1", explode_ratio));
   if (!(coherence_threshold >= 0 && coherence_threshold <= 1))
     throw UsageError(fmt::format("coherence threshold {} must be in [0, 1]", coherence_threshold));
 }
@@ -91,6 +141,12 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
       } catch (const ComputationError&) {
       }
       r.delay_sse.push_back(sse);
+      if (std::isfinite(sse)) r.candidates.push_back({"continuous", 2, d, 4, sse, 0, 0});
+      try {
+        const double s1 = fit_output_error(u, y, Ts, d, 1, quick).sse;
+        if (std::isfinite(s1)) r.candidates.push_back({"continuous", 1, d, 2, s1, 0, 0});
+      } catch (const ComputationError&) {
+      }
       if (sse < best) {
         best = sse;
         r.delay_samples = d;
@@ -131,15 +187,96 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
   }
 
   // 3. FIR (6.10).
-  r.fir.model = fit_fir(u, y, d, opt.fir_taps);
-  r.fir.dc_gain = r.fir.model.dc_gain();
-  r.fir.fit_percent = fit_percent(y, r.fir.model.simulate(u));
+  ExcitationOptions eo;
+  eo.order = std::max(d + opt.fir_taps, 6);
+  eo.rank_tolerance = opt.pe_rank_tolerance;
+  r.excitation = persistence_of_excitation(u, eo);
+  try {
+    r.fir.model = fit_fir(u, y, 0, d + opt.fir_taps);
+    r.fir.delay_samples = std::max(0, r.fir.model.first_significant_lag(normal_quantile(0.995)));
+    r.fir.dc_gain = r.fir.model.dc_gain();
+    const std::vector<double> yhat = r.fir.model.simulate(u);
+    r.fir.fit_percent = fit_percent(y, yhat);
+    r.fir.residuals = analyse_residuals(u, residual(y, yhat), opt.residuals);
+  } catch (const ComputationError& e) {
+    r.fir.model.delay = 0;
+    r.fir.dc_gain = r.fir.fit_percent = std::numeric_limits<double>::quiet_NaN();
+    reject(r.fir.accepted, r.fir.reason, fmt::format("the fit failed: {}", e.what()));
+  }
+  if (r.fir.accepted) {
+    double l1 = 0;
+    for (double h : r.fir.model.taps) l1 += std::abs(h);
+    const double ru = rms(u), ry = rms(y);
+    if (!(l1 * ru <= opt.explode_ratio * ry))
+      reject(r.fir.accepted, r.fir.reason,
+             fmt::format("the taps explode: sum |h| rms(u) = {:.3g} is more than {:g} times rms(y) = {:.3g}",
+                         l1 * ru, opt.explode_ratio, ry));
+  }
+  check_model(r.fir.accepted, r.fir.reason, r.fir.fit_percent, d + opt.fir_taps,
+              fmt::format("{}-tap FIR", d + opt.fir_taps), r.excitation);
 
   // 4. Continuous models by output error on the ZOH discretisation (6.11)-(6.12).
-  if (opt.progress) opt.progress("first-order output-error fit");
-  r.first = summarise(fit_output_error(u, y, Ts, d, 1, opt.fit), u, y, Ts, d);
-  if (opt.progress) opt.progress("second-order output-error fit");
-  r.second = summarise(fit_output_error(u, y, Ts, d, 2, opt.fit), u, y, Ts, d);
+  for (int order : {1, 2}) {
+    if (opt.progress) opt.progress(order == 1 ? "first-order output-error fit" : "second-order output-error fit");
+    ContinuousSummary& cs = order == 1 ? r.first : r.second;
+    try {
+      cs = summarise(fit_output_error(u, y, Ts, d, order, opt.fit), u, y, Ts, d, opt.residuals);
+      cs.accepted = true;
+    } catch (const ComputationError& e) {
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      cs.tf = order == 1 ? first_order(nan, nan) : second_order(nan, nan, nan, nan);
+      cs.poles = cs.tf.poles();
+      cs.dc_gain = cs.bandwidth_3db = cs.fit_percent = nan;
+      cs.converged = false;
+      reject(cs.accepted, cs.reason, fmt::format("the fit failed: {}", e.what()));
+    }
+    check_model(cs.accepted, cs.reason, cs.fit_percent, 2 * order,
+                order == 1 ? "first-order model K/(s+p)" : "second-order model", r.excitation);
+  }
+  // 5b. Order selection table.
+  if (opt.fixed_delay >= 0)
+    for (const ContinuousSummary* cs : {&r.first, &r.second})
+      if (std::isfinite(cs->fit_percent)) {
+        const std::vector<double> yhat = cs->tf.simulate_zoh(u, Ts, d);
+        double sse = 0;
+        for (std::size_t k = 0; k < y.size(); ++k) sse += (y[k] - yhat[k]) * (y[k] - yhat[k]);
+        r.candidates.push_back({"continuous", cs->tf.order(), d, 2 * cs->tf.order(), sse, 0, 0});
+      }
+  {
+    const int lmax = opt.fir_max_taps > 0 ? opt.fir_max_taps : std::min(64, std::max(2 * (d + opt.fir_taps), 12));
+    for (int L = 1; L <= lmax; ++L) {
+      check_interrupted();
+      try {
+        const FirModel m = fit_fir(u, y, 0, L);
+        const std::vector<double> yhat = m.simulate(u);
+        double sse = 0;
+        for (std::size_t k = 0; k < y.size(); ++k) sse += (y[k] - yhat[k]) * (y[k] - yhat[k]);
+        r.candidates.push_back({"fir", L, 0, L, sse, 0, 0});
+      } catch (const Error&) {
+        break;  // rank deficient or too short from here on
+      }
+    }
+    const double N = static_cast<double>(y.size());
+    for (std::size_t i = 0; i < r.candidates.size(); ++i) {
+      auto& c = r.candidates[i];
+      const double V = std::max(c.sse, std::numeric_limits<double>::min()) / N, k = c.parameters;
+      c.aic = N * std::log(V) + 2 * k;
+      c.fpe = k < N ? V * (1 + k / N) / (1 - k / N) : std::numeric_limits<double>::infinity();
+      int& best = c.family == "fir" ? r.best_fir : r.best_continuous;
+      if (best < 0 || c.aic < r.candidates[static_cast<std::size_t>(best)].aic) best = static_cast<int>(i);
+    }
+  }
+  {
+    const auto& c = r.spectrum.coherence;
+    std::size_t good = 0;
+    for (std::size_t k = 1; k < c.size(); ++k) good += c[k] >= opt.coherence_threshold;
+    r.coherent_fraction = c.size() > 1 ? static_cast<double>(good) / static_cast<double>(c.size() - 1) : 0.0;
+  }
+  for (const auto* m : {&r.fir.reason, &r.first.reason, &r.second.reason})
+    if (!m->empty())
+      r.warnings.push_back(fmt::format("{} model rejected: {}",
+                                       m == &r.fir.reason ? "FIR" : m == &r.first.reason ? "first-order" : "second-order",
+                                       *m));
   if (!r.first.converged)
     r.warnings.push_back("first-order fit stopped before convergence (iteration limit)");
   if (!r.second.converged)
@@ -156,10 +293,69 @@ ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector
   if (u.size() != y.size() || u.empty())
     throw InputError({}, "validation data: input and output must have the same, non-zero length");
   ValidationFits v;
-  v.fir = fit_percent(y, r.fir.model.simulate(u));
+  v.fir = r.fir.model.taps.empty() ? std::numeric_limits<double>::quiet_NaN() : fit_percent(y, r.fir.model.simulate(u));
   v.first = fit_percent(y, r.first.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
   v.second = fit_percent(y, r.second.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
   return v;
+}
+
+BodeBand bode_band(const ContinuousSummary& m, const std::vector<double>& omega, double Ts, int delay) {
+  BodeBand b;
+  b.z = normal_quantile(0.995);
+  b.omega = omega;
+  const auto H = m.tf.response_zoh(omega, Ts, delay);
+  for (std::size_t k = 0; k < omega.size(); ++k) {
+    const std::vector<double> w1 = {omega[k]};
+    const double ph0 = std::arg(H[k]);
+    b.magnitude.push_back(std::abs(H[k]));
+    b.phase_deg.push_back(ph0 * 180 / std::numbers::pi);
+    b.magnitude_std.push_back(delta_method_std(
+        m.tf, m.covariance, [&](const ContinuousTf& g) { return std::abs(g.response_zoh(w1, Ts, delay)[0]); }));
+    // The phase relative to the nominal one (no wrap between the perturbed evaluations).
+    b.phase_std_deg.push_back(180 / std::numbers::pi * delta_method_std(m.tf, m.covariance, [&](const ContinuousTf& g) {
+      return std::arg(g.response_zoh(w1, Ts, delay)[0] / H[k]);
+    }));
+  }
+  return b;
+}
+
+ValidationFits validate_actuator_tail(const ActuatorIdentResult& r, const std::vector<double>& u,
+                                      const std::vector<double>& y, std::size_t first) {
+  if (u.size() != y.size() || first >= u.size())
+    throw InputError({}, "held-out validation: the validation part is empty");
+  const auto tail = [&](const std::vector<double>& v) {
+    return std::vector<double>(v.begin() + static_cast<long>(first), v.end());
+  };
+  const std::vector<double> yv = tail(y);
+  ValidationFits v;
+  v.fir = r.fir.model.taps.empty() ? std::numeric_limits<double>::quiet_NaN()
+                                   : fit_percent(yv, tail(r.fir.model.simulate(u)));
+  v.first = fit_percent(yv, tail(r.first.tf.simulate_zoh(u, r.sample_time, r.delay_samples)));
+  v.second = fit_percent(yv, tail(r.second.tf.simulate_zoh(u, r.sample_time, r.delay_samples)));
+  return v;
+}
+
+bool reject_on_validation(ActuatorIdentResult& r, const ValidationFits& v) {
+  bool any = false;
+  auto one = [&](bool& accepted, std::string& reason, double fit, const char* name) {
+    if (std::isfinite(fit) && fit < 0) {
+      reject(accepted, reason, fmt::format("it fits worse than the mean on the validation data (fit {:.4g} %)", fit));
+      r.warnings.push_back(fmt::format("{} model rejected: {}", name, reason));
+      r.status = IdentStatus::kWarning;
+      any = true;
+    }
+  };
+  one(r.fir.accepted, r.fir.reason, v.fir, "FIR");
+  one(r.first.accepted, r.first.reason, v.first, "first-order");
+  one(r.second.accepted, r.second.reason, v.second, "second-order");
+  return any;
+}
+
+std::size_t holdout_split(std::size_t n, double fraction, std::size_t min_est, std::size_t min_val) {
+  if (!(fraction > 0 && fraction < 1)) return 0;
+  const auto est = static_cast<std::size_t>(std::llround((1.0 - fraction) * static_cast<double>(n)));
+  if (est < min_est || est >= n || n - est < min_val) return 0;
+  return est;
 }
 
 ActuatorLog read_actuator_log(const std::string& path,
@@ -199,8 +395,24 @@ ActuatorLog read_actuator_log(const std::string& path,
     throw InputError(InputLocation(path), fmt::format(
         "the log has {} data rows, fewer than one Welch segment ({} samples)", t.rows(),
         std::max<std::size_t>(min_rows, 3)));
+  if (!(time.unit > 0) || !(time.resample >= 0))
+    throw UsageError(fmt::format("time unit {} and resample step {} must be positive", time.unit, time.resample));
+  if (!use_time_column && !(time.sample_time >= kMinSampleTime && time.sample_time <= kMaxSampleTime))
+    throw UsageError(fmt::format("--sample-time {} s is implausible (outside {:g}..{:g} s)", time.sample_time,
+                                 kMinSampleTime, kMaxSampleTime));
+  if (time.resample > 0 && !(time.resample >= kMinSampleTime && time.resample <= kMaxSampleTime))
+    throw UsageError(fmt::format("--resample {} s is implausible (outside {:g}..{:g} s)", time.resample,
+                                 kMinSampleTime, kMaxSampleTime));
+  log.logged_rows = t.rows();
+  std::vector<double> grid;  // resampling: the uniform times, and per row the interval it falls in
+  std::vector<std::size_t> cell;
+  std::vector<double> frac;
   if (use_time_column) {
-    const auto& tc = t.column(time.column);
+    auto& tcm = t.columns[static_cast<std::size_t>(
+        std::find(t.names.begin(), t.names.end(), time.column) - t.names.begin())];
+    if (time.unit != 1.0)
+      for (double& v : tcm) v *= time.unit;
+    const auto& tc = tcm;
     for (std::size_t k = 1; k < tc.size(); ++k)
       if (!(tc[k] > tc[k - 1]))
         throw InputError(col_loc(time.column, t.line_of_row[k]),
@@ -210,18 +422,45 @@ ActuatorLog read_actuator_log(const std::string& path,
     for (std::size_t k = 1; k < tc.size(); ++k) steps[k - 1] = tc[k] - tc[k - 1];
     std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
     const double ref = steps[steps.size() / 2];
-    for (std::size_t k = 1; k < tc.size(); ++k) {
+    log.median_step = ref;
+    for (std::size_t k = 1; k < tc.size(); ++k)
+      log.max_step_deviation = std::max(log.max_step_deviation, std::abs(tc[k] - tc[k - 1] - ref));
+    if (!(ref >= kMinSampleTime && ref <= kMaxSampleTime))
+      throw InputError(col_loc(time.column, t.line_of_row[1]),
+                       fmt::format("implausible sample time: the median time step is {:.6g} s (outside {:g}..{:g} s); "
+                                   "is the time column in another unit (--time-unit ms|us|ns)?",
+                                   ref, kMinSampleTime, kMaxSampleTime));
+    for (std::size_t k = 1; k < tc.size() && !(time.resample > 0); ++k) {
       const double dt = tc[k] - tc[k - 1];
       if (std::abs(dt - ref) > time.tolerance * ref)
         throw InputError(col_loc(time.column, t.line_of_row[k]),
                          fmt::format("irregular sampling: time step {:.6g} s, the median step is "
-                                     "{:.6g} s (tolerance {:g} %); resample the log first{}",
+                                     "{:.6g} s (tolerance {:g} %); put the log on a uniform grid with --resample T (linear interpolation){}",
                                      dt, ref, 100 * time.tolerance,
                                      t.missing.rows_dropped > 0
                                          ? " (--nan drop removed rows; --nan interpolate keeps the grid)"
                                          : ""));
     }
     log.sample_time = (tc.back() - tc.front()) / static_cast<double>(tc.size() - 1);
+    if (time.resample > 0) {
+      const double T = time.resample;
+      const auto n = static_cast<std::size_t>(std::floor((tc.back() - tc.front()) / T * (1 + 1e-12))) + 1;
+      std::size_t j = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const double tk = std::min(tc.front() + static_cast<double>(k) * T, tc.back());
+        while (j + 2 < tc.size() && tc[j + 1] < tk) ++j;
+        grid.push_back(tk);
+        cell.push_back(j);
+        frac.push_back(std::clamp((tk - tc[j]) / (tc[j + 1] - tc[j]), 0.0, 1.0));
+      }
+      if (grid.size() < std::max<std::size_t>(min_rows, 3))
+        throw InputError(InputLocation(path), fmt::format("resampled at {} s the log has {} rows, fewer than one "
+                                                          "Welch segment ({} samples)",
+                                                          T, grid.size(), std::max<std::size_t>(min_rows, 3)));
+      log.sample_time = T;
+      log.rows = grid.size();
+      log.resampled = true;
+    }
   } else {
     log.sample_time = time.sample_time;
   }
@@ -231,6 +470,14 @@ ActuatorLog read_actuator_log(const std::string& path,
     c.output_column = out;
     c.input = take_column(t, in, columns);
     c.output = take_column(t, out, columns);
+    if (log.resampled) {  // linear interpolation between the two logged neighbours of each grid time
+      for (auto* v : {&c.input, &c.output}) {
+        std::vector<double> r(grid.size());
+        for (std::size_t k = 0; k < grid.size(); ++k)
+          r[k] = (*v)[cell[k]] + frac[k] * ((*v)[cell[k] + 1] - (*v)[cell[k]]);
+        *v = std::move(r);
+      }
+    }
     if (is_constant(c.input))
       throw InputError(col_loc(in, 0), "the input column is constant: nothing excites the filter");
     if (is_constant(c.output))

@@ -6,9 +6,23 @@
 //      filter's own lag). The ZOH model of a strictly proper filter already lags one sample, so
 //      the thesis's one-sample read delay tau(t) = tau_fw(t - 1) appears as d = 1;
 //   2. the empirical response F = Sxy/Sxx (6.8) and coherence, Welch-averaged (spectral.hpp);
-//   3. an FIR model (6.10) by least squares (fir.hpp);
+//   3. an FIR model (6.10) by least squares (fir.hpp) over the lags 0 .. d + fir_taps - 1: from
+//      the first possible lag, so a small leading tap before the dead time d chosen for the
+//      continuous models is not cut off; its own dead time is the first lag whose tap differs
+//      from 0 at 99 % (FirSummary::delay_samples);
 //   4. K/(s+p) (6.12) and (b1 s + b0)/(s^2 + a1 s + a0) (6.11) by output error (tf_fit.hpp);
-//   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data.
+//   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data;
+//   5b. order and delay selection (OrderCandidate): AIC = N ln(SSE/N) + 2k and FPE =
+//      SSE/N (1 + k/N)/(1 - k/N) (Ljung 16.4) over FIR lengths 1..fir_max_taps from lag 0
+//      (k = taps) and continuous orders 1-2 at every dead time tried (k = 2m); the table and the
+//      AIC-best of each family are reported (the models above stay those of --fir-taps and the
+//      dead-time search);
+//   6. residual analysis of every model (residuals.hpp, MATLAB's resid);
+//   7. acceptance: a model is rejected (accepted = false, with the reason) when it fits worse
+//      than the mean (fit < 0 %), when its fit failed, when the input is not persistently
+//      exciting of the order its parameters need (excitation.hpp: n taps for an FIR, 2m for a
+//      continuous model of order m), or when the FIR's taps explode (sum |h_i| rms(u) larger
+//      than `explode_ratio` rms(y): an output that large is nowhere in the data).
 #include <cstddef>
 #include <functional>
 #include <string>
@@ -16,7 +30,9 @@
 #include <vector>
 
 #include "teletune/core/csv.hpp"
+#include "teletune/ident/excitation.hpp"
 #include "teletune/ident/fir.hpp"
+#include "teletune/ident/residuals.hpp"
 #include "teletune/ident/spectral.hpp"
 #include "teletune/ident/tf_fit.hpp"
 
@@ -26,11 +42,15 @@ enum class ActuatorModel { kFir, kFirstOrder, kSecondOrder };
 
 struct ActuatorIdentOptions {
   WelchOptions welch;                ///< Hann, 256 samples, 50 % overlap
-  int fir_taps = 4;                  ///< FIR length, as (6.10)
+  int fir_taps = 4;                  ///< FIR taps after the dead time d, as (6.10); d more cover lags 0..d-1
   int max_delay = 10;                ///< dead times 0..max_delay samples are tried
   int fixed_delay = -1;              ///< >= 0: use this dead time, skip the search
   double coherence_threshold = 0.5;  ///< bins below it are reported as unreliable (warning)
   OeFitOptions fit;                  ///< Ceres settings of the output-error fits
+  ResidualOptions residuals;         ///< lags (25) and level (99 %) of the residual analysis
+  double pe_rank_tolerance = 1e-8;   ///< excitation.hpp: eigenvalue ratio counted as singular
+  double explode_ratio = 1e3;        ///< FIR rejected if sum |h| rms(u) > this rms(y)
+  int fir_max_taps = 0;              ///< FIR lengths tried by AIC: 1..this (0: max(2 (d + fir_taps), 12), <= 64)
   /// Called before each step ("dead-time search: d = 3 (4 of 11)", "Welch estimate", ...) so a
   /// caller can show progress on a long log; may be empty. Library code never prints.
   std::function<void(const std::string&)> progress;
@@ -39,9 +59,13 @@ struct ActuatorIdentOptions {
 };
 
 struct FirSummary {
-  FirModel model;
+  FirModel model;  ///< model.delay = 0: the taps are lags 0, 1, ...
+  int delay_samples = 0;  ///< first lag with a tap != 0 at 99 % (0 if none is)
   double dc_gain = 0;
   double fit_percent = 0;
+  ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
+  bool accepted = true;        ///< false: see reason (item 7 above)
+  std::string reason;          ///< why the model is rejected (empty if accepted)
 };
 
 struct ContinuousSummary {
@@ -52,9 +76,35 @@ struct ContinuousSummary {
   double fit_percent = 0;
   bool converged = false;
   int iterations = 0;
+  ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
+  bool accepted = true;        ///< false: see reason (item 7 above)
+  std::string reason;          ///< why the model is rejected (empty if accepted)
+  /// Parameter covariance (oe_covariance: {K, p} or {b1, b0, a1, a0}, row-major) and the
+  /// standard deviations it implies (delta method); NaN where unavailable.
+  std::vector<double> covariance;
+  double dc_gain_std = 0, bandwidth_std = 0;
+  std::vector<std::complex<double>> pole_std;  ///< sd of the real and of the imaginary part of each pole
 };
 
+/// Magnitude and phase of a continuous model's ZOH response with dead time at each w, with
+/// their standard deviations by the delta method from the parameter covariance; the band is
+/// value +- z sd with z = Phi^-1(0.995) (99 %).
+struct BodeBand {
+  std::vector<double> omega, magnitude, magnitude_std, phase_deg, phase_std_deg;
+  double z = 0;
+};
+BodeBand bode_band(const ContinuousSummary& model, const std::vector<double>& omega, double sample_time,
+                   int delay);
+
 enum class IdentStatus { kOk, kWarning };
+
+struct OrderCandidate {
+  std::string family;  ///< "fir" or "continuous"
+  int order = 0;       ///< FIR: taps (lags 0..order-1); continuous: 1 or 2
+  int delay = 0;       ///< continuous: dead time in samples (beyond the ZOH step); FIR: 0
+  int parameters = 0;  ///< k
+  double sse = 0, aic = 0, fpe = 0;
+};
 
 struct ActuatorIdentResult {
   IdentStatus status = IdentStatus::kOk;
@@ -65,8 +115,14 @@ struct ActuatorIdentResult {
   std::vector<double> delay_sse;      ///< second-order output-error SSE per tried dead time
   CrossSpectrum spectrum;
   std::vector<std::pair<double, double>> low_coherence_bands;  ///< [w_lo, w_hi] rad/s
+  Excitation excitation;         ///< persistence of excitation of the input (order tested: max(taps, 6))
+  double coherent_fraction = 0;  ///< share of the bins above DC with coherence >= the threshold
+  /// True when at least one model is accepted.
+  bool any_accepted() const { return fir.accepted || first.accepted || second.accepted; }
   FirSummary fir;
   ContinuousSummary first, second;
+  std::vector<OrderCandidate> candidates;  ///< 5b: every FIR length and (order, dead time) tried
+  int best_fir = -1, best_continuous = -1;  ///< indices into candidates of the AIC minima
 };
 
 /// Runs steps 1-5 on equally spaced samples. Throws InputError for unusable data (lengths,
@@ -80,6 +136,20 @@ struct ValidationFits {
 /// Simulates each identified model (with its dead time) on another log.
 ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector<double>& u,
                                  const std::vector<double>& y);
+/// Held-out validation on the tail of the same log: each model is simulated over the whole
+/// input u (so its state at sample `first` follows from the inputs before it, as it would in the
+/// log: output error uses no measured output) and the fit is computed on samples first..end.
+ValidationFits validate_actuator_tail(const ActuatorIdentResult& r, const std::vector<double>& u,
+                                      const std::vector<double>& y, std::size_t first);
+/// Rejects (accepted = false, reason appended) every model that fits worse than the mean on the
+/// validation data; returns true if it rejected any.
+bool reject_on_validation(ActuatorIdentResult& r, const ValidationFits& v);
+
+/// The automatic held-out split: the first round((1 - fraction) N) samples estimate, the rest
+/// validate (as MATLAB users split ze/zv). Returns 0 (no split) when fraction is 0 or either part
+/// would be too short (estimation below min_estimation, validation below min_validation).
+std::size_t holdout_split(std::size_t samples, double fraction, std::size_t min_estimation,
+                          std::size_t min_validation);
 
 // ---- logs ----
 
@@ -89,7 +159,15 @@ struct TimeBase {
   std::string column;          ///< empty: "time", else "t" (CsvReader::time_column)
   double sample_time = 0;   ///< s; > 0 overrides the column
   double tolerance = 0.01;  ///< allowed relative deviation of each time step from the mean step
+  double unit = 1.0;        ///< seconds per unit of the time column (--time-unit: 1, 1e-3, 1e-6, 1e-9)
+  /// > 0 [s]: put the log on the uniform grid t0, t0 + T, ... <= t_end by linear interpolation
+  /// of every column between the two neighbouring samples (jittered time stamps are then no
+  /// reason to refuse); 0: the time steps must be regular within `tolerance`.
+  double resample = 0;
 };
+
+/// Plausible sample times [s]: a log outside this range has the wrong --time-unit (or none).
+inline constexpr double kMinSampleTime = 1e-6, kMaxSampleTime = 10.0;
 
 struct ActuatorChannel {
   std::string input_column, output_column;
@@ -100,6 +178,10 @@ struct ActuatorLog {
   std::string file;
   double sample_time = 0;
   std::size_t rows = 0;
+  // Sampling as logged (with a time column): the median step and max |dt - median| [s].
+  double median_step = 0, max_step_deviation = 0;
+  std::size_t logged_rows = 0;  ///< rows before resampling
+  bool resampled = false;
   std::vector<ActuatorChannel> channels;
 };
 
