@@ -1,5 +1,5 @@
 # Unit tests per library (tests/<lib>/), CLI integration tests (tests/cli/), benchmarks (tests/bench/).
-foreach(_dir core control control_io network tuning ident sim haptic cli fuzz)
+foreach(_dir core plot control control_io network tuning ident sim haptic cli fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_dir}/CMakeLists.txt)
     add_subdirectory(${_dir})
   endif()

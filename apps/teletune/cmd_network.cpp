@@ -374,16 +374,18 @@ struct PassivityCmd {
 struct SweepCmd {
   SystemOptions sys;
   std::vector<std::string> vary;
-  std::string out_file, format, shard = "1/1";
+  std::string out_file, format, shard = "1/1", plot_file;
   int threads = 0;
   bool quiet = false;
 
   int run() {
+    check_plot_extension(plot_file);
     if (vary.empty()) throw UsageError("--vary NAME=START:STOP:COUNT[:log] is required (repeatable)");
     const std::vector<std::string> names{"mm", "bm", "km", "ms", "bs", "ks", "kp", "kf", "delay"};
     struct Axis {
       int index;
       std::vector<double> values;
+      bool log;
     };
     std::vector<Axis> axes;
     std::vector<std::string> varied;
@@ -398,7 +400,7 @@ struct SweepCmd {
         throw UsageError(fmt::format("--vary: parameter '{}' given twice", name));
       varied.push_back(name);
       RangeSpec r = parse_range(v.substr(eq + 1), "--vary " + name);
-      axes.push_back({static_cast<int>(it - names.begin()), r.values()});
+      axes.push_back({static_cast<int>(it - names.begin()), r.values(), r.log});
     }
     std::map<std::string, double> fill;
     for (std::size_t i = 0; i < axes.size(); ++i) fill[varied[i]] = axes[i].values.front();
@@ -439,6 +441,20 @@ struct SweepCmd {
     if (std::sscanf(shard.c_str(), "%zu/%zu", &K, &N) != 2 || N == 0 || K == 0 || K > N)
       throw UsageError(fmt::format("--shard '{}': expected K/N with 1 <= K <= N", shard));
     const std::size_t first = (K - 1) * total / N, last = K * total / N;
+    // --plot: a heat map of w2 over the two parameters that take more than one value.
+    std::vector<std::size_t> map_axes;
+    for (std::size_t k = 0; k < axes.size(); ++k)
+      if (axes[k].values.size() > 1) map_axes.push_back(k);
+    if (!plot_file.empty()) {
+      if (map_axes.size() != 2)
+        throw UsageError(fmt::format("--plot: a heat map needs exactly two varied parameters (--vary with COUNT > 1), "
+                                     "this sweep varies {}", map_axes.size()));
+      if (N != 1) throw UsageError("--plot needs the whole sweep: it cannot be combined with --shard");
+      if (total > plot::kMaxHeatMapCells)
+        throw UsageError(fmt::format("--plot: {} points, a heat map draws at most {}", total, plot::kMaxHeatMapCells));
+    }
+    std::vector<double> map_w2(plot_file.empty() ? 0 : total);
+    std::vector<char> map_stable(plot_file.empty() ? 0 : total);
     std::string fmtname = format;
     if (fmtname.empty())
       fmtname = (out_file.size() >= 6 && out_file.substr(out_file.size() - 6) == ".jsonl") ? "jsonl" : "csv";
@@ -447,9 +463,9 @@ struct SweepCmd {
     std::unique_ptr<AtomicOutputFile> file;
     std::ostream* os = &std::cout;
     if (!out_file.empty()) {
-      // Refuse up front a sweep whose output cannot fit on the disk (a row is about 160 bytes in
-      // CSV, 330 in JSON lines), rather than failing hours later with a full file system.
-      const double row_bytes = fmtname == "csv" ? 160.0 : 330.0;
+      // Refuse up front a sweep whose output cannot fit on the disk (a row is about 180 bytes in
+      // CSV, 360 in JSON lines), rather than failing hours later with a full file system.
+      const double row_bytes = fmtname == "csv" ? 180.0 : 360.0;
       const double need = row_bytes * static_cast<double>(last - first);
       std::error_code ec;
       const std::filesystem::path dir = std::filesystem::absolute(out_file).parent_path();
@@ -463,7 +479,8 @@ struct SweepCmd {
       os = &file->stream();
     }
     if (fmtname == "csv" && K == 1)
-      *os << "mm,bm,km,ms,bs,ks,kp,kf,delay,w1,w2,w2_envelope,ks_bound,early_crossing,envelope_conservative,band\n";
+      *os << "mm,bm,km,ms,bs,ks,kp,kf,delay,w1,w2,w2_envelope,ks_bound,early_crossing,envelope_conservative,band,"
+             "stable_from_zero\n";
 
     const unsigned nt = threads > 0 ? static_cast<unsigned>(threads) : std::max(1u, std::thread::hardware_concurrency());
     constexpr std::size_t kBlock = 1 << 14;
@@ -496,6 +513,11 @@ struct SweepCmd {
               if (range_errors[t].empty()) range_errors[t] = network::pff_range_message(p, b.range_error);
               return;
             }
+            const bool from_zero = stable_from_zero(b);
+            if (!map_w2.empty()) {
+              map_w2[idx] = b.w2;
+              map_stable[idx] = from_zero;
+            }
             if (fmtname == "csv") {
               // Direct formatting (shortest round-trip doubles, infinite = empty cell): the sweep's
               // inner loop must not be dominated by output.
@@ -506,9 +528,11 @@ struct SweepCmd {
               for (double v : {p.mm, p.bm, p.km, p.ms, p.bs, p.ks, p.kp, p.kf, p.d, b.w1, b.w2, b.w2_envelope,
                                b.ks_bound})
                 num(v, ',');
-              buf += b.early_crossing ? "1," : "0,";
-              buf += !std::isfinite(b.w2_envelope) ? "," : b.envelope_conservative ? "1," : "0,";
+              // Booleans as in the JSON lines: true/false, not applicable = empty cell (JSON null).
+              buf += b.early_crossing ? "true," : "false,";
+              buf += !std::isfinite(b.w2_envelope) ? "," : b.envelope_conservative ? "true," : "false,";
               buf += network::to_string(b.band);
+              buf += from_zero ? ",true" : ",false";
             } else {
               Json j = pff_to_json(p);
               j["w1"] = json_number(b.w1);
@@ -519,6 +543,7 @@ struct SweepCmd {
               j["envelope_conservative"] =
                   std::isfinite(b.w2_envelope) ? Json(b.envelope_conservative) : Json(nullptr);
               j["band"] = network::to_string(b.band);
+              j["stable_from_zero"] = from_zero;
               buf += j.dump();
             }
             buf += '\n';
@@ -541,12 +566,48 @@ struct SweepCmd {
     if (show) std::cerr << "\r" << std::string(60, ' ') << "\r";
     os->flush();
     if (file) file->commit();
+    if (!plot_file.empty()) write_heat_map(axes[map_axes[0]], axes[map_axes[1]], names, map_w2, map_stable);
     if (!quiet) {
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::cerr << fmt::format("sweep: {} points (shard {}/{} of {}), {} threads, {:.3g} s\n", last - first, K, N,
                                total, nt, secs);
     }
     return 0;
+  }
+
+  // Stable from w = 0: no early crossing (4.18), the first band starts at w1 = 0 and is not empty
+  // (unbounded for d = 0 counts).
+  static bool stable_from_zero(const network::StabilityBand& b) {
+    return !b.early_crossing && b.w1 == 0.0 && b.band != network::Band::kEmpty;
+  }
+
+  template <class Axis>
+  void write_heat_map(const Axis& ax, const Axis& ay, const std::vector<std::string>& names,
+                      const std::vector<double>& w2, const std::vector<char>& stable) const {
+    static const std::map<std::string, std::string> unit{{"mm", "kg"},     {"bm", "N s/m"}, {"km", "N/m"},
+                                                         {"ms", "kg"},     {"bs", "N s/m"}, {"ks", "N/m"},
+                                                         {"kp", "-"},      {"kf", "-"},     {"delay", "s"}};
+    const std::string nx = names[static_cast<std::size_t>(ax.index)], ny = names[static_cast<std::size_t>(ay.index)];
+    plot::HeatMap h;
+    h.x = ax.values;
+    h.y = ay.values;
+    h.logx = ax.log;
+    h.logy = ay.log;
+    h.xlabel = fmt::format("{} [{}]", nx, unit.at(nx));
+    h.ylabel = fmt::format("{} [{}]", ny, unit.at(ny));
+    h.zlabel = "w2 [rad/s]";
+    h.title = "End w2 of the first stable band (white: unbounded band)";
+    h.z = w2;  // the only varied axes, first slowest: index i * ny + j
+    plot::Series marked{"not stable from w = 0", {}, {}, true};
+    marked.color = 1;
+    for (std::size_t i = 0; i < h.x.size(); ++i)
+      for (std::size_t j = 0; j < h.y.size(); ++j)
+        if (!stable[i * h.y.size() + j]) {
+          marked.x.push_back(h.x[i]);
+          marked.y.push_back(h.y[j]);
+        }
+    if (!marked.x.empty()) h.overlay.push_back(marked);
+    plot::save(h, plot_file);
   }
 };
 
@@ -598,7 +659,11 @@ void register_network_commands(CLI::App& root, Registry& reg) {
     auto cmd = std::make_shared<SweepCmd>();
     CLI::App* a = root.add_subcommand("sweep", "Batch sensitivity sweep of the stable band (Fig. 4.7-4.10)");
     a->footer("Evaluates the cartesian product of the --vary ranges (first --vary slowest) and writes one row per\n"
-              "point: all parameters, w1, w2, w2_envelope, ks_bound, early_crossing (infinite = empty cell).\n"
+              "point: all parameters, w1, w2, w2_envelope, ks_bound, early_crossing, envelope_conservative, band,\n"
+              "stable_from_zero (no early crossing, w1 = 0, band not empty). Infinite numbers are empty cells (JSON\n"
+              "null); booleans are true/false in CSV and JSON alike, an envelope_conservative that does not apply\n"
+              "(the envelope never reaches 0) is an empty cell (JSON null). --plot FILE draws w2 as a heat map\n"
+              "over the two varied parameters (exactly two --vary with COUNT > 1; not with --shard).\n"
               "--shard K/N writes the K-th of N contiguous parts (only shard 1 writes the CSV header), so\n"
               "`cat shard1.csv shard2.csv ...` is the full sweep. Example:\n"
               "  teletune sweep --system data/systems/thesis_sensitivity.json --vary bs=1:100:50:log --vary delay=0.01:1:20 -o sweep.csv");
@@ -606,6 +671,7 @@ void register_network_commands(CLI::App& root, Registry& reg) {
     a->add_option("--vary", cmd->vary, "NAME=START:STOP:COUNT[:log], repeatable (NAME: mm bm km ms bs ks kp kf delay)");
     a->add_option("-o,--output", cmd->out_file, "Output file (default stdout); .jsonl selects JSON lines");
     a->add_option("--format", cmd->format, "csv or jsonl (default from the extension, else csv)");
+    a->add_option("--plot", cmd->plot_file, "Heat map of w2 over the two varied parameters (PNG or SVG)");
     a->add_option("--threads", cmd->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
     a->add_option("--shard", cmd->shard, "K/N: compute only the K-th of N parts (default 1/1)");
     a->add_flag("-q,--quiet", cmd->quiet, "No progress or summary on stderr");

@@ -80,7 +80,7 @@ expect_exit 0 "$TT" sweep --system "$S" --vary bs=1:100:7:log --vary delay=0.01:
 cat s1.csv s2.csv s3.csv | cmp - full.csv
 expect_exit 0 "$TT" sweep --system "$S" --vary delay=0:0.2:3 -o d.csv -q
 # d = 0 row: w2 and ks_bound are empty cells
-sed -n 2p d.csv | grep -q '^1,4,0,1,10,20,1,0.3,0,0,,8.2096578201719,,0,1,unbounded$'
+sed -n 2p d.csv | grep -q '^1,4,0,1,10,20,1,0.3,0,0,,8.2096578201719,,false,true,unbounded,true$'
 expect_exit 0 "$TT" sweep --system "$S" --vary ks=10:20:2 -o j.jsonl -q
 [ "$(wc -l < j.jsonl)" -eq 2 ]
 grep -q '"w2":' j.jsonl

@@ -75,7 +75,7 @@ def main():
     rows = list(csv.DictReader(io.StringIO(res.stdout)))
     P = {k: np.array([float(r[k]) for r in rows]) for k in ("bm", "ms", "bs", "ks", "kp", "kf", "delay")}
     w2_tt = np.array([float(r["w2"]) if r["w2"] else np.inf for r in rows])
-    early = np.array([r["early_crossing"] == "1" for r in rows])
+    early = np.array([r["early_crossing"] in ("1", "true") for r in rows])
     t0 = time.perf_counter()
     p0 = time.process_time()
     w2_np = numpy_w2(P["bm"], P["ms"], P["bs"], P["ks"], P["kp"], P["kf"], P["delay"])

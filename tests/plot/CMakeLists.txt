@@ -1,0 +1,1 @@
+teletune_test(test_plot SOURCES test_heatmap.cpp LIBS teletune::plot teletune::core)
