@@ -669,7 +669,7 @@ void register_network_commands(CLI::App& root, Registry& reg) {
               "  teletune sweep --system data/systems/thesis_sensitivity.json --vary bs=1:100:50:log --vary delay=0.01:1:20 -o sweep.csv");
     cmd->sys.add(a);
     a->add_option("--vary", cmd->vary, "NAME=START:STOP:COUNT[:log], repeatable (NAME: mm bm km ms bs ks kp kf delay)");
-    a->add_option("-o,--output", cmd->out_file, "Output file (default stdout); .jsonl selects JSON lines");
+    add_out_option(a, cmd->out_file, "Output file (default stdout); .jsonl selects JSON lines", "--output");
     a->add_option("--format", cmd->format, "csv or jsonl (default from the extension, else csv)");
     a->add_option("--plot", cmd->plot_file, "Heat map of w2 over the two varied parameters (PNG or SVG)");
     a->add_option("--threads", cmd->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));

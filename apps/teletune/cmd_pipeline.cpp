@@ -26,6 +26,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "system_options.hpp"
 #include "teletune/control/friction_ff.hpp"
 #include "teletune/control_io/tuning.hpp"
 #include "teletune/core/atomic_file.hpp"
@@ -960,7 +961,7 @@ void register_pipeline_commands(CLI::App& root, Registry& reg) {
       "  teletune pipeline data -o tuning.json --report pipeline-report");
   a->add_option("dir", cmd->dir, "Folder of logs with pipeline.json (default: data)");
   a->add_option("--manifest", cmd->manifest_file, "Manifest file (default: DIR/pipeline.json)");
-  a->add_option("-o,--output", cmd->output, "Validated tuning file to write (default: tuning.json)");
+  add_out_option(a, cmd->output, "Validated tuning file to write (default: tuning.json)", "--output");
   a->add_option("--report", cmd->report, "Report folder (default: pipeline-report)");
   a->add_option("--delay", cmd->delay, "Design one-way delay d [s], overriding the manifest's tune.delay")
       ->check(CLI::PositiveNumber);

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "system_options.hpp"
 #include "teletune/control_io/tuning.hpp"
 #include "teletune/core/atomic_file.hpp"
 #include "teletune/core/csv.hpp"
@@ -490,7 +491,7 @@ void register_replay_commands(CLI::App& root, Registry& reg) {
   a->add_option("--slave-mass", cmd->slave_mass, "Slave mass estimate m_hat [kg]: runs the momentum observer");
   a->add_option("--slave-damping", cmd->slave_damping, "Slave damping estimate b_hat [N s/m] (default 0)");
   a->add_option("--momentum-gain", cmd->momentum_gain, "Momentum observer gain k [1/s] (default 50; k T < 2)");
-  a->add_option("-o,--output", cmd->out_file, "Write the per-sample series (CSV)");
+  add_out_option(a, cmd->out_file, "Write the per-sample series (CSV)", "--output");
   a->add_option("--plot", cmd->plot_file, "Plot the energy flows (PNG or SVG)");
   a->add_flag("--json", cmd->json, "Summary, detectors, intervals and switches as JSON on stdout");
   a->add_flag("--fail-on-active", cmd->fail_on_active, "Exit 4 if the passivity definition (4.32) is violated");

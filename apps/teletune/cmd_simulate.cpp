@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "system_options.hpp"
 #include "teletune/control_io/tuning.hpp"
 #include "teletune/core/atomic_file.hpp"
 #include "teletune/core/error.hpp"
@@ -163,7 +164,7 @@ void register_simulate_commands(CLI::App& root, Registry& reg) {
   a->add_option("--profile", cmd->profile,
                 "With --tuning: the slave's profile fixed to L or H, or 'switching' (the two-state adaptation "
                 "between them); without it the scenario's adaptation mode is kept, fixed at L");
-  a->add_option("-o,--output", cmd->trace_file, "Write the trace CSV (one block of columns per run)");
+  add_out_option(a, cmd->trace_file, "Write the trace CSV (one block of columns per run)", "--output");
   a->add_option("--plot", cmd->plot_file, "Plot the main traces (PNG or SVG)");
   a->add_flag("--json", cmd->json, "Write metrics, comparison and verdict as JSON on stdout");
   a->add_flag("--markdown", cmd->markdown, "Write the comparison as a Markdown section on stdout (report)");

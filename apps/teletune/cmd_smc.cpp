@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "system_options.hpp"
 #include "teletune/control/smc.hpp"
 #include "teletune/control/suboptimal.hpp"
 #include "teletune/control/super_twisting.hpp"
@@ -234,7 +235,7 @@ void register_smc_commands(CLI::App& root, Registry& reg) {
       "  teletune smc-gains --tuning tuning.json -o tuning_smc.json --m-hat 1.2 --b-hat 2.6 --zeta-min 0.8 \\\n"
       "    --zeta-max 1.25 --disturbance 1 --slave-law super_twisting --rho-rate 5");
   a->add_option("--tuning", cmd->in_file, "Input tuning file")->required();
-  a->add_option("-o,--output", cmd->out_file, "Output tuning file with the \"smc\" section")->required();
+  add_out_option(a, cmd->out_file, "Output tuning file with the \"smc\" section (required)", "--output", true);
   a->add_option("--devices", cmd->devices, "master,slave (default both)");
   a->add_option("--safety-factor", cmd->safety, "Factor > 1 applied to every bound (default 1.5)");
   a->add_flag("--no-ismc", cmd->no_ismc, "Plain sliding surface instead of ISMC (3.63)");

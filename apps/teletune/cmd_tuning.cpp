@@ -433,7 +433,7 @@ void register_tuning_commands(CLI::App& root, Registry& reg) {
     a->add_option("--adapt-tau-l", cmd->ad.tau_to_l, "Continuous law: time constant towards L [s] (default 0.02)")->group("Switching");
     a->add_option("--adapt-tau-h", cmd->ad.tau_to_h, "Continuous law: time constant back to H [s] (default 1)")->group("Switching");
     a->add_option("--sample-time", cmd->sample_time, "Controller sample time written to the file [s] (default 0.004)")->group("Output");
-    a->add_option("-o,--output", cmd->out_file, "Write the tuning file (or, with --delays, the table)")->group("Output");
+    add_out_option(a, cmd->out_file, "Write the tuning file (or, with --delays, the table)", "--output")->group("Output");
     a->add_option("--delays", cmd->delays, "START:STOP:COUNT[:log]: tune every delay, write a table")->group("Output");
     a->add_option("--format", cmd->format, "Table format for --delays: csv or jsonl")->group("Output");
     a->add_option("--threads", cmd->threads, "Worker threads for --delays (default: all cores)")->check(CLI::Range(1, 1024))->group("Output");

@@ -1,6 +1,7 @@
 #include "system_options.hpp"
 
 #include <cmath>
+#include <iostream>
 
 #include <fmt/format.h>
 
@@ -8,6 +9,27 @@
 #include "teletune/core/grid.hpp"
 
 namespace teletune::cli {
+
+CLI::Option* add_out_option(CLI::App* app, std::string& file, const std::string& help, const std::string& deprecated,
+                            bool required) {
+  CLI::Option* out = app->add_option("-o,--out", file, help);
+  if (deprecated.empty()) {
+    if (required) out->required();
+    return out;
+  }
+  std::string path;
+  for (const CLI::App* a = app; a && a->get_parent(); a = a->get_parent())
+    path = path.empty() ? a->get_name() : a->get_name() + " " + path;
+  CLI::Option* old = app->add_option(deprecated, file, "Deprecated alias of --out")->group("");
+  old->each([path, deprecated](const std::string&) {
+    std::cerr << "teletune " << path << ": warning: " << deprecated << " is deprecated, use -o/--out\n";
+  });
+  if (required)
+    app->parse_complete_callback([out, old] {
+      if (out->count() + old->count() == 0) throw CLI::RequiredError("-o/--out");
+    });
+  return out;
+}
 
 void SystemOptions::add(CLI::App* app, bool with_file) {
   auto opt = [&](const char* name, std::optional<double>& v, const char* help) {

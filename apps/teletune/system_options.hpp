@@ -33,6 +33,13 @@ network::HybridMatrix load_hybrid_file(const std::string& path);
 /// JSON object of the PF-F parameters (keys mm, bm, km, ms, bs, ks, kp, kf, delay).
 Json pff_to_json(const network::PffParams& p);
 
+/// The output file option of every command, -o/--out FILE. `deprecated` (e.g. "--output", the old
+/// long name) stays a hidden alias that sets the same file and prints
+/// "teletune <command>: warning: --output is deprecated, use -o/--out". `required`: one of them must
+/// be given (a CLI parse error, exit 2, otherwise).
+CLI::Option* add_out_option(CLI::App* app, std::string& file, const std::string& help,
+                            const std::string& deprecated = "", bool required = false);
+
 /// Frequency grid options --wmin --wmax --points --linear.
 struct GridFlags {
   double wmin = 0, wmax = 0;

@@ -30,3 +30,31 @@ expect_exit 2 "$TT" sweep --system "$S" --threads 0 --vary bs=1:2:2
 expect_grep '^teletune sweep: error: ' err.txt
 expect_exit 2 "$TT"
 expect_grep '^teletune: error: a command is required' err.txt
+
+# -o/--out in every command; --output is a deprecated alias with a warning, same file content
+expect_exit 0 "$TT" sweep --system "$S" --vary bs=1:10:3 -q --out new.csv
+expect_exit 0 "$TT" sweep --system "$S" --vary bs=1:10:3 -q --output old.csv
+expect_grep '^teletune sweep: warning: --output is deprecated, use -o/--out' err.txt
+cmp new.csv old.csv
+expect_exit 0 "$TT" sweep --system "$S" --vary bs=1:10:3 -q -o short.csv
+cmp new.csv short.csv
+if grep -q 'deprecated' err.txt; then echo "FAIL: -o warned"; exit 1; fi
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --ks-margin 0.9 --out t.json -q
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --ks-margin 0.9 --output t_old.json -q
+expect_grep '^teletune tune: warning: --output is deprecated' err.txt
+grep -q '"kp"' t.json || { echo "FAIL: no kp in t.json"; exit 1; }
+cmp <(grep '"kp"\|"kf"\|"ks"\|"bs"' t.json) <(grep '"kp"\|"kf"\|"ks"\|"bs"' t_old.json) \
+  || { echo "FAIL: tune --output and --out wrote different files"; diff t.json t_old.json | head; exit 1; }
+smc=(--m-hat 1.2 --b-hat 2.6 --zeta-min 0.8 --zeta-max 1.25 --disturbance 1 --slave-law super_twisting --rho-rate 5 -q)
+expect_exit 0 "$TT" smc-gains --tuning t.json --out s.json "${smc[@]}"
+expect_exit 0 "$TT" smc-gains --tuning t.json --output s_old.json "${smc[@]}"
+expect_grep '^teletune smc-gains: warning: --output is deprecated' err.txt
+[ -s s_old.json ]
+# smc-gains still requires its output, given by either name
+expect_exit 2 "$TT" smc-gains --tuning t.json "${smc[@]}"
+expect_grep '^teletune smc-gains: error: .*-o/--out' err.txt
+# the alias is accepted (hidden) by every command that had it
+for c in simulate replay pipeline; do
+  "$TT" $c --help > h.txt
+  expect_grep '\-o,--out' h.txt
+done
