@@ -43,6 +43,29 @@ TEST(SimBuiltins, Chattering) {
   EXPECT_GT(metric(e, "sign_smc", "control_std_after_transient"), 10 * metric(e, "sta", "control_std_after_transient"));
   expect_claims(e, 3);
   EXPECT_EQ(e.verdict, ts::Verdict::kStable);
+  // the gain grid (36 combinations) contains the default gains, for which both orderings hold
+  auto count_of = [&](const std::string& prefix, int& n) -> int {
+    for (const auto& row : e.table)
+      if (row.quantity.rfind(prefix, 0) == 0) {
+        int k = -1;
+        EXPECT_EQ(std::sscanf(row.ours.c_str(), "%d of %d", &k, &n), 2) << row.ours;
+        return k;
+      }
+    ADD_FAILURE() << "no row " << prefix;
+    return -1;
+  };
+  int n = 0;
+  const int rms_order = count_of("gain grid: Table 3.2", n);
+  EXPECT_EQ(n, 36);
+  const int both = count_of("gain grid: both", n);
+  EXPECT_GE(both, 1);
+  EXPECT_LE(both, rms_order);
+  EXPECT_LT(rms_order, n) << "the issue's example (sigmoid K = 5 beats STA k1 = 2, k2 = 5) breaks it somewhere";
+  EXPECT_NE(e.deviations.find("over a grid of 36 gain combinations"), std::string::npos);
+  ts::ExperimentOptions o;
+  o.sweeps = false;
+  const auto quick = ts::run_builtin("chattering", o);
+  EXPECT_EQ(quick.table.size() + 3, e.table.size());
 }
 
 TEST(SimBuiltins, Ismc) {

@@ -115,9 +115,71 @@ ExperimentResult chattering(const ExperimentOptions& o) {
         "sampling lag (rms_error_continuous_ideal: {} m for the sigmoid run), which is why the error is measured "
         "against the sampled nominal loop. Our RMS values are {}-{}x the thesis's; control std / Table 3.3: "
         "sigmoid {}x, STA {}x, suboptimal {}x (STA's and the suboptimal's ripple scales with k2 and U_max, chosen "
-        "here for tracking). The orderings depend on the gains: see the gain grid below",
+        "here for tracking).",
         num(base.T * 1e3), g4(e.runs[0].metrics["rms_error_continuous_ideal"].get<double>()), g4(rlo), g4(rhi),
         g4(sd[0] / th_sd[0]), g4(sd[1] / th_sd[1]), g4(sd[2] / th_sd[2]));
+  }
+  if (o.sweeps) {
+    // The orderings of Tables 3.2-3.3 depend on the gains. Each law's run does not depend on the
+    // other laws' gains, so a grid of gains per law gives every combination of one gain set per law:
+    // the fraction of combinations where each ordering holds.
+    const double grid_K[] = {1.0, 2.0, 5.0, 10.0};
+    const std::pair<double, double> grid_st[] = {{2.0, 5.0}, {5.0, 20.0}, {10.0, 50.0}};
+    const double grid_U[] = {5.0, 10.0, 20.0};
+    struct Cell {
+      double rms, sd;
+    };
+    auto run_cell = [&](ControllerKind kind, tc::Switching sw, double K, double k1, double k2, double U) {
+      TeleopScenario s = base;
+      auto& c = s.master.controller;
+      c.kind = kind;
+      c.law.switching = sw;
+      c.law.K = K;
+      c.law.phi = kPhi;
+      c.law.k1 = k1;
+      c.law.k2 = k2;
+      c.law.u_max = U;
+      c.law.alpha_star = kAlpha;
+      const TeleopResult r = simulate_teleop(s);
+      return Cell{rms_window(r.trace, diff(r.trace["xm"], e.runs[4].trace["xm"]), t_step, tend),
+                  std_window(r.trace, r.trace["fm"], tq, tend)};
+    };
+    std::vector<Cell> sig, st, sub;
+    for (double K : grid_K) sig.push_back(run_cell(ControllerKind::kSmc, tc::Switching::kSigmoid, K, kK1, kK2, kUmax));
+    for (const auto& [k1, k2] : grid_st)
+      st.push_back(run_cell(ControllerKind::kSta, tc::Switching::kSign, kK, k1, k2, kUmax));
+    for (double U : grid_U) sub.push_back(run_cell(ControllerKind::kSuboptimal, tc::Switching::kSign, kK, kK1, kK2, U));
+    int n = 0, rms_order = 0, sd_order = 0, both = 0, sig_beats_sta = 0;
+    for (const Cell& a : sig)
+      for (const Cell& b : st)
+        for (const Cell& c : sub) {
+          ++n;
+          const bool r = b.rms < a.rms && a.rms < c.rms, d = a.sd < b.sd && b.sd < c.sd;
+          rms_order += r;
+          sd_order += d;
+          both += r && d;
+          sig_beats_sta += a.rms < b.rms;
+        }
+    auto list = [](const auto& v, auto f) {
+      std::string out;
+      for (const auto& x : v) out += (out.empty() ? "" : ", ") + f(x);
+      return out;
+    };
+    const std::string gains = fmt::format(
+        "sigmoid K in {{{}}}, STA (k1, k2) in {{{}}}, suboptimal U_max in {{{}}}", list(grid_K, [](double K) { return num(K); }),
+        list(grid_st, [](const std::pair<double, double>& p) { return "(" + num(p.first) + ", " + num(p.second) + ")"; }),
+        list(grid_U, [](double U) { return num(U); }));
+    e.table.push_back({"gain grid: Table 3.2 ordering (RMS STA < sigmoid < suboptimal) holds", "(one gain set)",
+                       fmt::format("{} of {} combinations", rms_order, n), gains});
+    e.table.push_back({"gain grid: Table 3.3 ordering (std sigmoid < STA < suboptimal) holds", "(one gain set)",
+                       fmt::format("{} of {} combinations", sd_order, n), ""});
+    e.table.push_back({"gain grid: both orderings hold", "", fmt::format("{} of {} combinations", both, n), ""});
+    e.deviations += fmt::format(
+        " The orderings depend on the gains: over a grid of {} gain combinations ({}), the Table 3.2 ordering holds "
+        "in {} ({} %), the Table 3.3 ordering in {} ({} %), both in {} ({} %); the sigmoid SMC tracks better than "
+        "STA in {} of them.",
+        n, gains, rms_order, g4(100.0 * rms_order / n), sd_order, g4(100.0 * sd_order / n), both,
+        g4(100.0 * both / n), sig_beats_sta);
   }
   finish(e);
   return e;
