@@ -64,3 +64,36 @@ static void BM_CrossingThesisSet(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations());
 }
 BENCHMARK(BM_CrossingThesisSet);
+
+// Near-tangent curve (the robust tune's ks search at d = 1 s ends on such sets): bm 4, ms 1,
+// bs 7.24, d 1, kp 1 and kf just below the value where the curve touches zero in its first hump;
+// arg 0: first-order search alone, 1: with the second-order certificate (the default).
+static void BM_CrossingNearTangent(benchmark::State& st) {
+  PffParams p;
+  p.bm = 4;
+  p.ms = 1;
+  p.bs = 7.24;
+  p.ks = 9.8;
+  p.d = 1;
+  p.kp = 1;
+  // kf at the tangency, found by bisection on the (certified) verdict "positive before the envelope root"
+  double lo = 0.01, hi = 1.0;
+  for (int i = 0; i < 60; ++i) {
+    p.kf = 0.5 * (lo + hi);
+    const StabilityBand b = analyze_pff(p);
+    (!b.range_error && !b.early_crossing && b.w2 > 1.0 ? lo : hi) = p.kf;
+  }
+  p.kf = lo * (1 - std::pow(10.0, -static_cast<double>(st.range(1))));
+  const bool old = pff_second_order();
+  pff_set_second_order(st.range(0) != 0);
+  long evals = 0;
+  for (auto _ : st) {
+    const StabilityBand b = analyze_pff(p);
+    evals += b.evaluations;
+    benchmark::DoNotOptimize(b.w2);
+  }
+  pff_set_second_order(old);
+  st.SetItemsProcessed(st.iterations());
+  st.counters["evals_per_crossing"] = double(evals) / double(st.iterations());
+}
+BENCHMARK(BM_CrossingNearTangent)->ArgsProduct({{0, 1}, {5, 7, 8}});

@@ -413,3 +413,23 @@ TEST(Profiles, UserScaleGivesExactlyThatProfile) {
   EXPECT_TRUE(pr.user_scale);
   EXPECT_EQ(pr.target_met, brute_dev(r.params, 7.5, po) <= po.tolerance_db);
 }
+
+// The crossing search's second-order certificate (lib/network pff.cpp) only speeds up the
+// near-tangent analyses of the robust ks search: the default tune gives the same optimum with the
+// first-order search alone, at short and long delays.
+TEST(Tuner, RobustOptimumIsTheSameWithTheFirstOrderCrossingSearch) {
+  for (double d : {0.01, 0.1, 1.0, 2.0, 5.0}) {
+    SCOPED_TRACE(::testing::Message() << "d = " << d);
+    TuneOptions o;
+    o.d = d;
+    const TuneResult a = tune(o);
+    network::pff_set_second_order(false);
+    const TuneResult b = tune(o);
+    network::pff_set_second_order(true);
+    EXPECT_NEAR(a.w2, b.w2, 1e-9 * b.w2);
+    EXPECT_NEAR(a.margin_w2, b.margin_w2, 1e-9 * b.margin_w2);
+    EXPECT_NEAR(a.params.ks, b.params.ks, 1e-9 * b.params.ks);
+    EXPECT_NEAR(a.params.bs, b.params.bs, 1e-9 * b.params.bs);
+    EXPECT_EQ(a.stable_from_zero, b.stable_from_zero);
+  }
+}

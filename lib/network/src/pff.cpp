@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <atomic>
 #include <cstdint>
 #include <numbers>
 
@@ -51,6 +52,8 @@ namespace teletune::network {
 // ---------------------------------------------------------------------------------------------
 
 namespace {
+
+std::atomic<bool> g_second_order{true};
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kHalfPi = std::numbers::pi / 2;
@@ -256,6 +259,91 @@ struct Pt {
 
 enum class Part { kScaled, kPlain };
 
+// Second-order certification (near-tangent curves). On [p, q] with sign*L > 0 at both ends and
+// sign*L'' <= K throughout, sign*L - (its chord) is a function vanishing at both ends with second
+// derivative <= K, hence >= K/2 (x - p)(x - q) >= -K h^2/8 (h = q - p); so
+//   sign*L >= min(sign*L(p), sign*L(q)) - max(K, 0) h^2/8   on [p, q].
+// Near a tangency (L ~ delta + c (x - x*)^2) this certifies intervals of width ~sqrt(delta/c) at the
+// touching point and ~|x - x*| away from it, so the work is O(log 1/delta) instead of the
+// first-order bound's O(delta^-1/2). K comes from interval arithmetic on closed forms of the second
+// derivatives, in u = x^2 with D(u) = B^2 u + (u - X0^2)^2 (so R = c u / D, A~ = R / x^2 = c / D,
+// c = 2 g B^2, D' = dD/du = B^2 + 2 (u - X0^2)):
+//   R''  = (2c / D^3) (D^2 - 5 u D D' - 4 u^2 D + 4 u^2 D'^2),
+//   A~'' = (2c / D^3) (4 u (D'^2 - D) - D D'),
+//   S = 2 sin^2 u_loc: S'' = 4 cos(2 u_loc);  B~ = 2 sinc^2 x = 2 int_{-1}^{1} (1 - |s|) cos(2 s x) ds:
+//   |B~''| <= 8 int (1 - |s|) s^2 ds = 4/3.
+// Every range is taken from the interval's ends (u, u - X0^2 and D' increase with x; D's minimum
+// at D' = 0 is included when inside); the result is widened by 1e-9 of the magnitude of its terms
+// (rounding), and any non-finite, underflowing or clamped quantity disables the test (the
+// first-order search then proceeds as before). It only ever certifies; it never reports a crossing.
+struct Ival {
+  double lo, hi;
+};
+Ival operator+(Ival a, Ival b) noexcept { return {a.lo + b.lo, a.hi + b.hi}; }
+Ival operator-(Ival a, Ival b) noexcept { return {a.lo - b.hi, a.hi - b.lo}; }
+Ival operator*(Ival a, Ival b) noexcept {
+  const double p1 = a.lo * b.lo, p2 = a.lo * b.hi, p3 = a.hi * b.lo, p4 = a.hi * b.hi;
+  return {std::min(std::min(p1, p2), std::min(p3, p4)), std::max(std::max(p1, p2), std::max(p3, p4))};
+}
+Ival operator*(double k, Ival a) noexcept { return k >= 0 ? Ival{k * a.lo, k * a.hi} : Ival{k * a.hi, k * a.lo}; }
+Ival sqr(Ival a) noexcept {
+  const double l = a.lo * a.lo, h = a.hi * a.hi;
+  if (a.lo <= 0.0 && a.hi >= 0.0) return {0.0, std::max(l, h)};
+  return {std::min(l, h), std::max(l, h)};
+}
+double mag(Ival a) noexcept { return std::max(std::fabs(a.lo), std::fabs(a.hi)); }
+
+// Range of R'' (plain) or A~'' (scaled) over x in [xl, xh] (0 < xl <= xh); false when it cannot be
+// bounded reliably in double.
+bool second_derivative_range(const Curve& c, bool scaled, double xl, double xh, Ival& out) noexcept {
+  constexpr double kWiden = 4e-16;
+  xl *= 1.0 - kWiden;
+  xh *= 1.0 + kWiden;
+  if (!(xl >= 0.0) || !std::isfinite(xh)) return false;
+  const double B2 = c.B * c.B, X02 = c.X0 * c.X0, cc = 2.0 * c.g * B2;
+  const Ival u{xl * xl, xh * xh};
+  const Ival v{(xl - c.X0) * (xl + c.X0), (xh - c.X0) * (xh + c.X0)};  // u - X0^2, increasing
+  const Ival Dp{B2 + 2.0 * v.lo, B2 + 2.0 * v.hi};
+  auto Dof = [&](double uu, double vv) { return B2 * uu + vv * vv; };
+  const double Da = Dof(u.lo, v.lo), Db = Dof(u.hi, v.hi);
+  Ival D{std::min(Da, Db), std::max(Da, Db)};
+  const double vstar = -0.5 * B2;  // D' = 0
+  if (vstar > v.lo && vstar < v.hi) D.lo = std::min(D.lo, Dof(X02 + vstar, vstar));
+  D.lo *= 1.0 - 1e-13;
+  D.hi *= 1.0 + 1e-13;
+  Ival E{}, terms[4];
+  int nt = 0;
+  if (scaled) {
+    terms[nt++] = 4.0 * (u * sqr(Dp));
+    terms[nt++] = -4.0 * (u * D);
+    terms[nt++] = -1.0 * (D * Dp);
+  } else {
+    terms[nt++] = sqr(D);
+    terms[nt++] = -5.0 * (u * (D * Dp));
+    terms[nt++] = -4.0 * (sqr(u) * D);
+    terms[nt++] = 4.0 * (sqr(u) * sqr(Dp));
+  }
+  double m = 0.0;
+  for (int i = 0; i < nt; ++i) {
+    E = E + terms[i];
+    m = std::max(m, mag(terms[i]));
+  }
+  const double pad = 1e-9 * m;
+  E.lo -= pad;
+  E.hi += pad;
+  const double D3lo = D.lo * D.lo * D.lo, D3hi = D.hi * D.hi * D.hi;
+  constexpr double kNormal = 1e-280;
+  if (!(D.lo > 0.0) || !(D3lo >= kNormal) || !std::isfinite(D3hi) || !(m >= kNormal) || !std::isfinite(m) ||
+      !(cc >= kNormal) || !std::isfinite(cc) || !std::isfinite(E.lo) || !std::isfinite(E.hi))
+    return false;
+  // (2c) E / D^3 with D^3 in [D3lo, D3hi] > 0.
+  const double k = 2.0 * cc;
+  const double lo = E.lo >= 0.0 ? E.lo / D3hi : E.lo / D3lo;
+  const double hi = E.hi >= 0.0 ? E.hi / D3lo : E.hi / D3hi;
+  out = {k * lo * (lo < 0 ? 1.0 + 1e-12 : 1.0 - 1e-12), k * hi * (hi > 0 ? 1.0 + 1e-12 : 1.0 - 1e-12)};
+  return std::isfinite(out.lo) && std::isfinite(out.hi);
+}
+
 struct Searcher {
   Curve& c;
   Part part;
@@ -265,6 +353,7 @@ struct Searcher {
   double lo = 0, hi = 0;    // resulting bracket (local coordinates)
   double flo = 0, fhi = 0;  // L (in this part's scaling) at lo and hi, reused by refine()
   bool found = false;
+  bool second_order = true;  // the second-order certificate (off: the first-order search alone)
 
   Pt eval(double u) noexcept {
     if (++c.evals > kMaxPffEvaluations) c.overrun = true;
@@ -280,6 +369,32 @@ struct Searcher {
   double bound(const Pt& p, const Pt& q) const noexcept {
     if (sign > 0) return std::min(p.a, q.a) - std::max(p.b, q.b);
     return std::min(p.b, q.b) - std::max(p.a, q.a);
+  }
+  // Second-order certificate of sign*L > 0 on [p, q] (see above Ival): both ends of the sign.
+  bool certified2(const Pt& p, const Pt& q) const noexcept {
+    if (!second_order) return false;
+    const double m = std::min(sign * p.f(), sign * q.f());
+    if (!(m > 0.0)) return false;
+    const double xl = p.x, xh = q.x;
+    if (part == Part::kScaled && (std::max(p.a, q.a) >= kTermCeiling - c.offset0 - 1.0)) return false;
+    Ival a2;
+    if (!second_derivative_range(c, part == Part::kScaled, xl, xh, a2)) return false;
+    // Range of the second derivative of the delay term.
+    Ival s2;
+    if (part == Part::kScaled) {
+      s2 = {-4.0 / 3.0, 4.0 / 3.0};
+    } else {
+      // S'' = 4 cos(2 u), u within [-pi/2, pi/2]: cos(2u) decreases with |u|.
+      const double ua = std::fabs(p.u), ub = std::fabs(q.u);
+      const double amin = p.u <= 0.0 && q.u >= 0.0 ? 0.0 : std::min(ua, ub), amax = std::max(ua, ub);
+      s2 = {4.0 * std::cos(2.0 * amax) - 1e-14, 4.0 * std::cos(2.0 * amin) + 1e-14};
+    }
+    const Ival l2 = a2 - s2;                     // L''
+    const double K = sign > 0 ? l2.hi : -l2.lo;  // upper bound of (sign*L)''
+    const double h = q.u - p.u;
+    const double drop = std::max(K, 0.0) * h * h * (0.125 * (1.0 + 1e-12));
+    const double eps = 1e-15 * std::max(std::max(std::fabs(p.a), std::fabs(p.b)), std::max(std::fabs(q.a), std::fabs(q.b)));
+    return m - drop > eps;
   }
   // Returns true when the first sign change in (p.u, q.u] is bracketed in [lo, hi].
   bool run(const Pt& p, const Pt& q, int depth) noexcept {
@@ -298,6 +413,7 @@ struct Searcher {
       }
     } else {
       if (bound(p, q) > 0.0) return false;
+      if (certified2(p, q)) return false;
       if (depth >= kMaxDepth || q.u - p.u <= min_width) return false;  // tangency
     }
     const Pt m = eval(0.5 * (p.u + q.u));
@@ -311,6 +427,7 @@ struct Searcher {
 bool search_piece(Curve& c, Part part, double anchor, int sign, double ua, double ub, const double* breaks,
                   int nbreaks, double& lo, double& hi, double& flo, double& fhi) noexcept {
   Searcher s{c, part, anchor, sign, kMinRelWidth * std::max(std::fabs(anchor + ub), std::fabs(anchor + ua))};
+  s.second_order = g_second_order.load(std::memory_order_relaxed);
   double cuts[6];
   int n = 0;
   cuts[n++] = ua;
@@ -463,6 +580,9 @@ bool early_crossing(const PffParams& p, const Scales& s) noexcept {
 }  // namespace
 
 bool pff_early_crossing(const PffParams& p) noexcept { return early_crossing(p, scales(p)); }
+
+void pff_set_second_order(bool on) noexcept { g_second_order.store(on, std::memory_order_relaxed); }
+bool pff_second_order() noexcept { return g_second_order.load(std::memory_order_relaxed); }
 
 std::string pff_range_check(const PffParams& p) {
   const Scales s = wide_scales(p);

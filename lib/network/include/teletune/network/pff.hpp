@@ -100,6 +100,13 @@ std::string pff_range_message(const PffParams& p, const char* range_error);
 /// limit near a tangency of the Llewellyn curve, with the figures of `b`.
 std::string pff_search_limit_message(const PffParams& p, const StabilityBand& b);
 
+/// Test and benchmark hook (process-wide, default on): the crossing search's second-order
+/// certificate of near-tangent intervals (pff.cpp). Off, analyze_pff runs the first-order search
+/// alone, whose work near a tangency grows as delta^-1/2 (delta the curve's distance from zero);
+/// the answers are the same either way. Not for production use.
+void pff_set_second_order(bool on) noexcept;
+bool pff_second_order() noexcept;
+
 /// Full analysis: w1, w2 of the actual curve, envelope, ks bound, early crossing, band.
 /// Guarantee (see pff.cpp): no sign change of Lambda is missed, whatever the delay, except a
 /// tangency narrower than 1e-12 relative in w (or two crossings closer than 1e-7 relative where
