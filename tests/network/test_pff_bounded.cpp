@@ -196,7 +196,19 @@ TEST(PffBounded, SearchLimitIsFlaggedApartFromRangeRefusals) {
   p.kp = 1;
   p.kf = 0.303;
   p.d = 1;
+  // The second-order certificate (the default) answers this near-tangency cheaply and certified; the
+  // first-order search alone meets the cap there, which is how the flag is exercised.
+  const StabilityBand c = analyze_pff(p);
+  ASSERT_EQ(c.range_error, nullptr) << c.range_error;
+  EXPECT_LE(c.evaluations, 2000);
+  pff_set_second_order(false);
   const StabilityBand b = analyze_pff(p);
+  pff_set_second_order(true);
+  EXPECT_EQ(c.early_crossing, false);
+  // The curve dips to -7e-11 near w = 0.181 (40-digit check): the crossing just before it is found.
+  EXPECT_LT(c.w2, 0.19);
+  EXPECT_GT(lambda_local(p, 0, c.w2 * (1 - 1e-8) * p.d), 0);
+  EXPECT_LT(lambda_local(p, 0, c.w2 * (1 + 1e-3) * p.d), 0);
   ASSERT_NE(b.range_error, nullptr);
   EXPECT_TRUE(b.search_limit);
   EXPECT_GT(b.evaluations, kMaxPffEvaluations);
