@@ -101,10 +101,11 @@ expect_grep '^teletune [0-9]' out.txt
 expect_exit 0 "$TT" --help
 expect_grep 'Exit codes' out.txt
 
-# the search's evaluation cap, met only at a near-tangency of the curve, is a numerical limit
-# (exit 1, said so), not a bad command line; unrepresentable parameters stay exit 2
-expect_exit 1 "$TT" stability --bm 4 --ms 1 --bs 7.16425574 --ks 9.7248065181492276 --kp 1 --kf 0.303 --delay 1
-expect_grep 'numerical limit' err.txt
-expect_grep 'near-tangency' err.txt
+# a near-tangency of the curve (it dips to -7e-11 near w = 0.181) met the search's evaluation cap
+# before the second-order certificate; now it is answered (the cap's exit 1, a numerical limit, is
+# tested in tests/network/test_pff_bounded.cpp with the first-order search alone); unrepresentable
+# parameters stay exit 2
+expect_exit 0 "$TT" stability --bm 4 --ms 1 --bs 7.16425574 --ks 9.7248065181492276 --kp 1 --kf 0.303 --delay 1
+expect_grep 'w2  *0.18033' out.txt
 expect_exit 2 "$TT" stability --bm 1e200 --ms 1 --bs 1e-200 --ks 1 --kp 1 --kf 1 --delay 1
 expect_grep 'double precision' err.txt
