@@ -143,8 +143,8 @@ OptimiserRun run_nlopt(nlopt::algorithm alg, const char* name, Problem& pr, std:
 // bs, the constraint fails above some ks (raising ks lowers R below w0 = sqrt(ks/ms), where the
 // early region lies) while the envelope root grows with ks (structure proof above), so the best ks
 // is the largest feasible one, found by bisection (lo feasible, hi not, to 1e-5 relative: the
-// band moves by ~1e-6 relative, and analyses closer to the touching point get slow, as the curve
-// there nearly touches zero over a range); the
+// band moves by ~1e-6 relative; the analyses near the touching point are nearly tangent curves,
+// which the crossing search's second-order certificate answers in a few dozen evaluations); the
 // resulting 1-D function of bs is scanned on a log grid around the relaxation's optimum and refined
 // by Brent. The global cross-check (4-D, GN_ISRES) decides whether another region is better.
 // Largest ks <= A * bound (at the raised gain) meeting the robust constraint, for given bm, bs, ms;
