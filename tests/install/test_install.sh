@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Issue 17: `cmake --install` into a temporary prefix, then an out-of-tree consumer (a copy of
-# examples/01) configured with find_package(teletune CONFIG COMPONENTS control control_io), built,
+# Issue 17: `cmake --install` into a temporary prefix, then an out-of-tree consumer (the in-tree
+# examples/01 source) configured with find_package(teletune CONFIG COMPONENTS control control_io), built,
 # and run on data/replay/tuning.json with an "smc" section written by the installed CLI; its output
 # must equal the in-tree example's. Also: COMPONENTS control alone loads only Eigen; the pkg-config
 # files link the same object.
@@ -29,6 +29,7 @@ grep -q "teletune::control alone: OK" "$work/c0.log" || fail "control-only check
 
 # The consumer (no optimisation: the point is that it builds and links, not its speed).
 cmake -S "$src/tests/install/consumer" -B "$work/c" -DCMAKE_PREFIX_PATH="$P" -DCMAKE_BUILD_TYPE= \
+  -DTELETUNE_EXAMPLE_SOURCE="$src/examples/01_load_and_step.cpp" \
   > "$work/c.log" 2>&1 || { cat "$work/c.log"; fail "consumer configure"; }
 cmake --build "$work/c" > "$work/cb.log" 2>&1 || { cat "$work/cb.log"; fail "consumer build"; }
 

@@ -1,5 +1,6 @@
-# Out-of-tree consumer of an installed teletune (tests/install/test_install.sh): a copy of
-# examples/01_load_and_step.cpp built against find_package(teletune CONFIG).
+# Out-of-tree consumer of an installed teletune (tests/install/test_install.sh): the in-tree
+# examples/01_load_and_step.cpp (its path given as TELETUNE_EXAMPLE_SOURCE), built against
+# find_package(teletune CONFIG) instead of the build tree's targets.
 cmake_minimum_required(VERSION 3.25)
 project(teletune_consumer LANGUAGES CXX)
 
@@ -25,5 +26,9 @@ foreach(_t Ceres::ceres NLopt::nlopt PkgConfig::FFTW3 PkgConfig::PLPLOT teletune
     message(FATAL_ERROR "find_package(teletune COMPONENTS control control_io) also defined ${_t}")
   endif()
 endforeach()
-add_executable(load_and_step 01_load_and_step.cpp)
+if(NOT TELETUNE_EXAMPLE_SOURCE OR NOT EXISTS "${TELETUNE_EXAMPLE_SOURCE}")
+  message(FATAL_ERROR "TELETUNE_EXAMPLE_SOURCE must name examples/01_load_and_step.cpp "
+                      "(got '${TELETUNE_EXAMPLE_SOURCE}')")
+endif()
+add_executable(load_and_step "${TELETUNE_EXAMPLE_SOURCE}")
 target_link_libraries(load_and_step PRIVATE teletune::control teletune::control_io)
