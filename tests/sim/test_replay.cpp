@@ -8,6 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "teletune/control/passivity_observer.hpp"
 #include "teletune/core/csv.hpp"
 #include "teletune/sim/replay.hpp"
 #include "teletune/sim/scenario.hpp"
@@ -388,6 +389,40 @@ TEST(SimReplay, TwoStateMatchesTheOnlineLogic) {
   check(ts::ReplayLog{t.column("t"), t.column("xm"), t.column("vm"), t.column("fh"), t.column("xs"), t.column("vs"),
                       t.column("fe"), {}},
         "through CSV");
+}
+
+// Source "slave" with --trapezoidal (a what-if the runtime does not have): the E_obs/trend_obs
+// series follow the option (an observer with the trapezoidal rule, stepped here independently on
+// the same delayed signals), while the switching stays the runtime scheduler's (rectangular rule),
+// so the switches equal those of the default replay.
+TEST(SimReplay, SlaveSourceWithTrapezoidalSeriesFollowTheOptionSwitchesTheRuntime) {
+  const ts::TeleopScenario s = ts::load_scenario(std::string(TELETUNE_SOURCE_DIR) + "/data/scenarios/two_state.json");
+  const ts::TeleopResult sim = ts::simulate_teleop(s);
+  const auto& tr = sim.trace;
+  const ts::ReplayLog L{tr["t"], tr["xm"], tr["vm"], tr["fh"], tr["xs"], tr["vs"], tr["fe"], {}};
+  ts::ReplayConfig c = config_of(s);
+  const ts::ReplayResult base = ts::replay(L, c);
+  c.trapezoidal = true;
+  const ts::ReplayResult r = ts::replay(L, c);
+  ASSERT_EQ(r.status, ts::ReplayStatus::kOk) << r.message;
+  teletune::control::PassivityObserverConfig pc;
+  pc.T = s.T;
+  pc.trapezoidal = true;
+  pc.trend = {s.T, c.trend_tau, c.energy_threshold};
+  teletune::control::PassivityObserver po(pc);
+  const std::size_t D = r.delay_samples;
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < tr.rows(); ++k) {
+    const std::size_t j = k >= D ? k - D : 0;
+    po.step(k >= D ? tr["fh"][j] : 0.0, tr["vm"][j], tr["fe"][k], tr["vs"][k]);
+    ASSERT_EQ(r.series["E_obs"][k], po.energy()) << "row " << k;
+    ASSERT_EQ(r.series["trend_obs"][k], po.trend()) << "row " << k;
+    if (r.series["E_obs"][k] != base.series["E_obs"][k]) ++differ;
+  }
+  EXPECT_GT(differ, tr.rows() / 2);  // the option changes the series ...
+  ASSERT_EQ(r.switches.size(), base.switches.size());  // ... not the runtime's decisions
+  for (std::size_t i = 0; i < r.switches.size(); ++i) EXPECT_EQ(r.switches[i].row, base.switches[i].row);
+  EXPECT_EQ(r.series["profile"], base.series["profile"]);
 }
 
 // External force observer (6.5) on an exactly discretised slave, m v' + b v = u_s - f_e with

@@ -258,6 +258,9 @@ ReplayResult replay(const ReplayLog& log, const ReplayConfig& cfg) {
     sc.kp = cfg.kp;
     scheduler.emplace(sc);
   }
+  // The scheduler's own observer has the runtime's E0 = 0 and rectangular rule; with those the
+  // replay's slave-side series is the scheduler's (one observer, not two identical copies).
+  const bool reuse_scheduler_observer = scheduler && cfg.E0 == 0.0 && !cfg.trapezoidal;
   tc::ContactDetector contact_detector(cfg.contact_force, cfg.contact_release_time, T);
   std::optional<tc::MomentumObserver1Dof> mo;
   if (momentum) mo.emplace(tc::MomentumObserver1DofConfig{cfg.momentum_gain, T});
@@ -348,21 +351,38 @@ ReplayResult replay(const ReplayLog& log, const ReplayConfig& cfg) {
     const std::size_t j = arrived ? k - D : 0;
     std::array<bool, kDetectorCount> act{};
     std::array<double, kDetectorCount> val{};
+    // Source "slave": the scheduler is what runs at the slave site; it is stepped first so that
+    // the slave-side observer's series can be read from it instead of a second copy.
+    bool contact = false;
+    tc::ImpedanceState before{}, after{};
+    double trend = 0.0;
+    if (scheduler) {
+      before = scheduler->state();
+      scheduler->step(tc::SlaveSignals{log.x_s[k], log.v_s[k], log.x_m[j], log.v_m[j], arrived ? log.f_h[j] : 0.0,
+                                       log.f_e[k], 0.0});
+      contact = scheduler->in_contact();
+      trend = scheduler->trend();
+      after = scheduler->state();
+    }
     if (cfg.total) {
       central.step(log.f_h[k], log.v_m[k], log.f_e[k], log.v_s[k]);
-      slave_side.step(arrived ? log.f_h[j] : 0.0, log.v_m[j], log.f_e[k], log.v_s[k]);
+      const tc::PassivityObserver* obs = &slave_side;
+      if (reuse_scheduler_observer)
+        obs = &scheduler->slave_observer();
+      else
+        slave_side.step(arrived ? log.f_h[j] : 0.0, log.v_m[j], log.f_e[k], log.v_s[k]);
       c_Em->push_back(central.energy_master());
       c_Es->push_back(central.energy_slave());
       c_E->push_back(central.energy());
       c_trend->push_back(central.trend());
-      c_Eobs->push_back(slave_side.energy());
-      c_trend_obs->push_back(slave_side.trend());
+      c_Eobs->push_back(obs->energy());
+      c_trend_obs->push_back(obs->trend());
       act[0] = central.violated();
       val[0] = central.energy();
       act[1] = central.trend_active();
       val[1] = central.trend();
-      act[2] = slave_side.trend_active();
-      val[2] = slave_side.trend();
+      act[2] = obs->trend_active();
+      val[2] = obs->trend();
     }
     if (cfg.non_conservative) {
       tc::NonConservativeSample s;
@@ -421,17 +441,7 @@ ReplayResult replay(const ReplayLog& log, const ReplayConfig& cfg) {
     r.network_active = r.network_active || any_absolute;
 
     if (cfg.two_state) {
-      bool contact;
-      tc::ImpedanceState before, after;
-      double trend;
-      if (scheduler) {
-        before = scheduler->state();
-        scheduler->step(tc::SlaveSignals{log.x_s[k], log.v_s[k], log.x_m[j], log.v_m[j], arrived ? log.f_h[j] : 0.0,
-                                         log.f_e[k], 0.0});
-        contact = scheduler->in_contact();
-        trend = scheduler->trend();
-        after = scheduler->state();
-      } else {
+      if (!scheduler) {
         contact = contact_detector.step(log.f_e[k]);
         trend = cfg.source == TwoStateSource::kTotal ? central.trend() : nc.trend();
         before = two_state.state();

@@ -220,6 +220,9 @@ class ImpedanceScheduler {
   double energy() const noexcept { return energy_; }  ///< E (slave_received) or E_nc [J]
   bool trend_active() const noexcept { return trend_ < -cfg_.two_state.E_bar; }
   bool in_contact() const noexcept { return contact_; }
+  /// The slave-site observer of (4.32) on the delayed master packet (E^m(t - d) + E^s(t)); it runs
+  /// in every mode (kNonConservative decides on nc_ but still steps this one).
+  const PassivityObserver& slave_observer() const noexcept { return po_; }
   /// 0 = H, 1 = L (two_state), rho (continuous), 0 (fixed).
   double profile_indicator() const noexcept { return indicator_; }
   ImpedanceState state() const noexcept { return two_state_.state(); }  ///< two_state's state
