@@ -373,7 +373,7 @@ def section_friction():
     inertia = 0.01
 
     def one_tt():
-        r, wall, cpu = child([TT, "identify", "friction", "--log", logp, "--inertia", str(inertia), "--json"],
+        r, wall, cpu = child([TT, "identify", "friction", "--log", logp, "--inertia", str(inertia), "--holdout", "0", "--json"],
                              capture_output=True, text=True)
         return dict(wall=wall, cpu=cpu, j=json.loads(r.stdout)["joints"][0])
     tt = best(one_tt)

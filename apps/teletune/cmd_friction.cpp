@@ -18,6 +18,7 @@
 #include "teletune/core/joints.hpp"
 #include "teletune/core/json.hpp"
 #include "teletune/ident/friction_fit.hpp"
+#include "teletune/ident/friction_joint.hpp"
 #include "teletune/ident/friction_select.hpp"
 #include "teletune/ident/lugre.hpp"
 #include "teletune/ident/presliding.hpp"
@@ -117,6 +118,8 @@ struct IdentifyFrictionCmd {
   DifferentiationOptions diff;
   FrictionFitOptions opt;
   bool no_refine = false, json = false, fit_lugre = false, fit_gms = false, fit_dynamic = false;
+  bool no_joint = false;
+  double holdout = 0.25;  // without --validate: a tail of about this fraction validates
   LugreParams lugre_start;
   MaxwellSlipFitOptions gms_opt;
   std::string curve_file, plot_file, tuning_in, out_file;
@@ -142,6 +145,10 @@ struct IdentifyFrictionCmd {
     std::optional<MaxwellSlipFitResult> gms;
     std::optional<FrictionModelSelection> selection;
     std::optional<FrictionConsistency> consistency;
+    std::optional<JointFrictionFit> lugre_joint, gms_joint;
+    std::optional<FrictionHoldout> split;             // automatic held-out split (no --validate)
+    std::optional<FrictionModelSelection> estimation;  // the models scored on the estimation samples
+    std::size_t estimation_samples = 0;
     double qdd_q_corr = 0;
     std::string inertia_note;
   };
@@ -334,7 +341,24 @@ struct IdentifyFrictionCmd {
       JointRun r;
       r.joint = joints[ji];
       const std::string who = r.joint ? fmt::format("joint {}: ", r.joint) : std::string();
-      r.fit = fit_friction(log.data[ji], elog ? &elog->data[ji] : nullptr, opt);
+      // Held-out validation: --validate FILE, else a tail of this log split at the start of a
+      // motion run so that both parts move in every direction (friction_holdout_split).
+      std::optional<FrictionData> est_part, val_part;
+      if (!vlog && holdout > 0) {
+        r.split = friction_holdout_split(log.data[ji], holdout, opt.min_speed, opt.min_samples);
+        if (r.split->first > 0) {
+          est_part = friction_slice(log.data[ji], 0, r.split->first);
+          val_part = friction_slice(log.data[ji], r.split->first, log.data[ji].size());
+        }
+      }
+      const FrictionData& est = est_part ? *est_part : log.data[ji];
+      const FrictionData* val = val_part ? &*val_part : (vlog ? &vlog->data[ji] : nullptr);
+      const double val_dt = vlog ? vlog->dt : log.dt;
+      r.estimation_samples = est.size();
+      r.fit = fit_friction(est, elog ? &elog->data[ji] : nullptr, opt);
+      if (r.split && r.split->first == 0)
+        r.fit.warnings.push_back(fmt::format("{}; every sample estimates, nothing validates (use --validate FILE)",
+                                             r.split->how));
       r.qdd_q_corr = qdd_q_correlation(log.data[ji].q, log.qdd[ji]);
       r.inertia_note = inertia_note(r.fit, inertia[ji]);
       if (r.fit.inertia_r2 > 0.9)
@@ -344,29 +368,45 @@ struct IdentifyFrictionCmd {
             "on this log, and an error in J is absorbed without a misfit ({}); add a constant-speed sweep "
             "(--elastic-log) or excite with several frequencies",
             r.fit.inertia_r2, r.qdd_q_corr, r.inertia_note));
-      if (vlog) r.validation = validate_friction(r.fit.model, r.fit.simple, vlog->data[ji]);
+      if (val) r.validation = validate_friction(r.fit.model, r.fit.simple, *val);
+      JointFrictionFitOptions jo;
+      jo.min_speed = opt.min_speed;
       if (fit_lugre) {
         LugreFitOptions lo;
         lo.start = lugre_start;
-        r.lugre = fit_lugre_sigmas(r.fit.model, log.data[ji], log.dt, lo);
+        r.lugre = fit_lugre_sigmas(r.fit.model, est, log.dt, lo);
         if (r.lugre->at_bound) r.fit.warnings.push_back("LuGre: " + r.lugre->message);
+        if (!no_joint && opt.refine) {
+          r.lugre_joint = refit_lugre_joint(r.fit, *r.lugre, est, log.dt, jo);
+          if (r.lugre_joint->at_bound) r.fit.warnings.push_back("LuGre, joint refit: " + r.lugre_joint->message);
+        }
       }
       if (fit_gms) {
         MaxwellSlipFitOptions go = gms_opt;
         go.min_speed = opt.min_speed;
-        r.gms = fit_maxwell_slip(r.fit.model, log.data[ji], go);
+        r.gms = fit_maxwell_slip(r.fit.model, est, go);
         if (r.gms->at_bound) r.fit.warnings.push_back("Maxwell-slip: " + r.gms->message);
+        if (!no_joint && opt.refine) {
+          r.gms_joint = refit_maxwell_slip_joint(r.fit, *r.gms, go.ratio, est, jo);
+          if (r.gms_joint->at_bound) r.fit.warnings.push_back("Maxwell-slip, joint refit: " + r.gms_joint->message);
+        }
       }
-      if (vlog) {
-        DynamicFrictionFits dyn;
-        dyn.dt = vlog->dt;
-        if (r.lugre) dyn.lugre = &r.lugre->params;
-        if (r.gms) dyn.maxwell_slip = &r.gms->model;
-        r.selection = select_friction_model(r.fit, vlog->data[ji], dyn);
-        if (validate_file != log_file) {
-          // Cross-log consistency: the same fit on the validation log, parameter by parameter.
+      DynamicFrictionFits dyn;
+      dyn.dt = log.dt;
+      if (r.lugre) dyn.lugre = &r.lugre->params;
+      if (r.gms) dyn.maxwell_slip = &r.gms->model;
+      if (r.lugre_joint) dyn.lugre_joint = &*r.lugre_joint;
+      if (r.gms_joint) dyn.maxwell_slip_joint = &*r.gms_joint;
+      if (val) {
+        // In-sample scores too (fit % and RMS on the estimation samples), beside the held-out ones.
+        r.estimation = select_friction_model(r.fit, est, dyn);
+        dyn.dt = val_dt;
+        r.selection = select_friction_model(r.fit, *val, dyn);
+        if (val_part || validate_file != log_file) {
+          // Cross-log consistency: the same fit on the validation log (or the held-out part),
+          // parameter by parameter.
           try {
-            r.consistency = friction_consistency(r.fit, fit_friction(vlog->data[ji], nullptr, opt));
+            r.consistency = friction_consistency(r.fit, fit_friction(*val, nullptr, opt));
             if (r.consistency->position_term_suspect) r.fit.warnings.push_back("position term: " + r.consistency->reason);
           } catch (const ComputationError& e) {
             r.fit.warnings.push_back(std::string("cross-log consistency not computed: ") + e.what());
@@ -450,28 +490,64 @@ struct IdentifyFrictionCmd {
       for (const auto& b : v.bins)
         bins.push_back({{"qd_lo", json_number(b.lo)}, {"qd_hi", json_number(b.hi)}, {"count", b.count},
                         {"rms", json_number(b.rms)}, {"mean", json_number(b.mean)}, {"max_abs", json_number(b.max_abs)}});
-      j["validation"] = {{"samples", v.samples},          {"rms", json_number(v.rms)},
+      j["validation"] = {{"source", r.split && r.split->first > 0 ? "holdout" : "file"},
+                         {"samples", v.samples},          {"rms", json_number(v.rms)},
                          {"max_abs", json_number(v.max_abs)}, {"rms_moving", json_number(v.rms_moving)},
                          {"rms_simplified", json_number(v.rms_simple)},
                          {"max_abs_simplified", json_number(v.max_abs_simple)}, {"speed_bins", bins}};
-      if (r.selection) {
+      if (r.split && r.split->first > 0) {
+        const auto& h = *r.split;
+        j["validation"]["split"] = {{"first_sample", h.first},
+                                    {"fraction", json_number(h.fraction)},
+                                    {"holdout_target", json_number(holdout)},
+                                    {"estimation_moving", {{"positive", h.estimation_pos}, {"negative", h.estimation_neg}}},
+                                    {"validation_moving", {{"positive", h.validation_pos}, {"negative", h.validation_neg}}},
+                                    {"how", h.how}};
+      }
+      auto models_json = [&](const FrictionModelSelection& sel, bool bins) {
         Json models = Json::array();
-        for (const auto& m : r.selection->models) {
-          Json mb = Json::array();
-          for (const auto& b : m.bins)
-            mb.push_back({{"qd_lo", json_number(b.lo)}, {"qd_hi", json_number(b.hi)}, {"count", b.count},
-                          {"rms", json_number(b.rms)}, {"mean", json_number(b.mean)}});
-          models.push_back({{"name", m.name}, {"parameters", m.parameters}, {"rms", json_number(m.rms)},
-                            {"rms_moving", json_number(m.rms_moving)}, {"max_abs", json_number(m.max_abs)},
-                            {"aic", json_number(m.aic)}, {"bic", json_number(m.bic)}, {"speed_bins", mb}});
+        for (const auto& m : sel.models) {
+          Json mj = {{"name", m.name}, {"parameters", m.parameters}, {"rms", json_number(m.rms)},
+                     {"fit_percent", json_number(m.fit_percent)}, {"rms_moving", json_number(m.rms_moving)},
+                     {"max_abs", json_number(m.max_abs)}, {"aic", json_number(m.aic)}, {"bic", json_number(m.bic)}};
+          if (bins) {
+            Json mb = Json::array();
+            for (const auto& b : m.bins)
+              mb.push_back({{"qd_lo", json_number(b.lo)}, {"qd_hi", json_number(b.hi)}, {"count", b.count},
+                            {"rms", json_number(b.rms)}, {"mean", json_number(b.mean)}});
+            mj["speed_bins"] = mb;
+          }
+          models.push_back(mj);
         }
-        j["validation"]["models"] = models;
+        return models;
+      };
+      if (r.selection) {
+        j["validation"]["models"] = models_json(*r.selection, true);
         j["validation"]["best"] = r.selection->best;
         j["validation"]["best_aic"] = r.selection->best_aic;
         j["validation"]["best_bic"] = r.selection->best_bic;
-        j["validation"]["held_out"] = validate_file != log_file;
+        j["validation"]["held_out"] = (r.split && r.split->first > 0) || validate_file != log_file;
+        for (const auto& m : r.selection->models)
+          if (m.name == "static_b4") j["validation"]["fit_percent"] = json_number(m.fit_percent);
       }
+      if (r.estimation) {
+        Json e = {{"samples", r.estimation_samples}, {"models", models_json(*r.estimation, false)},
+                  {"best", r.estimation->best}};
+        for (const auto& m : r.estimation->models)
+          if (m.name == "static_b4") e["rms"] = json_number(m.rms), e["fit_percent"] = json_number(m.fit_percent);
+        j["estimation"] = e;
+      }
+    } else if (r.split) {
+      j["validation"] = {{"source", nullptr}, {"reason", r.split->how}};
     }
+    auto joint_fit_json = [&](const JointFrictionFit& jf) {
+      Json jj = {{"positive", side_json(jf.model.positive, &f, 0)},
+                 {"negative", side_json(jf.model.negative, &f, 5)},
+                 {"rms", json_number(jf.rms)}, {"rms_staged", json_number(jf.rms_staged)},
+                 {"improved", jf.improved}, {"converged", jf.converged}, {"at_bound", jf.at_bound},
+                 {"free_static", jf.free_static}, {"parameters", jf.parameters}, {"message", jf.message}};
+      return jj;
+    };
     if (r.lugre) {
       const auto& l = *r.lugre;
       j["lugre"] = {{"sigma0", json_number(l.params.sigma0)}, {"sigma1", json_number(l.params.sigma1)},
@@ -483,6 +559,12 @@ struct IdentifyFrictionCmd {
                     {"sigma0_initial", json_number(l.sigma0_initial)},
                     {"sigma0_transitions", json_number(l.sigma0_transitions)},
                     {"sigma0_bounds", {json_number(l.sigma0_min), json_number(l.sigma0_max)}}};
+      if (r.lugre_joint) {
+        Json jj = joint_fit_json(*r.lugre_joint);
+        jj["sigma0"] = json_number(r.lugre_joint->lugre.sigma0);
+        jj["sigma1"] = json_number(r.lugre_joint->lugre.sigma1);
+        j["lugre"]["joint"] = jj;
+      }
     }
     if (r.consistency) {
       Json ps = Json::object();
@@ -498,6 +580,12 @@ struct IdentifyFrictionCmd {
                            {"rms_static", json_number(g.rms_static)}, {"stiffness", json_number(g.stiffness)},
                            {"weight_sum", json_number(g.weight_sum)}, {"at_bound", g.at_bound},
                            {"message", g.message}};
+      if (r.gms_joint) {
+        Json jj = joint_fit_json(*r.gms_joint);
+        jj["delta"] = r.gms_joint->maxwell_slip.delta;
+        jj["weight"] = r.gms_joint->maxwell_slip.weight;
+        j["maxwell_slip"]["joint"] = jj;
+      }
     }
     j["warnings"] = f.warnings;
     return j;
@@ -555,9 +643,13 @@ struct IdentifyFrictionCmd {
         if (p.status != Identifiability::kIdentified && p.status != Identifiability::kFixed)
           fmt::print("  ! {}: {}\n", param_name(k), p.reason);
       }
+      const std::string vname = r.split && r.split->first > 0
+                                    ? fmt::format("the held-out {:.1f} % tail of the log (from sample {})",
+                                                  100 * r.split->fraction, r.split->first)
+                                    : validate_file;
       if (r.validation)
         fmt::print("  validation on {}: RMS {:.4g} N m (moving {:.4g}), max {:.4g} N m; simplified (6.13) RMS {:.4g} N m\n",
-                   validate_file, r.validation->rms, r.validation->rms_moving, r.validation->max_abs,
+                   vname, r.validation->rms, r.validation->rms_moving, r.validation->max_abs,
                    r.validation->rms_simple);
       if (r.validation) {
         fmt::print("    {:>22} {:>8} {:>10} {:>10} {:>10}\n", "qd bin [rad/s]", "samples", "RMS", "mean", "max");
@@ -575,11 +667,11 @@ struct IdentifyFrictionCmd {
                    }(),
                    r.gms->stiffness, r.gms->rms, r.gms->rms_static);
       if (r.selection) {
-        fmt::print("  models on {} (best first by RMS; best AIC {}, best BIC {}):\n", validate_file,
+        fmt::print("  models on {} (best first by RMS; best AIC {}, best BIC {}):\n", vname,
                    r.selection->best_aic, r.selection->best_bic);
         for (const auto& m : r.selection->models)
-          fmt::print("    {:<16} RMS {:.4g} N m (moving {:.4g}), AIC {:.6g}, BIC {:.6g}, k = {}\n", m.name, m.rms,
-                     m.rms_moving, m.aic, m.bic, m.parameters);
+          fmt::print("    {:<18} RMS {:.4g} N m (moving {:.4g}), fit {:.1f} %, AIC {:.6g}, BIC {:.6g}, k = {}\n", m.name,
+                     m.rms, m.rms_moving, m.fit_percent, m.aic, m.bic, m.parameters);
       }
       if (r.lugre)
         fmt::print("  LuGre (B.3), static part fixed: sigma0 = {:.5g} +- {:.2g} N m/rad, sigma1 = {:.5g} +- {:.2g} "
@@ -821,6 +913,13 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
     a->add_option("--diff-bandwidth", cmd->diff.bandwidth, "Linear differentiator pole [rad/s] (default 0.1 pi/dt)");
     a->add_option("--elastic-log", cmd->elastic_file, "Constant-speed sweep log (B.3) for eta; same columns");
     a->add_option("--validate", cmd->validate_file, "Second log: RMS/max error of the model and error by speed bin");
+    a->add_option("--holdout", cmd->holdout,
+                  "Without --validate: estimate on the head of the log, validate on a tail of about this fraction, "
+                  "split at the start of a motion run so that both parts move in both directions (default 0.25; "
+                  "0: estimate on every sample, no validation)")
+        ->check(CLI::Range(0.0, 0.9));
+    a->add_flag("--no-joint", cmd->no_joint,
+                "With --lugre/--maxwell-slip: skip the joint refit of the static and dynamic parameters");
     a->add_option("--q-o", cmd->opt.q_o, "Spring rest position q_o [rad] (default 0), absorbed into tau_c");
     a->add_flag("--free-q-o", cmd->opt.free_q_o, "Diagnosis: also fit q_o (reported as rank-deficient)");
     a->add_option("--min-speed", cmd->opt.min_speed, "Speed [rad/s] below which samples are stuck (default 1e-3)");

@@ -368,3 +368,35 @@ TEST(FrictionFit, ZeroParameterIsReportedAsSpanningZero) {
   EXPECT_NE(r.params[kEtaPos].reason.find("contains zero"), std::string::npos);
   EXPECT_EQ(r.params[kEtaNeg].status, Identifiability::kIdentified);
 }
+
+TEST(FrictionFit, FusedSolverMatchesCeres) {
+  // The default one-pass-per-iteration Levenberg-Marquardt and ceres::Solve minimise the same robust
+  // cost: the same optimum to 1e-3 std on every parameter (and 1e-5 relative), the same cost to
+  // 1e-10 relative, on a noisy log with the sweep, alone, with the Cauchy loss and from a poor start.
+  for (int variant = 0; variant < 4; ++variant) {
+    const Logs l = make_logs(0.005, 31 + static_cast<std::uint64_t>(variant));
+    FrictionFitOptions a, b;
+    a.solver = FrictionSolver::kFused;
+    b.solver = FrictionSolver::kCeres;
+    if (variant == 2) a.loss = b.loss = RobustLoss::kCauchy;
+    if (variant == 3) {
+      control::FrictionModel poor;
+      poor.positive = {0.1, 0.05, 0.3, 1.0, 0.0};
+      poor.negative = {0.1, -0.05, -0.3, 1.0, 0.0};
+      a.start = b.start = poor;
+    }
+    const FrictionData* el = variant == 1 ? nullptr : &l.sweep;
+    const FrictionFitResult ra = fit_friction(l.torque, el, a), rb = fit_friction(l.torque, el, b);
+    EXPECT_EQ(ra.status, FitStatus::kConverged) << ra.message;
+    EXPECT_EQ(rb.status, FitStatus::kConverged) << rb.message;
+    std::printf("variant %d: fused %d iterations cost %.12g, ceres %d iterations cost %.12g\n", variant,
+                ra.iterations, ra.final_cost, rb.iterations, rb.final_cost);
+    EXPECT_NEAR(ra.final_cost / rb.final_cost, 1.0, 1e-10);
+    for (int k = 0; k < 10; ++k) {
+      EXPECT_LE(std::abs(ra.params[k].value - rb.params[k].value), 1e-3 * rb.params[k].std) << param_name(k);
+      EXPECT_NEAR(ra.params[k].value, rb.params[k].value, 1e-5 * std::abs(rb.params[k].value)) << param_name(k);
+      EXPECT_NEAR(ra.params[k].std / rb.params[k].std, 1.0, 1e-6) << param_name(k);
+      EXPECT_EQ(ra.params[k].status, rb.params[k].status) << param_name(k);
+    }
+  }
+}

@@ -70,7 +70,8 @@ def fit_scipy(q, qd, tf, x0, scale):
 
 def run_case(tt, log, inertia, label):
     t0 = time.perf_counter()
-    out = subprocess.run([tt, "identify", "friction", "--log", log, "--inertia", str(inertia), "--json"],
+    # --holdout 0: every sample estimates, as in scipy's fit (the default holds out a tail to validate)
+    out = subprocess.run([tt, "identify", "friction", "--log", log, "--inertia", str(inertia), "--holdout", "0", "--json"],
                          check=True, capture_output=True, text=True).stdout
     t_tt = time.perf_counter() - t0
     j = json.loads(out)["joints"][0]

@@ -37,38 +37,16 @@ void analyse_friction_fit(FitState& fs, const FrictionFitOptions& opt, FrictionF
     fs.p[is] = fs.p[static_cast<std::size_t>(b + 1)];
   }
 
-  // Residual statistics and the M-estimator scale: s^2 = sum psi^2 / (N - p) / mean(psi')^2.
-  const std::vector<double> r = fs.residuals_at(fs.p);
-  int n_free = 0;
-  for (std::size_t k = 0; k < fs.p.size(); ++k)
-    if (fs.status[k] == Identifiability::kIdentified) ++n_free;
-  {
-    double ss = 0, sp2 = 0, sdp = 0;
-    for (double x : r) {
-      double ps = 0, dps = 0;
-      psi(opt.loss, res.loss_scale, x, ps, dps);
-      ss += x * x, sp2 += ps * ps, sdp += dps;
-    }
-    const double N = static_cast<double>(r.size());
-    res.rms_residual = N > 0 ? std::sqrt(ss / N) : 0;
-    const double mdp = N > 0 ? sdp / N : 1.0;
-    const double dof = std::max(1.0, N - n_free);
-    res.residual_sigma = mdp > 0 ? std::sqrt(sp2 / dof) / mdp : std::sqrt(ss / dof);
-    if (!opt.refine) {
-      double c = 0;
-      for (double x : r) {
-        double rt = 0, w = 1;
-        robustify(opt.loss, res.loss_scale, x, rt, w);
-        c += 0.5 * rt * rt;
-      }
-      res.initial_cost = res.final_cost = c;
-    }
-  }
-
   // Identifiability: rank of the column-scaled J^T J (plain least squares at the solution).
   std::vector<int> free_idx;
   for (int k = 0; k < kNumFrictionParams; ++k)
     if (fs.status[static_cast<std::size_t>(k)] == Identifiability::kIdentified) free_idx.push_back(k);
+  // Residual statistics (for the M-estimator scale below) in the same pass as J^T J.
+  int n_free = 0;
+  for (std::size_t k = 0; k < fs.p.size(); ++k)
+    if (fs.status[k] == Identifiability::kIdentified) ++n_free;
+  double ss = 0, sp2 = 0, sdp = 0, cost0 = 0;
+  std::size_t nres = 0;
   std::vector<int> pos_in(kNumFrictionParams, -1);
   Eigen::MatrixXd JtJ;
   Eigen::VectorXd Jtqdd;
@@ -87,7 +65,18 @@ void analyse_friction_fit(FitState& fs, const FrictionFitOptions& opt, FrictionF
       for (int k = 0; k < kSideParams; ++k) col[k] = pos_in[static_cast<std::size_t>(s * kSideParams + k)];
       col[5] = pos_in[kQo];
       for (std::size_t i = 0; i < fs.side[s].qd.size(); ++i) {
-        side_model(sp, fs.p[kQo], fs.side[s].q[i], fs.side[s].qd[i], d);
+        const double x = side_model(sp, fs.p[kQo], fs.side[s].q[i], fs.side[s].qd[i], d) - fs.side[s].y[i];
+        {
+          double ps = 0, dps = 0;
+          psi(opt.loss, res.loss_scale, x, ps, dps);
+          ss += x * x, sp2 += ps * ps, sdp += dps;
+          if (!opt.refine) {
+            double rt = 0, w = 1;
+            robustify(opt.loss, res.loss_scale, x, rt, w);
+            cost0 += 0.5 * rt * rt;
+          }
+          ++nres;
+        }
         const double a_i = fs.side[s].qdd[i];
         if (!std::isfinite(a_i)) have_qdd = false;
         for (int a = 0; a < 6; ++a) {
@@ -98,6 +87,15 @@ void analyse_friction_fit(FitState& fs, const FrictionFitOptions& opt, FrictionF
         }
         if (have_qdd) qdd2 += a_i * a_i;
       }
+    }
+    {
+      // The M-estimator scale: s^2 = sum psi^2 / (N - p) / mean(psi')^2.
+      const double N = static_cast<double>(nres);
+      res.rms_residual = N > 0 ? std::sqrt(ss / N) : 0;
+      const double mdp = N > 0 ? sdp / N : 1.0;
+      const double dof = std::max(1.0, N - n_free);
+      res.residual_sigma = mdp > 0 ? std::sqrt(sp2 / dof) / mdp : std::sqrt(ss / dof);
+      if (!opt.refine) res.initial_cost = res.final_cost = cost0;
     }
     Eigen::VectorXd D = JtJ.diagonal().cwiseSqrt();
     for (int j = 0; j < m; ++j) {

@@ -175,6 +175,14 @@ const char* to_string(CovarianceMethod m) {
   return "?";
 }
 
+const char* to_string(FrictionSolver s) {
+  switch (s) {
+    case FrictionSolver::kFused: return "fused_lm";
+    case FrictionSolver::kCeres: return "ceres";
+  }
+  return "?";
+}
+
 const char* to_string(FitStatus s) {
   switch (s) {
     case FitStatus::kConverged: return "converged";
@@ -262,11 +270,21 @@ void check_coverage(FitState& fs, const FrictionFitOptions& opt) {
 double choose_loss_scale(const FitState& fs, const FrictionFitOptions& opt) {
   double scale = opt.loss_scale;
   if (!(scale > 0)) {
-    const double sig = mad_sigma(fs.residuals_at(fs.p));
-    // Floor: the initial guess may be exact (noise-free data); keep the loss quadratic there.
+    // 1.4826 x the median |initial residual| (mad_sigma of residuals_at), in one pass and one buffer.
+    std::vector<double> a;
+    a.reserve(fs.side[0].qd.size() + fs.side[1].qd.size());
     double ymax = 0;
-    for (int s = 0; s < 2; ++s)
-      for (double y : fs.side[s].y) ymax = std::max(ymax, std::abs(y));
+    for (int s = 0; s < 2; ++s) {
+      if (!fs.has[s]) continue;
+      const double* sp = &fs.p[static_cast<std::size_t>(s * kSideParams)];
+      const SideSamples& S = fs.side[s];
+      for (std::size_t i = 0; i < S.qd.size(); ++i) {
+        a.push_back(std::abs(side_model(sp, fs.p[kQo], S.q[i], S.qd[i], nullptr) - S.y[i]));
+        ymax = std::max(ymax, std::abs(S.y[i]));
+      }
+    }
+    const double sig = 1.4826 * median_of(std::move(a));
+    // Floor: the initial guess may be exact (noise-free data); keep the loss quadratic there.
     scale = std::max(1.345 * sig, 1e-9 * std::max(ymax, 1e-12));
   }
   return scale;
@@ -342,15 +360,7 @@ FrictionFitResult fit_friction(const FrictionData& data, const FrictionData* ela
   if (!opt.free_q_o) res.model.q_o = opt.q_o;
 
   // Step 3: simplified model (6.13) on the same samples.
-  {
-    FrictionData all;
-    for (int s = 0; s < 2; ++s) {
-      all.q.insert(all.q.end(), fs.side[s].q.begin(), fs.side[s].q.end());
-      all.qd.insert(all.qd.end(), fs.side[s].qd.begin(), fs.side[s].qd.end());
-      all.tau_f.insert(all.tau_f.end(), fs.side[s].y.begin(), fs.side[s].y.end());
-    }
-    res.simple = fit_simple_friction(all, opt.qd_threshold_simple);
-  }
+  res.simple = simple_from_sides(fs.side, opt.qd_threshold_simple);
   if (res.status == FitStatus::kNoConvergence)
     res.warnings.push_back("the refinement hit the iteration limit: check the fit (--max-iterations)");
   return res;

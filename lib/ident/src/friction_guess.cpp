@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "friction_internal.hpp"
+#include "streaming_lsq.hpp"
 
 namespace teletune::ident {
 using namespace detail;
@@ -17,38 +18,51 @@ control::FrictionSide guess_side(const SideSamples& S, const SideSamples* E, dou
   control::FrictionSide out;
   const std::size_t n = S.qd.size();
   if (n < opt.min_samples) return out;
-  std::vector<double> v(n), y(n), Q(n);
+  // Mirrored coordinates v = sigma qd, y = sigma tau_f, Q = q + q_o, formed on the fly: the guess
+  // reads the side's samples in three passes (max speed; the high-speed lines; the low-speed
+  // stiction peaks and Stribeck bins) and allocates nothing of their size.
+  const double* qd = S.qd.data();
+  const double* qs = S.q.data();
+  const double* ys = S.y.data();
   double vmax = 0;
+  for (std::size_t i = 0; i < n; ++i) vmax = std::max(vmax, sigma * qd[i]);
+  // (B.5)-(B.6): line on the high-speed data, where exp(-alpha |qd|) ~ 0. One streaming QR of
+  // [1, v, Q | y] over those samples gives every line fit below exactly: for a fixed e, the line
+  // of y - e Q on [1, v] is min |R [c; k; e] - z| over (c, k) (the QR's residual identity).
+  StreamingLeastSquares ls(3);
+  double qlo = kInf, qhi = -kInf;
+  std::size_t nh = 0;
+  const double vhi = opt.high_speed_fraction * vmax;
   for (std::size_t i = 0; i < n; ++i) {
-    v[i] = sigma * S.qd[i];
-    y[i] = sigma * S.y[i];
-    Q[i] = S.q[i] + q_o;
-    vmax = std::max(vmax, v[i]);
+    const double v = sigma * qd[i];
+    if (!(v >= vhi)) continue;
+    const double Q = qs[i] + q_o;
+    const double row[3] = {1.0, v, Q};
+    ls.add(row, sigma * ys[i]);
+    qlo = std::min(qlo, Q), qhi = std::max(qhi, Q);
+    ++nh;
   }
-  // (B.5)-(B.6): line on the high-speed data, where exp(-alpha |qd|) ~ 0.
-  std::vector<std::size_t> hi;
-  for (std::size_t i = 0; i < n; ++i)
-    if (v[i] >= opt.high_speed_fraction * vmax) hi.push_back(i);
-  const auto nh = static_cast<Eigen::Index>(hi.size());
+  Eigen::MatrixXd R;
+  Eigen::VectorXd z;
+  ls.factor(R, z);
+  // Line [1, v] for y - e Q: (c, k) from the first two columns of R against z - R_col3 e.
+  auto line = [&](double e, double& c, double& k) {
+    if (nh < 2) return false;
+    const Eigen::VectorXd rhs = z - R.col(2) * e;
+    const Eigen::MatrixXd A = R.leftCols(2);
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
+    if (qr.rank() < 2) return false;
+    const Eigen::VectorXd b = qr.solve(rhs);
+    if (!b.allFinite()) return false;
+    c = b(0), k = b(1);
+    return true;
+  };
   double c = 0, k = 0, e = 0;
   const bool have_elastic = E && E->qd.size() >= opt.min_samples;
   // Position spread of the high-speed data: eta is estimable from it if not negligible.
-  double qlo = kInf, qhi = -kInf;
-  for (auto i : hi) qlo = std::min(qlo, Q[i]), qhi = std::max(qhi, Q[i]);
   const bool eta_from_residual = !have_elastic && (qhi - qlo) > 1e-6;
   for (int iter = 0; iter < (have_elastic ? 4 : 1); ++iter) {
-    Eigen::MatrixXd X(nh, 2);
-    Eigen::VectorXd Y(nh);
-    for (Eigen::Index r = 0; r < nh; ++r) {
-      const std::size_t i = hi[static_cast<std::size_t>(r)];
-      X(r, 0) = 1.0;
-      X(r, 1) = v[i];
-      Y(r) = y[i] - e * Q[i];
-    }
-    Eigen::VectorXd b = lstsq(X, Y);
-    if (!b.allFinite()) break;
-    c = b(0);
-    k = b(1);
+    if (!line(e, c, k)) break;
     if (have_elastic) {
       // B.3: constant-speed sweep, tau_f - kappa qd is a straight line in q of slope eta.
       const auto ne = static_cast<Eigen::Index>(E->qd.size());
@@ -64,25 +78,20 @@ control::FrictionSide guess_side(const SideSamples& S, const SideSamples* E, dou
       if (be.allFinite()) e = be(1);
     }
   }
-  if (eta_from_residual) {
+  if (eta_from_residual && nh >= 3) {
     // Position dependence of the residual of the line: solved jointly with the line (the fixed
     // point of alternating the two least-squares fits).
-    Eigen::MatrixXd X(nh, 3);
-    Eigen::VectorXd Y(nh);
-    for (Eigen::Index r = 0; r < nh; ++r) {
-      const std::size_t i = hi[static_cast<std::size_t>(r)];
-      X(r, 0) = 1.0;
-      X(r, 1) = v[i];
-      X(r, 2) = Q[i];
-      Y(r) = y[i];
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(R);
+    if (qr.rank() == 3) {
+      const Eigen::VectorXd b = qr.solve(z);
+      if (b.allFinite()) c = b(0), k = b(1), e = b(2);
     }
-    Eigen::VectorXd b = lstsq(X, Y);
-    if (b.allFinite()) c = b(0), k = b(1), e = b(2);
   }
-  // Stiction: per-cycle peaks of the excess over the line near zero speed (Fig. B.8).
+  // Stiction: per-cycle peaks of the excess over the line near zero speed (Fig. B.8), and the
+  // excess binned by speed for alpha, in one pass over the samples.
   const double window = opt.stiction_window > 0 ? opt.stiction_window : 0.2 * vmax;
-  std::vector<double> excess(n);
-  for (std::size_t i = 0; i < n; ++i) excess[i] = y[i] - c - k * v[i] - e * Q[i];
+  constexpr int kBins = 40;
+  std::vector<std::vector<double>> bins(kBins);
   std::vector<double> peaks;
   std::size_t cur_run = static_cast<std::size_t>(-1);
   double peak = -kInf;
@@ -92,7 +101,12 @@ control::FrictionSide guess_side(const SideSamples& S, const SideSamples* E, dou
       peak = -kInf;
       cur_run = S.run[i];
     }
-    if (v[i] < window) peak = std::max(peak, excess[i]);
+    const double v = sigma * qd[i];
+    if (!(v < window)) continue;
+    const double excess = sigma * ys[i] - c - k * v - e * (qs[i] + q_o);
+    peak = std::max(peak, excess);
+    const int b = std::min(kBins - 1, static_cast<int>(v / window * kBins));
+    bins[static_cast<std::size_t>(b)].push_back(excess);
   }
   if (std::isfinite(peak)) peaks.push_back(peak);
   double delta = 0;
@@ -101,19 +115,12 @@ control::FrictionSide guess_side(const SideSamples& S, const SideSamples* E, dou
   // from binned medians of the excess over the window.
   double alpha = 1.0 / std::max(window, 1e-12);
   if (delta > 0) {
-    constexpr int kBins = 40;
-    std::vector<std::vector<double>> bins(kBins);
-    for (std::size_t i = 0; i < n; ++i)
-      if (v[i] < window) {
-        const int b = std::min(kBins - 1, static_cast<int>(v[i] / window * kBins));
-        bins[static_cast<std::size_t>(b)].push_back(excess[i]);
-      }
     double prev_v = 0, prev_x = delta;
     for (int b = 0; b < kBins; ++b) {
       auto& bin = bins[static_cast<std::size_t>(b)];
       if (bin.empty()) continue;
       const double vb = (b + 0.5) * window / kBins;
-      const double xb = median_of(bin);
+      const double xb = median_of(std::move(bin));
       if (xb < delta / std::exp(1.0)) {
         const double target = delta / std::exp(1.0);
         const double t = prev_x > xb ? (prev_x - target) / (prev_x - xb) : 1.0;
@@ -156,17 +163,20 @@ control::FrictionModel initial_friction_guess(const FrictionData& data, const Fr
   return guess_from_sides(side, eside, elastic != nullptr, opt);
 }
 
-control::FrictionModel fit_simple_friction(const FrictionData& data, double th) {
+namespace {
+// Least-squares lines of (6.13) per side from the sums over samples (qd, tau_f) given by `each`.
+template <class Each>
+control::FrictionModel simple_lines(double th, Each&& each) {
   control::FrictionModel m;
   m.qd_threshold = th;
   for (double sigma : {1.0, -1.0}) {
     double n = 0, sv = 0, svv = 0, sy = 0, svy = 0;
-    for (std::size_t i = 0; i < data.size(); ++i) {
-      const double v = sigma * data.qd[i];
-      if (!(v > th) || v <= 0) continue;
-      const double y = sigma * data.tau_f[i];
+    each([&](double qd, double tau_f) {
+      const double v = sigma * qd;
+      if (!(v > th) || v <= 0) return;
+      const double y = sigma * tau_f;
       n += 1, sv += v, svv += v * v, sy += y, svy += v * y;
-    }
+    });
     double c = 0, k = 0;
     const double det = n * svv - sv * sv;
     if (n >= 2 && det > 0) {
@@ -180,5 +190,22 @@ control::FrictionModel fit_simple_friction(const FrictionData& data, double th) 
   }
   return m;
 }
+}  // namespace
+
+control::FrictionModel fit_simple_friction(const FrictionData& data, double th) {
+  return simple_lines(th, [&](auto&& f) {
+    for (std::size_t i = 0; i < data.size(); ++i) f(data.qd[i], data.tau_f[i]);
+  });
+}
+
+namespace detail {
+control::FrictionModel simple_from_sides(const SideSamples side[2], double th) {
+  // The same sums in the same order as fit_simple_friction on the concatenated sides.
+  return simple_lines(th, [&](auto&& f) {
+    for (int s = 0; s < 2; ++s)
+      for (std::size_t i = 0; i < side[s].qd.size(); ++i) f(side[s].qd[i], side[s].y[i]);
+  });
+}
+}  // namespace detail
 
 }  // namespace teletune::ident

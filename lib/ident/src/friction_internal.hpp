@@ -127,6 +127,9 @@ void split_sides(const FrictionData& d, double min_speed, std::size_t run_offset
 control::FrictionModel guess_from_sides(const SideSamples side[2], const SideSamples eside[2],
                                         bool elastic, const FrictionFitOptions& opt);
 
+// (6.13) lines on the split samples (fit_simple_friction on the sides concatenated, no copy).
+control::FrictionModel simple_from_sides(const SideSamples side[2], double qd_threshold_simple);
+
 double& side_param(control::FrictionModel& m, int p);
 
 using Params = std::array<double, kNumFrictionParams>;

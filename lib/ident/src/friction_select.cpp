@@ -12,6 +12,82 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 }
 
+FrictionHoldout friction_holdout_split(const FrictionData& d, double fraction, double min_speed,
+                                       std::size_t min_samples) {
+  FrictionHoldout h;
+  const std::size_t n = d.size();
+  if (d.qd.size() != n) throw std::invalid_argument("friction_holdout_split: sizes differ");
+  if (!(fraction > 0 && fraction < 1)) {
+    h.how = "no held-out split (fraction 0)";
+    return h;
+  }
+  // Prefix counts of the moving samples per direction.
+  std::vector<std::size_t> cp(n + 1, 0), cn(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    cp[i + 1] = cp[i] + (d.qd[i] >= min_speed);
+    cn[i + 1] = cn[i] + (d.qd[i] <= -min_speed);
+  }
+  const bool want_p = cp[n] >= 2 * min_samples, want_n = cn[n] >= 2 * min_samples;
+  if (!want_p && !want_n) {
+    h.how = fmt::format("no held-out split: fewer than 2 x {} moving samples in either direction", min_samples);
+    return h;
+  }
+  auto side = [&](std::size_t i) { return d.qd[i] >= min_speed ? 1 : (d.qd[i] <= -min_speed ? -1 : 0); };
+  const double N = static_cast<double>(n);
+  double best_gap = kInf;
+  for (std::size_t i = 1; i < n; ++i) {
+    const int s = side(i);
+    if (s == 0 || s == side(i - 1)) continue;  // not the start of a motion run
+    const double f = static_cast<double>(n - i) / N;
+    if (f < 0.5 * fraction || f > 0.5) continue;
+    const std::size_t ep = cp[i], en = cn[i], vp = cp[n] - cp[i], vn = cn[n] - cn[i];
+    if (want_p && (ep < min_samples || vp < min_samples)) continue;
+    if (want_n && (en < min_samples || vn < min_samples)) continue;
+    const double gap = std::abs(f - fraction);
+    if (gap < best_gap) {
+      best_gap = gap;
+      h.first = i, h.fraction = f, h.estimation_pos = ep, h.estimation_neg = en, h.validation_pos = vp,
+      h.validation_neg = vn;
+    }
+  }
+  const char* dirs = want_p && want_n ? "both directions" : (want_p ? "the positive direction" : "the negative direction");
+  if (h.first == 0) {
+    h.how = fmt::format("no held-out split: no start of a motion run leaves a tail of {:g} to 50 % of the log with "
+                        ">= {} moving samples in {} on both sides of the split",
+                        50 * fraction, min_samples, dirs);
+    return h;
+  }
+  h.how = fmt::format("the last {:.1f} % of the log (target {:g} %), from the start of a motion run at sample {}, "
+                      "so that estimation and validation both hold >= {} moving samples in {}",
+                      100 * h.fraction, 100 * fraction, h.first, min_samples, dirs);
+  return h;
+}
+
+FrictionData friction_slice(const FrictionData& d, std::size_t a, std::size_t b) {
+  b = std::min(b, d.size());
+  a = std::min(a, b);
+  auto cut = [&](const std::vector<double>& v) {
+    return v.size() == d.size() ? std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(a),
+                                                      v.begin() + static_cast<std::ptrdiff_t>(b))
+                                : std::vector<double>{};
+  };
+  FrictionData s;
+  s.q = cut(d.q), s.qd = cut(d.qd), s.tau_f = cut(d.tau_f), s.qdd = cut(d.qdd), s.t = cut(d.t);
+  return s;
+}
+
+double friction_fit_percent(const std::vector<double>& pred, const std::vector<double>& y) {
+  if (pred.size() != y.size()) throw std::invalid_argument("friction_fit_percent: sizes differ");
+  if (y.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double m = 0;
+  for (double v : y) m += v;
+  m /= static_cast<double>(y.size());
+  double se = 0, sv = 0;
+  for (std::size_t i = 0; i < y.size(); ++i) se += (y[i] - pred[i]) * (y[i] - pred[i]), sv += (y[i] - m) * (y[i] - m);
+  if (!(sv > 0)) return std::numeric_limits<double>::quiet_NaN();
+  return 100.0 * (1.0 - std::sqrt(se / sv));
+}
+
 FrictionModelScore score_friction_prediction(const std::string& name, std::size_t k,
                                              const std::vector<double>& pred, const FrictionData& d,
                                              double th, std::vector<double> edges) {
@@ -49,6 +125,7 @@ FrictionModelScore score_friction_prediction(const std::string& name, std::size_
   }
   const double N = static_cast<double>(std::max<std::size_t>(1, d.size()));
   s.rms = std::sqrt(ss / N);
+  s.fit_percent = friction_fit_percent(pred, d.tau_f);
   s.rms_moving = nm ? std::sqrt(ssm / static_cast<double>(nm)) : 0.0;
   const double rss = std::max(ss, 1e-300);
   s.aic = N * std::log(rss / N) + 2.0 * static_cast<double>(k);
@@ -84,6 +161,14 @@ FrictionModelSelection select_friction_model(const FrictionFitResult& fit, const
   if (dyn.maxwell_slip)
     sel.models.push_back(score_friction_prediction("maxwell_slip", k_static + dyn.maxwell_slip->delta.size() + 1,
                                                    maxwell_slip_friction(fit.model, *dyn.maxwell_slip, d), d, th));
+  if (dyn.lugre_joint)
+    sel.models.push_back(score_friction_prediction(
+        "lugre_joint", static_cast<std::size_t>(dyn.lugre_joint->parameters),
+        lugre_friction_position(dyn.lugre_joint->model, dyn.lugre_joint->lugre, d, dyn.dt), d, th));
+  if (dyn.maxwell_slip_joint)
+    sel.models.push_back(score_friction_prediction(
+        "maxwell_slip_joint", static_cast<std::size_t>(dyn.maxwell_slip_joint->parameters),
+        maxwell_slip_friction(dyn.maxwell_slip_joint->model, dyn.maxwell_slip_joint->maxwell_slip, d), d, th));
   std::stable_sort(sel.models.begin(), sel.models.end(),
                    [](const FrictionModelScore& a, const FrictionModelScore& b) { return a.rms < b.rms; });
   sel.best = sel.models.front().name;

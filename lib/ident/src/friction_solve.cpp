@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
+#include <fmt/format.h>
 
 #include "friction_internal.hpp"
 #include "teletune/core/error.hpp"
@@ -120,10 +121,186 @@ void add_friction_residuals(ceres::Problem& prob, const FitState& st_, Params& p
   }
 }
 
+namespace {
+
+// One pass over the samples at parameters x: the robust cost 1/2 sum rt^2 and, for the Gauss-Newton
+// model of the sqrt-rho residuals rt (Jacobian rows w d, the same rows Ceres receives), the gradient
+// g = J^T rt and the normal matrix H = J^T J over all kNumFrictionParams parameters.
+struct NormalEquations {
+  double cost = 0;
+  Eigen::Matrix<double, kNumFrictionParams, 1> g;
+  Eigen::Matrix<double, kNumFrictionParams, kNumFrictionParams> H;
+};
+
+template <bool kWithQo>
+void accumulate_side(const SideSamples& S, const double* sp, double q_o, RobustLoss loss, double scale,
+                     double& cost, double* g, double (*H)[6]) {
+  constexpr int C = kWithQo ? 6 : 5;
+  double gl[6] = {0, 0, 0, 0, 0, 0};
+  double Hl[6][6] = {};
+  double c = 0;
+  const std::size_t n = S.qd.size();
+  const double* q = S.q.data();
+  const double* qd = S.qd.data();
+  const double* y = S.y.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    double d[6];
+    const double f = side_model(sp, q_o, q[i], qd[i], d);
+    double rt = 0, w = 1;
+    robustify(loss, scale, f - y[i], rt, w);
+    c += rt * rt;
+    for (int a = 0; a < C; ++a) d[a] *= w;
+    for (int a = 0; a < C; ++a) {
+      gl[a] += d[a] * rt;
+      for (int b = a; b < C; ++b) Hl[a][b] += d[a] * d[b];
+    }
+  }
+  cost += 0.5 * c;
+  for (int a = 0; a < C; ++a) {
+    g[a] += gl[a];
+    for (int b = a; b < C; ++b) H[a][b] += Hl[a][b];
+  }
+}
+
+NormalEquations evaluate_normal_equations(const FitState& s, const Params& x, RobustLoss loss, bool with_qo) {
+  NormalEquations ne;
+  ne.g.setZero();
+  ne.H.setZero();
+  for (int side = 0; side < 2; ++side) {
+    if (!s.has[side]) continue;
+    double g[6] = {0, 0, 0, 0, 0, 0};
+    double H[6][6] = {};
+    const double* sp = &x[static_cast<std::size_t>(side * kSideParams)];
+    if (with_qo)
+      accumulate_side<true>(s.side[side], sp, x[kQo], loss, s.loss_scale, ne.cost, g, H);
+    else
+      accumulate_side<false>(s.side[side], sp, x[kQo], loss, s.loss_scale, ne.cost, g, H);
+    int idx[6];
+    for (int k = 0; k < kSideParams; ++k) idx[k] = side * kSideParams + k;
+    idx[5] = kQo;
+    for (int a = 0; a < 6; ++a) {
+      ne.g(idx[a]) += g[a];
+      for (int b = a; b < 6; ++b) {
+        ne.H(idx[a], idx[b]) += H[a][b];
+        if (b != a) ne.H(idx[b], idx[a]) += H[a][b];
+      }
+    }
+  }
+  return ne;
+}
+
+// Bounded Levenberg-Marquardt on the compact normal equations, with the evaluation of a trial point
+// fused with its normal equations: one pass over the samples per iteration (Ceres needs two, the
+// trial cost and then the Jacobian at the accepted point). The step control, scaling and
+// termination tests are Ceres' (TrustRegionMinimizer with LEVENBERG_MARQUARDT): D = diag(J^T J)
+// clamped to [1e-6, 1e32], mu = 1 / radius, radius 1e4 at the start, the step projected onto the
+// bounds, accepted for a relative decrease > 1e-3; function, gradient and parameter tolerances as
+// passed to Ceres before, so the optimum is the same (FrictionFit.FusedSolverMatchesCeres).
+void solve_fused(FitState& s, const FrictionFitOptions& opt, const StatusArray& st, FrictionFitResult& res) {
+  constexpr double kFunctionTol = 1e-14, kGradientTol = 1e-16, kParameterTol = 1e-12;
+  std::vector<int> F;
+  for (int k = 0; k < kNumFrictionParams; ++k) {
+    const auto ku = static_cast<std::size_t>(k);
+    const bool in_problem = k == kQo ? (s.has[0] || s.has[1]) : s.has[k / kSideParams];
+    if (!in_problem || st[ku] == Identifiability::kFixed || st[ku] == Identifiability::kNoData ||
+        st[ku] == Identifiability::kRankDeficient)
+      continue;
+    F.push_back(k);
+  }
+  const bool with_qo = std::find(F.begin(), F.end(), static_cast<int>(kQo)) != F.end();
+  const auto m = static_cast<Eigen::Index>(F.size());
+  Params x = s.p;
+  NormalEquations cur = evaluate_normal_equations(s, x, opt.loss, with_qo);
+  res.initial_cost = cur.cost;
+  double radius = 1e4, decrease_factor = 2.0;
+  int iterations = 0;
+  bool converged = false;
+  std::string why = "iteration limit";
+  auto projected_gradient_norm = [&](const NormalEquations& ne, const Params& xx) {
+    double mx = 0;
+    for (int k : F) {
+      const auto ku = static_cast<std::size_t>(k);
+      const double t = std::clamp(xx[ku] - ne.g(k), s.lo[ku], s.hi[ku]);
+      mx = std::max(mx, std::abs(xx[ku] - t));
+    }
+    return mx;
+  };
+  if (m == 0 || projected_gradient_norm(cur, x) <= kGradientTol) {
+    converged = true;
+    why = m == 0 ? "no free parameter" : "gradient tolerance";
+  }
+  while (!converged && iterations < opt.max_iterations) {
+    ++iterations;
+    Eigen::MatrixXd H(m, m);
+    Eigen::VectorXd g(m), D(m);
+    for (Eigen::Index a = 0; a < m; ++a) {
+      g(a) = cur.g(F[static_cast<std::size_t>(a)]);
+      for (Eigen::Index b = 0; b < m; ++b) H(a, b) = cur.H(F[static_cast<std::size_t>(a)], F[static_cast<std::size_t>(b)]);
+      D(a) = std::clamp(H(a, a), 1e-6, 1e32);
+    }
+    Eigen::MatrixXd A = H;
+    A.diagonal() += D / radius;
+    Eigen::LLT<Eigen::MatrixXd> llt(A);
+    Eigen::VectorXd dx = llt.info() == Eigen::Success ? Eigen::VectorXd(llt.solve(-g)) : Eigen::VectorXd::Zero(m);
+    Params xn = x;
+    Eigen::VectorXd step(m);
+    double xnorm = 0;
+    for (Eigen::Index a = 0; a < m; ++a) {
+      const auto ku = static_cast<std::size_t>(F[static_cast<std::size_t>(a)]);
+      xn[ku] = std::clamp(x[ku] + dx(a), s.lo[ku], s.hi[ku]);
+      step(a) = xn[ku] - x[ku];
+      xnorm += x[ku] * x[ku];
+    }
+    if (llt.info() != Eigen::Success || !step.allFinite()) {
+      radius /= decrease_factor;
+      decrease_factor *= 2;
+      if (radius < 1e-32) converged = true, why = "trust region radius below 1e-32";
+      continue;
+    }
+    if (step.norm() <= kParameterTol * (std::sqrt(xnorm) + kParameterTol)) {
+      converged = true;
+      why = "parameter tolerance";
+      break;
+    }
+    const double model_decrease = -(g.dot(step) + 0.5 * step.dot(H * step));
+    NormalEquations trial = evaluate_normal_equations(s, xn, opt.loss, with_qo);
+    const double change = cur.cost - trial.cost;
+    const double rho = model_decrease > 0 ? change / model_decrease : -1.0;
+    if (std::isfinite(trial.cost) && rho > 1e-3) {
+      const double rel = std::abs(change) / std::max(cur.cost, 1e-300);
+      x = xn;
+      cur = trial;
+      radius = std::min(1e16, radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)));
+      decrease_factor = 2.0;
+      if (rel <= kFunctionTol) converged = true, why = "function tolerance";
+      else if (projected_gradient_norm(cur, x) <= kGradientTol) converged = true, why = "gradient tolerance";
+    } else {
+      radius /= decrease_factor;
+      decrease_factor *= 2;
+      if (radius < 1e-32) converged = true, why = "trust region radius below 1e-32";
+    }
+  }
+  s.p = x;
+  res.final_cost = cur.cost;
+  res.iterations = iterations;
+  res.status = converged ? FitStatus::kConverged : FitStatus::kNoConvergence;
+  res.message = fmt::format("Levenberg-Marquardt (one pass per iteration): {} iterations, cost {:.6g} -> {:.6g}, {}",
+                            iterations, res.initial_cost, res.final_cost, why);
+}
+
+}  // namespace
+
 void solve_friction(FitState& s, const FrictionFitOptions& opt, FrictionFitResult& res) {
   if (!opt.refine) {
     res.status = FitStatus::kInitialGuessOnly;
     res.message = "refinement skipped (initial guess only)";
+    return;
+  }
+  // q_o free is rank-deficient: keep it constant in the solve (the diagnosis reports it).
+  if (opt.solver == FrictionSolver::kFused) {
+    auto st_solve = s.status;
+    if (opt.free_q_o) st_solve[kQo] = Identifiability::kFixed;
+    solve_fused(s, opt, st_solve, res);
     return;
   }
   ceres::Problem::Options po;

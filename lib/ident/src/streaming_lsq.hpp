@@ -32,6 +32,14 @@ class StreamingLeastSquares {
     return Ri * Ri.transpose();
   }
 
+  /// The factor of every row added so far: A = Q R, z = Q^T b (first cols rows), so that
+  /// |A x - b|^2 = |R x - z|^2 + const for every x.
+  void factor(Eigen::MatrixXd& R, Eigen::VectorXd& z) {
+    if (rows_ > 0) fold();
+    R = M_.topRows(p_).triangularView<Eigen::Upper>();
+    z = z_.head(p_);
+  }
+
   /// Solves; `rank` receives the numerical rank (Eigen's default threshold).
   Eigen::VectorXd solve(Eigen::Index& rank) {
     if (rows_ > 0) fold();

@@ -128,7 +128,17 @@ enum class CovarianceMethod {
 };
 const char* to_string(CovarianceMethod m);
 
+/// The refinement's solver (step 2). Both minimise the same robust cost with the same bounds and
+/// tolerances; they agree to the tolerances (FrictionFit.FusedSolverMatchesCeres).
+enum class FrictionSolver {
+  kFused,  ///< bounded Levenberg-Marquardt on the 11 x 11 normal equations, one pass over the samples
+           ///< per iteration (the trial point's cost and normal equations in the same pass)
+  kCeres,  ///< ceres::Solve on residual chunks compressed by QR (two passes per iteration)
+};
+const char* to_string(FrictionSolver s);
+
 struct FrictionFitOptions {
+  FrictionSolver solver = FrictionSolver::kFused;
   double q_o = 0.0;            ///< [rad] spring rest position of (B.4), fixed and absorbed in tau_c
   bool free_q_o = false;       ///< diagnosis only: also fit q_o (always rank-deficient, B.3)
   double min_speed = 1e-3;     ///< [rad/s] |qd| below: stuck or undetermined (excluded)

@@ -12,19 +12,22 @@
 #include <vector>
 
 #include "teletune/ident/friction_fit.hpp"
+#include "teletune/ident/friction_joint.hpp"
 #include "teletune/ident/lugre.hpp"
 #include "teletune/ident/presliding.hpp"
 
 namespace teletune::ident {
 
 struct FrictionModelScore {
-  std::string name;           ///< "static_b4", "simplified_613", "lugre", "maxwell_slip"
+  std::string name;           ///< "static_b4", "simplified_613", "lugre", "maxwell_slip", "lugre_joint",
+                              ///< "maxwell_slip_joint"
   std::size_t parameters = 0; ///< k
   std::size_t samples = 0;    ///< N
   double rms = 0;             ///< [N m] all samples
   double rms_moving = 0;      ///< [N m] |qd| >= the static model's qd_threshold
   double max_abs = 0;         ///< [N m]
   double aic = 0, bic = 0;
+  double fit_percent = 0;     ///< friction_fit_percent over all samples [%]
   std::vector<SpeedBin> bins; ///< error by signed speed (validate_friction's default edges)
 };
 struct FrictionModelSelection {
@@ -37,8 +40,36 @@ struct FrictionModelSelection {
 struct DynamicFrictionFits {
   const LugreParams* lugre = nullptr;
   const MaxwellSlipModel* maxwell_slip = nullptr;
+  /// Joint static + dynamic refits (friction_joint.hpp): scored as "lugre_joint",
+  /// "maxwell_slip_joint" with their own static part and k = their free parameters.
+  const JointFrictionFit* lugre_joint = nullptr;
+  const JointFrictionFit* maxwell_slip_joint = nullptr;
   double dt = 0;  ///< [s] sample time when the data have no time stamps (d.t)
 };
+
+/// Automatic held-out split of one log (no --validate FILE): the estimation part is samples
+/// [0, first) and the validation part [first, n). A plain tail of a fixed fraction may hold one
+/// direction of motion only (a slow sweep, a log that ends with a long run), so the split is put
+/// at the start of a motion run (a sample where the side of qd, +-min_speed, changes) and chosen
+/// among those where both parts have at least min_samples moving samples in every direction the
+/// whole log has; of these the one whose tail fraction is closest to `fraction`, within
+/// [fraction / 2, 1/2]. first = 0 when no split qualifies (then `how` says why).
+struct FrictionHoldout {
+  std::size_t first = 0;           ///< first validation sample; 0 = no split
+  double fraction = 0;             ///< (n - first) / n
+  std::size_t estimation_pos = 0, estimation_neg = 0;  ///< moving samples per direction
+  std::size_t validation_pos = 0, validation_neg = 0;
+  std::string how;                 ///< how the split was chosen, or why there is none
+};
+FrictionHoldout friction_holdout_split(const FrictionData& data, double fraction, double min_speed,
+                                       std::size_t min_samples);
+
+/// Samples [first, last) of a log (every column that is given).
+FrictionData friction_slice(const FrictionData& data, std::size_t first, std::size_t last);
+
+/// MATLAB compare's fit: 100 (1 - |y - yhat| / |y - mean(y)|) [%] of a prediction (NaN when y is
+/// constant).
+double friction_fit_percent(const std::vector<double>& predicted, const std::vector<double>& measured);
 
 /// Scores a prediction of friction on data (any model): RMS, AIC/BIC with k parameters, bins.
 FrictionModelScore score_friction_prediction(const std::string& name, std::size_t parameters,

@@ -1,0 +1,203 @@
+// Joint static + dynamic friction refit (friction_joint.hpp) and the automatic held-out split of a
+// friction log (friction_holdout_split): recovery of planted parameters, no degeneration on noisy
+// forward-simulated data, the split against a brute-force search, MATLAB's fit % in closed form.
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "teletune/ident/friction_joint.hpp"
+#include "teletune/ident/friction_select.hpp"
+#include "teletune/ident/synth_friction.hpp"
+
+using namespace teletune;
+using namespace teletune::ident;
+
+namespace {
+
+FrictionData spline_motion(double duration, double dt, std::uint64_t seed) {
+  SynthFrictionOptions o;
+  o.experiment = SynthExperiment::kSpline;
+  o.duration = duration;
+  o.dt = dt;
+  o.seed = seed;
+  const auto L = synth_friction_log(SynthJoint{}, o);
+  FrictionData d;
+  d.q = L.q;
+  d.qd = L.qd;
+  d.t = L.t;
+  return d;
+}
+
+void add_noise(std::vector<double>& x, double sd, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0.0, sd);
+  for (double& v : x) v += n(rng);
+}
+
+double rms_of(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
+  return std::sqrt(s / static_cast<double>(a.size()));
+}
+
+// Largest relative error of the Coulomb, break-away and viscous parameters of both sides.
+double static_error(const control::FrictionModel& m, const control::FrictionModel& truth) {
+  const auto a = to_params(m), b = to_params(truth);
+  double e = 0;
+  for (int k : {kKappaPos, kTauCPos, kTauSPos, kKappaNeg, kTauCNeg, kTauSNeg})
+    e = std::max(e, std::abs(a[static_cast<std::size_t>(k)] - b[static_cast<std::size_t>(k)]) /
+                        std::abs(b[static_cast<std::size_t>(k)]));
+  return e;
+}
+
+}  // namespace
+
+TEST(FrictionJoint, LugreJointRefitRecoversPlantedStaticAndDynamicParameters) {
+  const auto truth = table_b1_model();
+  FrictionData d = spline_motion(40.0, 0.004, 6);
+  const LugreParams lt{150.0, 0.5};
+  d.tau_f = lugre_friction_position(truth, lt, d, 0.004);
+  const std::vector<double> clean = d.tau_f;
+  add_noise(d.tau_f, 0.005, 12);
+  const FrictionFitResult st = fit_friction(d, nullptr);
+  const LugreFitResult lg = fit_lugre_sigmas(st.model, d, 0.004);
+  const JointFrictionFit jf = refit_lugre_joint(st, lg, d, 0.004);
+  std::printf("staged: static err %.4f, sigma0 %.4g sigma1 %.4g RMS %.5g; joint: static err %.4f sigma0 %.4g "
+              "sigma1 %.4g RMS %.5g (noise 0.005); %s\n",
+              static_error(st.model, truth), lg.params.sigma0, lg.params.sigma1, jf.rms_staged,
+              static_error(jf.model, truth), jf.lugre.sigma0, jf.lugre.sigma1, jf.rms, jf.message.c_str());
+  EXPECT_TRUE(jf.improved);
+  EXPECT_FALSE(jf.at_bound);
+  EXPECT_LT(jf.rms, jf.rms_staged);
+  EXPECT_NEAR(jf.rms, 0.005, 0.0005);
+  EXPECT_LT(static_error(jf.model, truth), static_error(st.model, truth));
+  EXPECT_LT(static_error(jf.model, truth), 0.03);
+  EXPECT_NEAR(jf.lugre.sigma0, lt.sigma0, 0.05 * lt.sigma0);
+  EXPECT_NEAR(jf.lugre.sigma1, lt.sigma1, 0.2);
+  // Against the noise-free friction the joint model is closer than the staged one.
+  EXPECT_LT(rms_of(lugre_friction_position(jf.model, jf.lugre, d, 0.004), clean),
+            rms_of(lugre_friction_position(st.model, lg.params, d, 0.004), clean));
+}
+
+TEST(FrictionJoint, MaxwellSlipJointRefitRecoversPlantedParameters) {
+  const auto truth = table_b1_model();
+  FrictionData d = spline_motion(40.0, 0.004, 5);
+  const MaxwellSlipModel gt{{2e-3, 6e-3, 18e-3, 54e-3}, {0.5, 0.3, 0.0, 0.2}};
+  d.tau_f = maxwell_slip_friction(truth, gt, d);
+  add_noise(d.tau_f, 0.005, 11);
+  const FrictionFitResult st = fit_friction(d, nullptr);
+  const MaxwellSlipFitResult g = fit_maxwell_slip(st.model, d);
+  const JointFrictionFit jf = refit_maxwell_slip_joint(st, g, 3.0, d);
+  std::printf("staged: static err %.4f RMS %.5g delta_1 %.4g; joint: static err %.4f RMS %.5g delta_1 %.4g w %.3f %.3f "
+              "%.3f %.3f\n",
+              static_error(st.model, truth), jf.rms_staged, g.model.delta[0], static_error(jf.model, truth), jf.rms,
+              jf.maxwell_slip.delta[0], jf.maxwell_slip.weight[0], jf.maxwell_slip.weight[1],
+              jf.maxwell_slip.weight[2], jf.maxwell_slip.weight[3]);
+  EXPECT_TRUE(jf.improved);
+  EXPECT_LT(jf.rms, jf.rms_staged);
+  EXPECT_NEAR(jf.rms, 0.005, 0.0005);
+  EXPECT_LT(static_error(jf.model, truth), 0.03);
+  EXPECT_NEAR(jf.maxwell_slip.delta[0], 2e-3, 0.05 * 2e-3);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(jf.maxwell_slip.weight[i], gt.weight[i], 0.05) << i;
+}
+
+TEST(FrictionJoint, DoesNotDegenerateOnNoisyForwardSimulation) {
+  // LuGre physics (forward simulation of J qdd = tau - tau_f, B.3), noise on the torque and on the
+  // logged velocity: the joint refit stays inside its bounds, does not raise the RMS and predicts
+  // the true friction better than the static model.
+  SynthJoint j;
+  SynthFrictionOptions o;
+  o.duration = 12;
+  o.dt = 0.002;
+  o.noise_tau = 0.01;
+  const LugreParams truth{200.0, 1.0};
+  const auto L = synth_lugre_log(j, truth, o);
+  FrictionData d;
+  d.q = L.q, d.qd = L.qd, d.t = L.t;
+  add_noise(d.qd, 0.01, 21);
+  for (std::size_t i = 0; i < L.q.size(); ++i) d.tau_f.push_back(L.tau[i] - j.inertia * L.qdd[i]);
+  const FrictionFitResult st = fit_friction(d, nullptr);
+  const LugreFitResult lg = fit_lugre_sigmas(st.model, d, o.dt);
+  const JointFrictionFit jl = refit_lugre_joint(st, lg, d, o.dt);
+  const MaxwellSlipFitResult g = fit_maxwell_slip(st.model, d);
+  const JointFrictionFit jg = refit_maxwell_slip_joint(st, g, 3.0, d);
+  std::vector<double> fs(d.q.size());
+  for (std::size_t i = 0; i < d.q.size(); ++i) fs[i] = control::friction_torque(st.model, d.q[i], d.qd[i]);
+  const double e_static = rms_of(fs, L.tau_f);
+  const double e_lugre = rms_of(lugre_friction_position(jl.model, jl.lugre, d, o.dt), L.tau_f);
+  const double e_gms = rms_of(maxwell_slip_friction(jg.model, jg.maxwell_slip, d), L.tau_f);
+  std::printf("LuGre joint: sigma0 %.4g sigma1 %.4g RMS %.4g (staged %.4g); Maxwell-slip joint RMS %.4g (staged %.4g); "
+              "error to the true friction: static %.4g, LuGre joint %.4g, Maxwell-slip joint %.4g\n",
+              jl.lugre.sigma0, jl.lugre.sigma1, jl.rms, jl.rms_staged, jg.rms, jg.rms_staged, e_static, e_lugre, e_gms);
+  EXPECT_FALSE(jl.at_bound);
+  EXPECT_LE(jl.rms, jl.rms_staged);
+  EXPECT_GT(jl.lugre.sigma0, 0.5 * truth.sigma0);
+  EXPECT_LT(jl.lugre.sigma0, 2.0 * truth.sigma0);
+  EXPECT_LE(jg.rms, jg.rms_staged);
+  for (double w : jg.maxwell_slip.weight) EXPECT_GE(w, 0.0);
+  EXPECT_LT(e_lugre, e_static);
+  EXPECT_LT(e_gms, e_static);
+  // The static part stays physical: Coulomb and break-away levels keep their signs and order.
+  for (const auto* m : {&jl.model, &jg.model}) {
+    EXPECT_GT(m->positive.tau_c, 0.0);
+    EXPECT_LT(m->negative.tau_c, 0.0);
+    EXPECT_GE(m->positive.kappa, 0.0);
+    EXPECT_GE(m->negative.kappa, 0.0);
+  }
+}
+
+TEST(FrictionHoldout, SplitKeepsBothDirectionsWhereAPlainTailWouldNot) {
+  // Four reversing cycles, then a long positive run: the last 25 % of samples move one way only.
+  FrictionData d;
+  auto run = [&](int n, double v) {
+    for (int i = 0; i < n; ++i) d.q.push_back(d.q.empty() ? 0 : d.q.back() + v * 0.01), d.qd.push_back(v);
+  };
+  for (int c = 0; c < 4; ++c) run(100, 0.5), run(100, -0.5);
+  run(400, 0.5);
+  d.tau_f.assign(d.q.size(), 0.0);
+  const std::size_t n = d.size();
+  const FrictionHoldout h = friction_holdout_split(d, 0.25, 1e-3, 20);
+  std::printf("split at %zu of %zu (%.3f): %s\n", h.first, n, h.fraction, h.how.c_str());
+  ASSERT_GT(h.first, 0u);
+  EXPECT_GE(h.validation_neg, 20u);
+  EXPECT_GE(h.validation_pos, 20u);
+  EXPECT_GE(h.fraction, 0.125);
+  EXPECT_LE(h.fraction, 0.5);
+  EXPECT_NE(d.qd[h.first] > 0, d.qd[h.first - 1] > 0);  // at the start of a motion run
+  // Brute force: every admissible split point, the one closest to 25 %.
+  std::size_t best = 0;
+  double gap = 1e9;
+  for (std::size_t i = 1; i < n; ++i) {
+    if ((d.qd[i] > 0) == (d.qd[i - 1] > 0)) continue;
+    std::size_t ep = 0, en = 0, vp = 0, vn = 0;
+    for (std::size_t k = 0; k < n; ++k) (k < i ? (d.qd[k] > 0 ? ep : en) : (d.qd[k] > 0 ? vp : vn))++;
+    const double f = static_cast<double>(n - i) / static_cast<double>(n);
+    if (f < 0.125 || f > 0.5 || ep < 20 || en < 20 || vp < 20 || vn < 20) continue;
+    if (std::abs(f - 0.25) < gap) gap = std::abs(f - 0.25), best = i;
+  }
+  EXPECT_EQ(h.first, best);
+  // The slice has every given column of the samples [first, n).
+  const FrictionData v = friction_slice(d, h.first, n);
+  ASSERT_EQ(v.size(), n - h.first);
+  EXPECT_EQ(v.qd.front(), d.qd[h.first]);
+  EXPECT_TRUE(v.t.empty());
+}
+
+TEST(FrictionHoldout, NoSplitWithOneReversalAndFitPercentClosedForm) {
+  FrictionData d;
+  for (int i = 0; i < 300; ++i) d.q.push_back(0.01 * i), d.qd.push_back(1.0);
+  for (int i = 0; i < 20; ++i) d.q.push_back(3.0 - 0.01 * i), d.qd.push_back(-1.0);
+  d.tau_f.assign(d.q.size(), 0.0);
+  const FrictionHoldout h = friction_holdout_split(d, 0.25, 1e-3, 20);
+  EXPECT_EQ(h.first, 0u);
+  EXPECT_NE(h.how.find("no held-out split"), std::string::npos);
+  EXPECT_EQ(friction_holdout_split(d, 0.0, 1e-3, 20).first, 0u);
+  // fit % = 100 (1 - |y - yhat| / |y - mean y|): 100 for a perfect prediction, 0 for the mean.
+  const std::vector<double> y = {1, 2, 3, 4}, mean(4, 2.5), half = {1.5, 2, 3, 3.5};
+  EXPECT_NEAR(friction_fit_percent(y, y), 100.0, 1e-12);
+  EXPECT_NEAR(friction_fit_percent(mean, y), 0.0, 1e-12);
+  EXPECT_NEAR(friction_fit_percent(half, y), 100.0 * (1.0 - std::sqrt(0.5 / 5.0)), 1e-12);
+  EXPECT_TRUE(std::isnan(friction_fit_percent(mean, mean)));
+}
