@@ -263,9 +263,27 @@ void solve_fused(FitState& s, const FrictionFitOptions& opt, const StatusArray& 
       break;
     }
     const double model_decrease = -(g.dot(step) + 0.5 * step.dot(H * step));
+    if (model_decrease >= 0 && model_decrease <= kFunctionTol * cur.cost && radius >= 1e4) {
+      // The quadratic model predicts a relative decrease below the function tolerance, with the trust
+      // region at least as wide as at the start (so not a shrunken step): no step can lower the cost
+      // measurably (at 1e6 samples the rounding of the cost sum is ~1e-13 relative, and trial steps
+      // only chase it), so this is convergence without evaluating the trial point.
+      converged = true;
+      why = "predicted decrease below the function tolerance";
+      break;
+    }
     NormalEquations trial = evaluate_normal_equations(s, xn, opt.loss, with_qo);
     const double change = cur.cost - trial.cost;
     const double rho = model_decrease > 0 ? change / model_decrease : -1.0;
+    // Ceres' function tolerance is tested on every candidate, accepted or not: a change of the
+    // cost below 1e-14 relative is convergence (at 1e6 samples the rounding of the cost sum is of
+    // that order, so further steps only chase it).
+    if (std::isfinite(trial.cost) && std::abs(change) <= kFunctionTol * cur.cost) {
+      if (change > 0) x = xn, cur = trial;
+      converged = true;
+      why = "function tolerance";
+      break;
+    }
     if (std::isfinite(trial.cost) && rho > 1e-3) {
       const double rel = std::abs(change) / std::max(cur.cost, 1e-300);
       x = xn;
