@@ -128,7 +128,6 @@ struct IdentifyFrictionCmd {
   struct Log {
     std::string file;
     std::vector<FrictionData> data;           // per joint
-    std::vector<std::vector<double>> qdd;     // per joint
     std::vector<bool> differentiated;
     double dt = 0;
     // Sampling of the time column (when read): median step T and max |dt - T|.
@@ -284,9 +283,8 @@ struct IdentifyFrictionCmd {
       d.tau_f = friction_from_log(t.column(ctau), qdd, inertia[ji],
                                   gravity_col.empty() ? none : t.column(col(gravity_col, j)),
                                   model_torque_col.empty() ? none : t.column(col(model_torque_col, j)));
-      d.qdd = qdd;
+      d.qdd = std::move(qdd);  // one copy of the column: FrictionData::qdd
       L.data.push_back(std::move(d));
-      L.qdd.push_back(std::move(qdd));
       L.differentiated.push_back(need_dt);
       L.dt = dt;
     }
@@ -359,7 +357,7 @@ struct IdentifyFrictionCmd {
       if (r.split && r.split->first == 0)
         r.fit.warnings.push_back(fmt::format("{}; every sample estimates, nothing validates (use --validate FILE)",
                                              r.split->how));
-      r.qdd_q_corr = qdd_q_correlation(log.data[ji].q, log.qdd[ji]);
+      r.qdd_q_corr = qdd_q_correlation(log.data[ji].q, log.data[ji].qdd);
       r.inertia_note = inertia_note(r.fit, inertia[ji]);
       if (r.fit.inertia_r2 > 0.9)
         r.fit.warnings.push_back(fmt::format(

@@ -124,7 +124,12 @@ d = json.load(open(sys.argv[1]))
 j = d["joints"][0]
 v = j["validation"]
 names = [m["name"] for m in v["models"]]
-assert sorted(names) == ["lugre", "maxwell_slip", "simplified_613", "static_b4"], names
+assert sorted(names) == ["lugre", "lugre_joint", "maxwell_slip", "maxwell_slip_joint", "simplified_613",
+                         "static_b4"], names
+for k in ("lugre", "maxwell_slip"):
+    jj = j[k]["joint"]
+    assert jj["rms"] <= jj["rms_staged"] and not jj["at_bound"], jj
+    assert jj["free_static"] >= 1 and jj["parameters"] > jj["free_static"], jj
 assert v["best"] == names[0] and v["held_out"] is True
 rms = [m["rms"] for m in v["models"]]
 assert rms == sorted(rms), rms
@@ -142,6 +147,30 @@ assert v["best"] in ("lugre", "maxwell_slip"), v["best"]
 s = d["sampling"]
 assert s["time_column"] == "t" and abs(s["median_dt"] - 0.001) < 1e-12 and s["max_jitter"] < 1e-9, s
 PY
+# Without --validate: a held-out tail split at the start of a motion run, fit % and RMS on both parts.
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --json
+/usr/bin/python3 - out.txt $D/torque_j7.csv <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))["joints"][0]
+rows = sum(1 for l in open(sys.argv[2]) if not l.startswith("#")) - 1
+v, e = j["validation"], j["estimation"]
+assert v["source"] == "holdout" and v["held_out"] is True, v
+sp = v["split"]
+assert 0.125 <= sp["fraction"] <= 0.5 and sp["first_sample"] == e["samples"], sp
+assert e["samples"] + v["samples"] == rows, (e["samples"], v["samples"], rows)
+assert sp["validation_moving"]["positive"] >= 20 and sp["validation_moving"]["negative"] >= 20, sp
+assert 0 < v["fit_percent"] <= 100 and 0 < e["fit_percent"] <= 100, (v["fit_percent"], e["fit_percent"])
+st = [m for m in v["models"] if m["name"] == "static_b4"][0]
+assert abs(st["rms"] - v["rms"]) < 1e-12 and abs(st["fit_percent"] - v["fit_percent"]) < 1e-12
+assert "consistency" in j
+PY
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --holdout 0 --json
+/usr/bin/python3 -c "
+import json; j=json.load(open('out.txt'))['joints'][0]
+assert 'validation' not in j and 'estimation' not in j and j['validation_rms'] is None, j.keys()"
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J
+expect_grep "held-out" out.txt
+expect_exit 2 $TT identify friction --log $D/torque_j7.csv --inertia $J --holdout 0.95
 expect_exit 0 $TT identify friction --log lug.csv --inertia 0.01 --maxwell-slip --validate lugv.csv
 expect_grep "Maxwell-slip (4 elements)" out.txt
 expect_grep "models on lugv.csv" out.txt

@@ -37,25 +37,25 @@ void split_sides(const FrictionData& d, double min_speed, std::size_t run_offset
     S->qd.reserve(S->qd.size() + n);
     S->y.reserve(S->y.size() + n);
     S->qdd.reserve(S->qdd.size() + n);
-    S->run.reserve(S->run.size() + n);
   }
-  std::size_t run = run_offset;
+  (void)run_offset;
   int prev = 0;
+  const bool have_qdd = d.qdd.size() == d.size();
   for (std::size_t i = 0; i < d.size(); ++i) {
     const double v = d.qd[i];
     int s = v >= min_speed ? 1 : (v <= -min_speed ? -1 : 0);
-    if (s != prev) ++run;
+    const bool new_run = s != prev;
     prev = s;
     if (s == 0) {
       ++stuck;
       continue;
     }
     SideSamples& S = s > 0 ? pos : neg;
+    if (new_run) S.run_start.push_back(S.qd.size());
     S.q.push_back(d.q[i]);
     S.qd.push_back(v);
     S.y.push_back(d.tau_f[i]);
-    S.qdd.push_back(d.qdd.size() == d.size() ? d.qdd[i] : kNaN);
-    S.run.push_back(run);
+    S.qdd.push_back(have_qdd ? d.qdd[i] : kNaN);
   }
 }
 

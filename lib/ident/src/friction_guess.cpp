@@ -93,13 +93,13 @@ control::FrictionSide guess_side(const SideSamples& S, const SideSamples* E, dou
   constexpr int kBins = 40;
   std::vector<std::vector<double>> bins(kBins);
   std::vector<double> peaks;
-  std::size_t cur_run = static_cast<std::size_t>(-1);
+  std::size_t next_run = 0;
   double peak = -kInf;
   for (std::size_t i = 0; i < n; ++i) {
-    if (S.run[i] != cur_run) {
+    if (next_run < S.run_start.size() && S.run_start[next_run] == i) {
       if (std::isfinite(peak)) peaks.push_back(peak);
       peak = -kInf;
-      cur_run = S.run[i];
+      ++next_run;
     }
     const double v = sigma * qd[i];
     if (!(v < window)) continue;

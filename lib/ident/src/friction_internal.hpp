@@ -97,7 +97,7 @@ inline void psi(RobustLoss loss, double c, double r, double& p, double& dp) noex
 // Samples of one side, in the original (signed) coordinates.
 struct SideSamples {
   std::vector<double> q, qd, y, qdd;  // qdd NaN when not logged
-  std::vector<std::size_t> run;  // index of the motion run (cycle) each sample belongs to
+  std::vector<std::size_t> run_start;  // first sample of each motion run (cycle), increasing
 };
 
 // (B.4) of one side and its derivatives with respect to kappa, tau_c, tau_s, alpha, eta, q_o.

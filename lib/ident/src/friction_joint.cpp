@@ -158,9 +158,14 @@ JointFrictionFit refit_maxwell_slip_joint(const FrictionFitResult& stat, const M
   const double l1 = std::log(gf.model.delta.front());
   x.push_back(l1), lo.push_back(l1 - std::log(ratio)), hi.push_back(l1 + std::log(ratio));
   auto model_of = [&, ns, M](const double* xx) {
+    // Weights normalised to sum 1: in steady sliding the model is then the static part itself (a
+    // sum != 1 would trade the break-away level between the weights and tau_c, tau_s).
     MaxwellSlipModel g;
+    double sw = 0;
+    for (std::size_t i = 0; i < M; ++i) sw += std::max(0.0, xx[ns + i]);
+    if (!(sw > 0)) sw = 1;
     for (std::size_t i = 0; i < M; ++i) {
-      g.weight.push_back(std::max(0.0, xx[ns + i]));
+      g.weight.push_back(std::max(0.0, xx[ns + i]) / sw);
       g.delta.push_back(std::exp(xx[ns + M]) * std::pow(ratio, static_cast<double>(i)));
     }
     return g;

@@ -41,7 +41,8 @@ struct JointFrictionFit {
 JointFrictionFit refit_lugre_joint(const FrictionFitResult& stat, const LugreFitResult& lugre,
                                    const FrictionData& data, double dt, const JointFrictionFitOptions& options = {});
 
-/// Maxwell-slip with its static part: x = the free (B.4) parameters, the weights (>= 0) and
+/// Maxwell-slip with its static part: x = the free (B.4) parameters, the weights (>= 0, normalised
+/// to sum 1 so that steady sliding is the static part) and
 /// log delta_1 within a factor `ratio` of the staged value (the geometric grid is kept).
 JointFrictionFit refit_maxwell_slip_joint(const FrictionFitResult& stat, const MaxwellSlipFitResult& gms,
                                           double ratio, const FrictionData& data,
