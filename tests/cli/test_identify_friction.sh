@@ -143,7 +143,7 @@ assert not j["lugre"]["at_bound"] and j["lugre"]["drive"] == "position", j["lugr
 assert 100 < j["lugre"]["sigma0"] < 400, j["lugre"]["sigma0"]
 assert j["lugre"]["rms_lugre"] <= j["lugre"]["rms_static"]
 assert j["maxwell_slip"]["rms"] <= j["maxwell_slip"]["rms_static"]
-assert v["best"] in ("lugre", "maxwell_slip"), v["best"]
+assert v["best"] in ("lugre", "maxwell_slip", "lugre_joint", "maxwell_slip_joint"), v["best"]
 s = d["sampling"]
 assert s["time_column"] == "t" and abs(s["median_dt"] - 0.001) < 1e-12 and s["max_jitter"] < 1e-9, s
 PY
