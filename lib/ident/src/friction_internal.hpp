@@ -97,7 +97,7 @@ inline void psi(RobustLoss loss, double c, double r, double& p, double& dp) noex
 // Samples of one side, in the original (signed) coordinates.
 struct SideSamples {
   std::vector<double> q, qd, y, qdd;  // qdd NaN when not logged
-  std::vector<std::size_t> run;  // index of the motion run (cycle) each sample belongs to
+  std::vector<std::size_t> run_start;  // first sample of each motion run (cycle), increasing
 };
 
 // (B.4) of one side and its derivatives with respect to kappa, tau_c, tau_s, alpha, eta, q_o.
@@ -126,6 +126,9 @@ void split_sides(const FrictionData& d, double min_speed, std::size_t run_offset
 // Step 1 on split samples (friction_guess.cpp).
 control::FrictionModel guess_from_sides(const SideSamples side[2], const SideSamples eside[2],
                                         bool elastic, const FrictionFitOptions& opt);
+
+// (6.13) lines on the split samples (fit_simple_friction on the sides concatenated, no copy).
+control::FrictionModel simple_from_sides(const SideSamples side[2], double qd_threshold_simple);
 
 double& side_param(control::FrictionModel& m, int p);
 
