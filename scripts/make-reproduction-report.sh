@@ -30,7 +30,7 @@ trap 'rm -f "$tmp"' EXIT
 sections=$(mktemp)
 trap 'rm -f "$tmp" "$sections"' EXIT
 i=0
-for name in chattering ismc smpc wall-contact variable-impedance predictive-smc arm-2dof differentiators stability-analysis; do
+for name in chattering ismc smpc wall-contact variable-impedance predictive-smc arm-2dof differentiators stability-analysis transparency arm-7dof; do
   i=$((i + 1))
   set +e
   if [ "$name" = stability-analysis ]; then  # network analysis: a table, no trace to plot

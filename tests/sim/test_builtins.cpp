@@ -27,7 +27,7 @@ void expect_claims(const ts::ExperimentResult& e, std::size_t n_expected_to_hold
 }  // namespace
 
 TEST(SimBuiltins, ListedAndRunnable) {
-  EXPECT_EQ(ts::builtin_experiments().size(), 9u);
+  EXPECT_EQ(ts::builtin_experiments().size(), 11u);
   EXPECT_TRUE(ts::is_builtin("chattering"));
   EXPECT_FALSE(ts::is_builtin("nope"));
   EXPECT_THROW(ts::run_builtin("nope"), std::invalid_argument);

@@ -20,11 +20,22 @@ Eigen::VectorXd vec(const JsonView& v, const std::string& key, std::size_t n) {
   return Eigen::Map<const Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
 }
 
-std::string resolve(const JsonView& v, const std::string& key, const std::string& file) {
+// The model file's path relative to the scenario file; with the file system loader it must exist.
+std::string resolve(const JsonView& v, const std::string& key, const std::string& file, bool on_disk) {
   fs::path p(v.string(key));
   if (p.is_relative()) p = fs::path(file).parent_path() / p;
-  if (!fs::is_regular_file(p)) v.fail(fmt::format("arm model file '{}' not found", p.string()), key);
+  if (on_disk && !fs::is_regular_file(p)) v.fail(fmt::format("arm model file '{}' not found", p.string()), key);
   return p.lexically_normal().string();
+}
+
+ArmModel load_with(const ArmModelLoader& load, const JsonView& v, const std::string& key, const std::string& path) {
+  if (!load) return load_arm_model(path);
+  try {
+    return load(path);
+  } catch (const std::out_of_range&) {
+    v.fail(fmt::format("arm model file '{}' not found", path), key);
+  }
+  return {};
 }
 
 }  // namespace
@@ -33,7 +44,9 @@ bool is_arm_scenario(const Json& doc) {
   return doc.is_object() && doc.contains("format") && doc["format"] == kArmScenarioFormat;
 }
 
-ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) {
+ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) { return arm_scenario_from_json(doc, file, {}); }
+
+ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file, const ArmModelLoader& load) {
   JsonView v(doc, file);
   v.expect_object();
   v.only_keys({"format", "version", "name", "description", "arm", "model", "duration", "sample_time", "substeps",
@@ -44,34 +57,38 @@ ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) {
   s.file = file;
   if (v.has("name")) s.name = v.string("name");
   if (v.has("description")) s.description = v.string("description");
-  s.plant_file = resolve(v, "arm", file);
-  s.plant = load_arm_model(s.plant_file);
+  const bool on_disk = !load;
+  s.plant_file = resolve(v, "arm", file, on_disk);
+  s.plant = load_with(load, v, "arm", s.plant_file);
   s.model_file = s.plant_file;
   if (v.has("model")) {
     const JsonView m = v.at("model");
     m.expect_object();
-    m.only_keys({"file", "inertial_scale"});
-    if (m.has("file")) s.model_file = resolve(m, "file", file);
+    m.only_keys({"file", "inertial_scale", "nonlinear_scale"});
+    if (m.has("file")) s.model_file = resolve(m, "file", file, on_disk);
     s.inertial_scale = m.number_or("inertial_scale", 1.0);
     if (!(s.inertial_scale > 0)) m.fail("expected a number > 0", "inertial_scale");
+    s.nonlinear_scale = m.number_or("nonlinear_scale", 1.0);
+    if (!(s.nonlinear_scale >= 0) || !std::isfinite(s.nonlinear_scale)) m.fail("expected a number >= 0", "nonlinear_scale");
   }
-  s.model = s.model_file == s.plant_file ? s.plant : load_arm_model(s.model_file);
+  s.model = s.model_file == s.plant_file ? s.plant : load_with(load, v.at("model"), "file", s.model_file);
   if (s.model.links.size() != s.plant.links.size())
     v.fail(fmt::format("the controller's model has {} joints, the arm {}", s.model.links.size(), s.plant.links.size()),
            "model");
   if (s.inertial_scale != 1.0) s.model = scaled_inertial(s.model, s.inertial_scale);
   const std::size_t n = s.plant.links.size();
   ArmSimOptions& o = s.options;
+  o.model_nonlinear_scale = s.nonlinear_scale;
   o.duration = v.number_or("duration", o.duration);
   o.T = v.number_or("sample_time", o.T);
   if (v.has("substeps")) o.substeps = v.integer("substeps");
   if (v.has("controller")) {
     const JsonView c = v.at("controller");
     c.expect_object();
-    c.only_keys({"kind", "kp", "kd", "Bbar", "Cbar", "gbar", "K", "phi", "switching", "compensate_friction",
-                 "torque_limit"});
+    c.only_keys({"kind", "kp", "kd", "Bbar", "Cbar", "gbar", "K", "phi", "switching", "k1", "k2", "integral_sliding",
+                 "compensate_friction", "torque_limit"});
     if (c.has("kind") && !arm_controller_from_string(c.string("kind"), o.controller))
-      c.fail("expected computed_torque or joint_smc", "kind");
+      c.fail("expected computed_torque, joint_smc or joint_impedance", "kind");
     o.kp = c.number_or("kp", o.kp);
     o.kd = c.number_or("kd", o.kd);
     o.smc_Bbar = c.number_or("Bbar", o.smc_Bbar);
@@ -81,8 +98,15 @@ ArmScenario arm_scenario_from_json(const Json& doc, const std::string& file) {
     o.smc_phi = c.number_or("phi", o.smc_phi);
     if (c.has("switching")) {
       const std::string sw = c.string("switching");
-      if (!switching_from_string(sw, o.smc_switching)) c.fail("expected sign, saturation or sigmoid", "switching");
+      if (sw == "super_twisting") o.smc_law = ArmSlidingLaw::kSuperTwisting;
+      else if (!switching_from_string(sw, o.smc_switching))
+        c.fail("expected sign, saturation, sigmoid or super_twisting", "switching");
     }
+    o.smc_k1 = c.number_or("k1", o.smc_k1);
+    o.smc_k2 = c.number_or("k2", o.smc_k2);
+    if (!(o.smc_k1 >= 0) || !std::isfinite(o.smc_k1)) c.fail("expected a number >= 0", "k1");
+    if (!(o.smc_k2 >= 0) || !std::isfinite(o.smc_k2)) c.fail("expected a number >= 0", "k2");
+    if (c.has("integral_sliding")) o.smc_integral_sliding = c.boolean("integral_sliding");
     if (c.has("compensate_friction")) o.compensate_friction = c.boolean("compensate_friction");
     o.torque_limit = c.number_or_inf("torque_limit", o.torque_limit);
   }
@@ -137,7 +161,10 @@ ExperimentResult run_arm_scenario(const ArmScenario& s, double duration_scale) {
   run.metrics = {{"rms_error", a.rms_error},           {"max_error", a.max_error},
                  {"max_torque", a.max_torque},         {"saturated_steps", a.saturated_steps},
                  {"diverged", a.diverged},             {"controller", to_string(o.controller)},
-                 {"joints", s.plant.links.size()},     {"inertial_scale", s.inertial_scale}};
+                 {"joints", s.plant.links.size()},     {"inertial_scale", s.inertial_scale},
+                 {"nonlinear_scale", s.nonlinear_scale}};
+  if (o.controller == ArmControllerKind::kJointSmc)
+    run.metrics["sliding_law"] = o.smc_law == ArmSlidingLaw::kSuperTwisting ? "super_twisting" : "first_order";
   if (a.diverged) {
     run.verdict = Verdict::kUnstable;
     run.verdict_reason = "the state became non-finite (diverged)";

@@ -13,6 +13,14 @@ namespace {
 
 enum class YProfile { kNone, kZero, kTrapezoid };
 
+// The runs' parameters (also printed in the setup).
+constexpr double kQ0[2] = {-0.5, 1.0};   // initial joint angles [rad]
+constexpr double kGoal[2] = {2.0, -2.0};  // x* [m]
+constexpr double kMbar = 1.0, kDbar = 4.0, kKbar = 4.0;  // task impedance (5.37), times I
+constexpr double kK1 = 5.0, kK2 = 40.0;   // STA per joint
+constexpr double kChi1 = 10.0, kChi2 = 10.0, kW0 = 1.0;
+constexpr double kTrapT0 = 1.0, kTrapTa = 1.0, kTrapAmp = -1.0;  // y profile: start, ramp time, amplitude
+
 // Trapezoidal-velocity profile of y: from 0 to `amp` between t0 and t0 + 4 ta (accelerate ta,
 // cruise 2 ta, decelerate ta).
 void trapezoid(double t, double t0, double ta, double amp, double& y, double& yd, double& ydd) {
@@ -48,33 +56,33 @@ struct ArmRun {
 
 Run arm_run(const std::string& name, const ArmRun& a) {
   const TwoLinkParams real = table51_nominal(), est = table51_estimated();
-  Eigen::Vector2d q(-0.5, 1.0), qd = Eigen::Vector2d::Zero();
-  const Eigen::Vector2d goal(2.0, -2.0);
+  Eigen::Vector2d q(kQ0[0], kQ0[1]), qd = Eigen::Vector2d::Zero();
+  const Eigen::Vector2d goal(kGoal[0], kGoal[1]);
   Eigen::Vector2d x0;
   two_link_fk(real, q, x0);
   TwoLinkArm<2> model2(est);
   TwoLinkArm<1> model1(est);
   tc::TaskSmcConfig<2, 2> c2;
-  c2.Mbar.setConstant(1.0);
-  c2.Dbar.setConstant(4.0);
-  c2.Kbar.setConstant(4.0);
+  c2.Mbar.setConstant(kMbar);
+  c2.Dbar.setConstant(kDbar);
+  c2.Kbar.setConstant(kKbar);
   c2.K.setZero();  // the super-twisting law below acts on sigma
   c2.T = a.T;
   c2.mode = tc::EquivalentControl::kInverse;
   tc::TaskSmcConfig<2, 1> c1;
-  c1.Mbar.setConstant(1.0);
-  c1.Dbar.setConstant(4.0);
-  c1.Kbar.setConstant(4.0);
+  c1.Mbar.setConstant(kMbar);
+  c1.Dbar.setConstant(kDbar);
+  c1.Kbar.setConstant(kKbar);
   c1.K.setZero();
   c1.T = a.T;
   c1.mode = tc::EquivalentControl::kQp;
   c1.qp.rows = 1;
   c1.null_space_surface = a.null_space;
-  c1.w0 = 1.0;
+  c1.w0 = kW0;
   tc::TaskSmc<2, 2> smc2(c2, model2);
   tc::TaskSmc<2, 1> smc1(c1, model1);
-  tc::SuperTwisting sta[2] = {tc::SuperTwisting({5.0, 40.0}, a.T, "sta1"), tc::SuperTwisting({5.0, 40.0}, a.T, "sta2")};
-  const double chi1 = 10.0, chi2 = 10.0;
+  tc::SuperTwisting sta[2] = {tc::SuperTwisting({kK1, kK2}, a.T, "sta1"), tc::SuperTwisting({kK1, kK2}, a.T, "sta2")};
+  const double chi1 = kChi1, chi2 = kChi2;
 
   Run run;
   run.name = name;
@@ -90,7 +98,7 @@ Run arm_run(const std::string& name, const ArmRun& a) {
     Eigen::Vector2d x, v, sigma, veq;
     two_link_fk(real, q, x);
     double yp = 0, ydp = 0, yddp = 0;
-    if (a.y == YProfile::kTrapezoid) trapezoid(t, 1.0, 1.0, -1.0, yp, ydp, yddp);
+    if (a.y == YProfile::kTrapezoid) trapezoid(t, kTrapT0, kTrapTa, kTrapAmp, yp, ydp, yddp);
     if (!a.redundant) {
       tc::TaskSmcInput<2, 2> in;
       in.q = q;
@@ -164,8 +172,8 @@ Run arm_run(const std::string& name, const ArmRun& a) {
 // Static balance of the no-SMC run (see experiments.hpp).
 Eigen::Vector2d static_residual(const Eigen::Vector2d& q, bool typo) {
   const TwoLinkParams real = table51_nominal(), est = table51_estimated();
-  const Eigen::Vector2d goal(2.0, -2.0);
-  const double Mbar = 1.0, Kbar = 4.0;
+  const Eigen::Vector2d goal(kGoal[0], kGoal[1]);
+  const double Mbar = kMbar, Kbar = kKbar;
   TwoLinkArm<2> model(est), plant(real);
   Eigen::Matrix2d B, J;
   model.inertia(q, B);
@@ -237,15 +245,23 @@ ExperimentResult arm_2dof(const ExperimentOptions& o) {
       r.null_space = ns;
       e.runs.push_back(arm_run(std::string(y == YProfile::kZero ? "y_zero" : "y_trapezoid") + (ns ? "_sigma0" : "_no_sigma0"), r));
     }
-  e.setup =
-      "Arm (5.31)-(5.33) with Table 5.1: real m = 5, 3 kg, I = 1.5, 1 kg m^2, C_fric = diag(18, 18); the controller "
-      "knows m = 4, 4, I = 1, 0.7 and no friction. Coriolis matrix: Siciliano et al. (7.83) (same C qd as the printed "
-      "(5.31), which is not the skew-symmetric form). q0 = [-0.5, 1] rad, T = 4 ms, RK4 at 0.4 ms, 10 s. Task "
-      "impedance Mbar = I, Dbar = 4 I, Kbar = 4 I (5.37) to x* = [2, -2]; inverse dynamics with the estimated "
-      "model. SMC: STA k1 = 5, k2 = 40 per joint on sigma_op = J' (S - S(t0)) (5.35). Redundant runs: task x only "
-      "(x* = 2) with the QP equivalent control (5.39) and the equality (5.42) on y (chi1 = chi2 = 10), y = 0 or a "
-      "trapezoidal profile 0 -> -1 m over 1-5 s; STA on, with or without the null-space term w0 P sigma_0 "
-      "(5.27)-(5.30), w0 = 1.";
+  {
+    const TwoLinkParams re = table51_nominal(), es = table51_estimated();
+    e.setup = fmt::format(
+        "Arm (5.31)-(5.33) with Table 5.1: real m = {}, {} kg, I = {}, {} kg m^2, C_fric = diag({}, {}); the controller "
+        "knows m = {}, {}, I = {}, {} and {}. Coriolis matrix: Siciliano et al. (7.83) (same C qd as the printed "
+        "(5.31), which is not the skew-symmetric form). q0 = [{}, {}] rad, T = {} ms, RK4 at {} ms, {} s. Task "
+        "impedance Mbar = {} I, Dbar = {} I, Kbar = {} I (5.37) to x* = [{}, {}]; inverse dynamics with the estimated "
+        "model. SMC: STA k1 = {}, k2 = {} per joint on sigma_op = J' (S - S(t0)) (5.35). Redundant runs: task x only "
+        "(x* = {}) with the QP equivalent control (5.39) and the equality (5.42) on y (chi1 = {}, chi2 = {}), y = 0 or a "
+        "trapezoidal profile 0 -> {} m over {}-{} s; STA on, with or without the null-space term w0 P sigma_0 "
+        "(5.27)-(5.30), w0 = {}.",
+        num(re.m1), num(re.m2), num(re.I1), num(re.I2), num(re.friction), num(re.friction), num(es.m1), num(es.m2),
+        num(es.I1), num(es.I2), es.friction == 0 ? std::string("no friction") : "friction " + num(es.friction), num(kQ0[0]),
+        num(kQ0[1]), num(base.T * 1e3), num(base.T / base.substeps * 1e3), num(base.duration), num(kMbar), num(kDbar),
+        num(kKbar), num(kGoal[0]), num(kGoal[1]), num(kK1), num(kK2), num(kGoal[0]), num(kChi1), num(kChi2), num(kTrapAmp),
+        num(kTrapT0), num(kTrapT0 + 4 * kTrapTa), num(kW0));
+  }
   const auto& m0 = e.runs[0].metrics;
   const auto& m1 = e.runs[1].metrics;
   // Newton from where the run ends: the static balance has more than one root (another one at

@@ -5,6 +5,23 @@ namespace teletune::sim::detail {
 // ------------------------------------------------------------------------------ 1 chattering
 namespace {
 constexpr double kK = 2.0, kPhi = 0.01, kK1 = 5.0, kK2 = 20.0, kUmax = 10.0, kAlpha = 0.5;
+
+// The master run with one law and its gains: shared by the main runs and the gain grid, so that a
+// grid cell with the default gains is the main run bit for bit.
+TeleopScenario law_scenario(const TeleopScenario& base, ControllerKind kind, tc::Switching sw, double K, double k1,
+                            double k2, double U) {
+  TeleopScenario s = base;
+  auto& c = s.master.controller;
+  c.kind = kind;
+  c.law.switching = sw;
+  c.law.K = K;
+  c.law.phi = kPhi;
+  c.law.k1 = k1;
+  c.law.k2 = k2;
+  c.law.u_max = U;
+  c.law.alpha_star = kAlpha;
+  return s;
+}
 }  // namespace
 
 ExperimentResult chattering(const ExperimentOptions& o) {
@@ -29,17 +46,8 @@ ExperimentResult chattering(const ExperimentOptions& o) {
                   {"suboptimal", ControllerKind::kSuboptimal, tc::Switching::kSign, false},
                   {"sign_smc", ControllerKind::kSmc, tc::Switching::kSign, true}};
   for (const V& v : vs) {
-    TeleopScenario s = base;
+    TeleopScenario s = law_scenario(base, v.kind, v.sw, kK, kK1, kK2, kUmax);
     s.name = v.name;
-    auto& c = s.master.controller;
-    c.kind = v.kind;
-    c.law.switching = v.sw;
-    c.law.K = kK;
-    c.law.phi = kPhi;
-    c.law.k1 = kK1;
-    c.law.k2 = kK2;
-    c.law.u_max = kUmax;
-    c.law.alpha_star = kAlpha;
     e.runs.push_back(teleop_run(v.name, s));
   }
   {  // sampled nominal reference: the impedance law at T = 4 ms on an exactly known plant
@@ -130,17 +138,7 @@ ExperimentResult chattering(const ExperimentOptions& o) {
       double rms, sd;
     };
     auto run_cell = [&](ControllerKind kind, tc::Switching sw, double K, double k1, double k2, double U) {
-      TeleopScenario s = base;
-      auto& c = s.master.controller;
-      c.kind = kind;
-      c.law.switching = sw;
-      c.law.K = K;
-      c.law.phi = kPhi;
-      c.law.k1 = k1;
-      c.law.k2 = k2;
-      c.law.u_max = U;
-      c.law.alpha_star = kAlpha;
-      const TeleopResult r = simulate_teleop(s);
+      const TeleopResult r = simulate_teleop(law_scenario(base, kind, sw, K, k1, k2, U));
       return Cell{rms_window(r.trace, diff(r.trace["xm"], e.runs[4].trace["xm"]), t_step, tend),
                   std_window(r.trace, r.trace["fm"], tq, tend)};
     };

@@ -9,21 +9,29 @@ ExperimentResult ismc(const ExperimentOptions& o) {
   e.title = "Integral sliding mode removes the reaching phase";
   e.reference = "thesis 3.7, Fig. 3.20-3.21";
   const double dur = 6.0;
+  constexpr double kX0 = 1.0, kK = 2.0, kPhi = 0.05;
   for (bool on : {false, true}) {
     TeleopScenario s = master_alone(o, dur);
-    s.master.x0 = 1.0;
+    s.master.x0 = kX0;
     auto& c = s.master.controller;
     c.kind = ControllerKind::kSmc;
     c.law.switching = tc::Switching::kSigmoid;
-    c.law.K = 2.0;
-    c.law.phi = 0.05;
+    c.law.K = kK;
+    c.law.phi = kPhi;
     c.integral_sliding = on;
     e.runs.push_back(teleop_run(on ? "ismc" : "standard_smc", s));
   }
-  e.setup =
-      "Table 3.1 master from x(0) = [1 0], f_h = 0, sigmoid SMC K = 2 m/s^2, phi = 0.05 m/s, T = 4 ms; standard "
-      "surface sigma (3.29) against the integral surface Sigma = sigma - sigma(t0) (3.63). x_ideal is the desired "
-      "impedance from the same initial state.";
+  {
+    TeleopScenario s = master_alone(o, dur);  // the runs' scenario, for the setup's numbers
+    const DeviceSpec& dv = s.master;
+    e.setup = fmt::format(
+        "Table 3.1 master (m = {} kg, b = {} N s/m; estimates {}, {}; desired {}, {}, {}) from x(0) = [{} 0], f_h = 0, "
+        "sigmoid SMC K = {} m/s^2, phi = {} m/s, T = {} ms, {} s; standard surface sigma (3.29) against the integral "
+        "surface Sigma = sigma - sigma(t0) (3.63). x_ideal is the desired impedance from the same initial state.",
+        num(dv.m), num(dv.b), num(dv.controller.estimate.m_hat), num(dv.controller.estimate.b_hat),
+        num(dv.controller.target.mbar), num(dv.controller.target.bbar), num(dv.controller.target.kbar), num(kX0), num(kK),
+        num(kPhi), num(s.T * 1e3), num(s.duration));
+  }
   double reach[2] = {0, 0}, maxerr[2] = {0, 0}, s0[2] = {0, 0};
   for (int i = 0; i < 2; ++i) {
     const Trace& tr = e.runs[static_cast<std::size_t>(i)].trace;
@@ -33,7 +41,7 @@ ExperimentResult ismc(const ExperimentOptions& o) {
     // reaching time: first time |Sigma| falls below 2 phi
     reach[i] = 0.0;
     for (std::size_t k = 0; k < sg.size(); ++k)
-      if (std::fabs(sg[k]) < 0.1) {
+      if (std::fabs(sg[k]) < 2.0 * kPhi) {
         reach[i] = t[k];
         break;
       }
@@ -44,7 +52,7 @@ ExperimentResult ismc(const ExperimentOptions& o) {
   }
   e.table.push_back({"|Sigma(t0)| [m/s], standard / ISMC", "> 0 / 0 (Fig. 3.21a)", g4(s0[0]) + " / " + g4(s0[1]), ""});
   e.table.push_back({"reaching time [s], standard / ISMC", "visible reaching phase / none (Fig. 3.21a)",
-                     g4(reach[0]) + " / " + g4(reach[1]), "first time |Sigma| < 0.1 m/s"});
+                     g4(reach[0]) + " / " + g4(reach[1]), "first time |Sigma| < 2 phi = " + num(2.0 * kPhi) + " m/s"});
   e.table.push_back({"max |x - x_ideal| [m], standard / ISMC", "ISMC tracks the ideal from t0 (Fig. 3.20)",
                      g4(maxerr[0]) + " / " + g4(maxerr[1]), ""});
   e.claims.push_back({"ISMC starts on the surface (Sigma(t0) = 0) and follows the ideal impedance from t0",

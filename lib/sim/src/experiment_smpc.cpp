@@ -9,27 +9,30 @@ ExperimentResult smpc(const ExperimentOptions& o) {
   e.title = "Sliding-mode MPC: fixed versus adaptive reaching function";
   e.reference = "thesis 3.8, Fig. 3.23-3.24";
   const double dur = 20.0, t_step = 10.0 * o.duration_scale;
+  constexpr double kStep = 5.0, kK = 2.0, kPhi = 0.05, kVlow = -1.0, kVhigh = 1.0;
   for (bool adaptive : {false, true}) {
     TeleopScenario s = master_alone(o, dur);
     s.op.shape = ForceShape::kStep;
-    s.op.amplitude = 5.0;
+    s.op.amplitude = kStep;
     s.op.start = t_step;
     s.metrics_start = t_step;
     auto& c = s.master.controller;
     c.kind = ControllerKind::kSmpc;
     c.law.switching = tc::Switching::kSaturation;
-    c.law.K = 2.0;
-    c.law.phi = 0.05;
-    c.law.v_low = -1.0;
-    c.law.v_high = 1.0;
+    c.law.K = kK;
+    c.law.phi = kPhi;
+    c.law.v_low = kVlow;
+    c.law.v_high = kVhigh;
     c.law.adaptive_reaching = adaptive;
     e.runs.push_back(teleop_run(adaptive ? "adaptive" : "fixed", s));
   }
-  e.setup =
-      "Table 3.1 master, 5 N step of f_h at 10 s, QP (3.69) with the box -1 <= v^eq <= 1 m/s^2 (the box on v^eq, "
-      "as in the text's simulation), sliding term -K sat(Sigma/phi), K = 2 m/s^2, phi = 0.05 m/s. Fixed: lambda = "
+  e.setup = fmt::format(
+      "Table 3.1 master, {} N step of f_h at {} s, {} s, T = {} ms, QP (3.69) with the box {} <= v^eq <= {} m/s^2 (the box "
+      "on v^eq, as in the text's simulation), sliding term -K sat(Sigma/phi), K = {} m/s^2, phi = {} m/s. Fixed: lambda = "
       "sigma(t0) (3.63); adaptive: lambda' = v^eq - v_imp (3.70). 'v' is the commanded acceleration v^eq + v^smc, "
-      "'x''' the plant's.";
+      "'x''' the plant's.",
+      num(kStep), num(t_step), num(dur * o.duration_scale), num(master_alone(o, dur).T * 1e3), num(kVlow), num(kVhigh), num(kK),
+      num(kPhi));
   double vmax[2], amax[2];
   for (int i = 0; i < 2; ++i) {
     const Trace& tr = e.runs[static_cast<std::size_t>(i)].trace;

@@ -247,12 +247,12 @@ ExperimentResult variable_impedance(const ExperimentOptions& o) {
   e.deviations = fmt::format(
       "The thesis gives no profile values, Ebar, tau or observer details; here every one is what the toolkit itself "
       "would hand a user for this problem (tune's L and H, the CLI's switching defaults, the runtime scheduler). "
-      "Verdict on the thesis's claim with these: {} of 4 claims reproduced at the defaults with the non-conservative "
-      "observer, {} of 4 with slave_received.{} The thesis's observer is centralised (4.4.2 with d known); a real "
+      "Verdict on the thesis's claim with these: {} of {} claims reproduced at the defaults with the non-conservative "
+      "observer, {} of {} with slave_received.{} The thesis's observer is centralised (4.4.2 with d known); a real "
       "slave has the master's signals only through the delayed packet, which is what both observers here use. Continuous adaptation (our law: the thesis describes it "
       "only in words) runs on the same observer",
-      static_cast<int>(c.holds[0]) + c.holds[1] + c.holds[2] + c.holds[3],
-      static_cast<int>(csr.holds[0]) + csr.holds[1] + csr.holds[2] + csr.holds[3], map_text);
+      static_cast<int>(c.holds[0]) + c.holds[1] + c.holds[2] + c.holds[3], c.holds.size(),
+      static_cast<int>(csr.holds[0]) + csr.holds[1] + csr.holds[2] + csr.holds[3], csr.holds.size(), map_text);
   finish(e);
   return e;
 }

@@ -56,11 +56,20 @@ ExperimentResult wall_contact(const ExperimentOptions& o) {
   TeleopScenario raw = s;
   raw.slave.force_sensor_bandwidth = kInf;
   e.runs.push_back(teleop_run("ideal_force_sensor", raw, false));
-  e.setup =
-      "Table 3.1 devices for master and slave, sigmoid SMC (K = 2, phi = 0.05) on both, master impedance 1, 4, 4, "
-      "slave 1, 20, 100, kp = kf = 1, d = 0, T = 4 ms, RK4 at 0.4 ms; wall (2.10) at 0.1 m, 6e5 N/m, 100 N s/m; "
-      "operator 5 N sine at 0.2 rad/s, 40 s. Run 'filtered_force_sensor' measures f_e through 30/(s + 30); "
-      "'ideal_force_sensor' samples the raw wall force.";
+  {
+    const auto& mc = s.master.controller;
+    const auto& sc = s.slave.controller;
+    e.setup = fmt::format(
+        "Table 3.1 devices for master and slave (m = {} kg, b = {} N s/m; estimates {}, {}), sigmoid SMC (K = {}, phi = {}) "
+        "on both, master impedance {}, {}, {}, slave {}, {}, {}, kp = {}, kf = {}, d = {}, T = {} ms, RK4 at {} ms; wall "
+        "(2.10) at {} m, {} N/m, {} N s/m; operator {} N sine at {} rad/s, {} s. Run 'filtered_force_sensor' measures f_e "
+        "through {}/(s + {}); 'ideal_force_sensor' samples the raw wall force.",
+        num(s.master.m), num(s.master.b), num(mc.estimate.m_hat), num(mc.estimate.b_hat), num(mc.law.K), num(mc.law.phi),
+        num(mc.target.mbar), num(mc.target.bbar), num(mc.target.kbar), num(sc.target.mbar), num(sc.target.bbar),
+        num(sc.target.kbar), num(s.channel.kp), num(s.channel.kf), num(s.channel.delay), num(s.T * 1e3),
+        num(s.T / s.substeps * 1e3), num(s.wall.position), num(s.wall.stiffness), num(s.wall.damping), num(s.op.amplitude),
+        num(s.op.frequency), num(s.duration), num(s.slave.force_sensor_bandwidth), num(s.slave.force_sensor_bandwidth));
+  }
   for (auto& r : e.runs) r.metrics["free_motion_tracking_rms"] = free_motion_rms(r.trace, s.channel.kp, s.wall.position);
   const auto& m0 = e.runs[0].metrics;
   const auto& m1 = e.runs[1].metrics;

@@ -48,7 +48,9 @@ ExperimentResult wall_contact(const ExperimentOptions& o);
 ExperimentResult variable_impedance(const ExperimentOptions& o);
 ExperimentResult predictive(const ExperimentOptions& o);
 ExperimentResult arm_2dof(const ExperimentOptions& o);
+ExperimentResult arm_7dof(const ExperimentOptions& o);
 ExperimentResult differentiators(const ExperimentOptions& o);
 ExperimentResult stability_analysis(const ExperimentOptions& o);
+ExperimentResult transparency(const ExperimentOptions& o);
 
 }  // namespace teletune::sim::detail

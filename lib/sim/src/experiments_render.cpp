@@ -16,8 +16,10 @@ const std::vector<BuiltinInfo>& builtin_experiments() {
       {"variable-impedance", "4.5, Fig. 4.20-4.23", "d = 1 s: fixed L, fixed H, continuous and two-state adaptation"},
       {"predictive-smc", "5.6, Fig. 5.11-5.13", "12 ms actuator delay: limit cycle with and without prediction"},
       {"arm-2dof", "5.4, Fig. 5.5-5.7", "2-DOF arm, operational-space SMC, redundancy with the null-space surface"},
+      {"arm-7dof", "5.5, Fig. 5.9-5.10", "7-DOF arm, joint SMC (STA + ISMC) against a 20 % error in C qd + g (inertia exact)"},
       {"differentiators", "App. A.4, Table A.2", "linear and Levant differentiators with and without noise"},
       {"stability-analysis", "4.2.1-4.2.3, Fig. 4.6-4.10", "sensitivity of w2, envelope conservatism, the (4.23) optimum (analysis)"},
+      {"transparency", "4.3, Fig. 4.12-4.13", "Zt and Kt of tune's profiles L and H against Ze = 100 + 6e5/s (analysis)"},
   };
   return v;
 }
@@ -38,8 +40,10 @@ ExperimentResult run_builtin(const std::string& name, const ExperimentOptions& o
   if (name == "variable-impedance") return variable_impedance(opt);
   if (name == "predictive-smc") return predictive(opt);
   if (name == "arm-2dof") return arm_2dof(opt);
+  if (name == "arm-7dof") return arm_7dof(opt);
   if (name == "differentiators") return differentiators(opt);
   if (name == "stability-analysis") return stability_analysis(opt);
+  if (name == "transparency") return transparency(opt);
   throw std::invalid_argument("unknown built-in scenario '" + name + "'");
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <vector>
 
 #include <fmt/format.h>
 #include <kdl/chain.hpp>
@@ -24,6 +25,7 @@
 #include <kdl/segment.hpp>
 
 #include "teletune/control/joint_smc.hpp"
+#include "teletune/control/super_twisting.hpp"
 #include "teletune/core/error.hpp"
 
 namespace teletune::sim {
@@ -580,7 +582,15 @@ JointReference quintic_reference(const Eigen::VectorXd& from, const Eigen::Vecto
 }
 
 const char* to_string(ArmControllerKind k) {
-  return k == ArmControllerKind::kComputedTorque ? "computed_torque" : "joint_smc";
+  switch (k) {
+    case ArmControllerKind::kComputedTorque:
+      return "computed_torque";
+    case ArmControllerKind::kJointSmc:
+      return "joint_smc";
+    case ArmControllerKind::kJointImpedance:
+      return "joint_impedance";
+  }
+  return "?";
 }
 bool arm_controller_from_string(const std::string& s, ArmControllerKind& k) {
   if (s == "computed_torque") {
@@ -589,6 +599,10 @@ bool arm_controller_from_string(const std::string& s, ArmControllerKind& k) {
   }
   if (s == "joint_smc") {
     k = ArmControllerKind::kJointSmc;
+    return true;
+  }
+  if (s == "joint_impedance") {
+    k = ArmControllerKind::kJointImpedance;
     return true;
   }
   return false;
@@ -604,6 +618,10 @@ void validate(const ArmSimOptions& o) {
   if (!(o.kp >= 0.0) || !std::isfinite(o.kp)) bad("kp", "must be finite and >= 0");
   if (!(o.kd >= 0.0) || !std::isfinite(o.kd)) bad("kd", "must be finite and >= 0");
   if (!(o.torque_limit > 0.0)) bad("torque_limit", "must be > 0");
+  if (!(o.smc_k1 >= 0.0) || !std::isfinite(o.smc_k1)) bad("smc_k1", "must be finite and >= 0");
+  if (!(o.smc_k2 >= 0.0) || !std::isfinite(o.smc_k2)) bad("smc_k2", "must be finite and >= 0");
+  if (!(o.model_nonlinear_scale >= 0.0) || !std::isfinite(o.model_nonlinear_scale))
+    bad("model_nonlinear_scale", "must be finite and >= 0");
   if (o.duration / o.T > 1e8) bad("duration", "gives more than 1e8 samples");
 }
 
@@ -613,7 +631,8 @@ template <int N>
 ArmSimResult simulate_n(const KdlArm& plant, const KdlArm& model_arm, const JointReference& ref,
                         const ArmSimOptions& o) {
   using V = Eigen::Matrix<double, N, 1>;
-  const KdlRobotModel<N, 3> model(model_arm);
+  const KdlRobotModel<N, 3> kdl_model(model_arm);
+  const NonlinearScaledModel<N, 3> model(kdl_model, o.model_nonlinear_scale);  // n_hat = s n, B exact
   Eigen::VectorXd qr(N), qdr(N), qddr(N);
   auto reference = [&](double t) {
     ref(t, qr, qdr, qddr);
@@ -627,18 +646,25 @@ ArmSimResult simulate_n(const KdlArm& plant, const KdlArm& model_arm, const Join
   Eigen::VectorXd q = o.q0.size() ? o.q0 : qr, qd = o.qd0.size() ? o.qd0 : qdr;
   Eigen::VectorXd tau(N), fric(N);
 
+  // Joint SMC and joint impedance: JointSmc gives v^eq and Sigma; its first-order term K s(Sigma)
+  // is off (K = 0) for the impedance alone and for super-twisting, whose term is added per joint.
   std::optional<control::JointSmc<N>> smc;
-  if (o.controller == ArmControllerKind::kJointSmc) {
+  std::vector<control::SuperTwisting> sta;
+  if (o.controller == ArmControllerKind::kJointSmc || o.controller == ArmControllerKind::kJointImpedance) {
+    const bool first_order = o.controller == ArmControllerKind::kJointSmc && o.smc_law == ArmSlidingLaw::kFirstOrder;
     control::JointSmcConfig<N> c;
     c.Bbar = V::Constant(o.smc_Bbar);
     c.Cbar = V::Constant(o.smc_Cbar);
     c.gbar = V::Constant(o.smc_gbar);
-    c.K = V::Constant(o.smc_K);
+    c.K = V::Constant(first_order ? o.smc_K : 0.0);
     c.phi = o.smc_phi;
     c.switching = o.smc_switching;
     c.T = o.T;
     c.k = 1.0;
+    c.integral_sliding = o.smc_integral_sliding;
     smc.emplace(c);
+    if (o.controller == ArmControllerKind::kJointSmc && o.smc_law == ArmSlidingLaw::kSuperTwisting)
+      for (int i = 0; i < N; ++i) sta.emplace_back(control::SuperTwistingConfig{o.smc_k1, o.smc_k2}, o.T, fmt::format("sta{}", i + 1));
   }
 
   ArmSimResult res;
@@ -672,6 +698,7 @@ ArmSimResult simulate_n(const KdlArm& plant, const KdlArm& model_arm, const Join
       in.qd_ref = qdr;
       in.qdd_ref = qddr;
       smc->step(in, v);
+      for (int i = 0; i < static_cast<int>(sta.size()); ++i) v(i) += sta[static_cast<std::size_t>(i)].step(smc->Sigma()(i));
     } else {
       v = qddr + o.kd * (qdr - qd) + o.kp * (qr - q);
     }

@@ -8,8 +8,10 @@
 //   variable-impedance  4.5, Fig. 4.20-4.23
 //   predictive-smc      5.6, Fig. 5.11, 5.13
 //   arm-2dof            5.4, Fig. 5.5-5.7
+//   arm-7dof            5.5, Fig. 5.9-5.10 (data/scenarios/arm7_smc.json, compiled in)
 //   differentiators     App. A.4, Table A.2
 //   stability-analysis  4.2.1-4.2.3, Fig. 4.6-4.10, (4.23)-(4.24) (network analysis, no simulation)
+//   transparency        4.3, Fig. 4.12-4.13, (4.25)-(4.31) (tune's profiles L and H; network analysis)
 // A teleoperation scenario file runs as a one-run experiment (run_scenario()).
 #include <limits>
 #include <string>

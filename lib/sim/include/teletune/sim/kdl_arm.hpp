@@ -50,6 +50,7 @@
 // programmer error and terminates. The methods are const but use a per-object workspace: one
 // KdlArm per thread (copies get their own; a moved-from KdlArm may only be assigned or destroyed).
 #include <Eigen/Core>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -220,6 +221,50 @@ class KdlRobotModel final : public control::RobotModel<N, NT> {
   mutable Eigen::Matrix<double, 6, N> J6_;
 };
 
+/// A robot model whose nonlinear terms n = C qd + g are those of `base` times `scale`, its inertia
+/// B and kinematics exactly `base`'s: thesis 5.5's mis-estimated feedback linearisation
+/// n_hat = 0.8 n (C and g underestimated by 20 %, B exact). coriolis() and gravity() are scaled
+/// too, so n_hat = C_hat qd + g_hat. Holds a reference to `base` (which must outlive it).
+template <int N, int NT>
+class NonlinearScaledModel final : public control::RobotModel<N, NT> {
+ public:
+  using Base = control::RobotModel<N, NT>;
+  using typename Base::Jacobian;
+  using typename Base::JointMatrix;
+  using typename Base::JointVector;
+  using typename Base::TaskVector;
+
+  /// std::invalid_argument unless scale is finite and >= 0.
+  NonlinearScaledModel(const Base& base, double scale) : base_(base), scale_(scale) {
+    if (!std::isfinite(scale) || !(scale >= 0.0))
+      throw std::invalid_argument("NonlinearScaledModel: scale must be finite and >= 0");
+  }
+  double scale() const noexcept { return scale_; }
+
+  void inertia(const JointVector& q, JointMatrix& B) const noexcept override { base_.inertia(q, B); }
+  void coriolis(const JointVector& q, const JointVector& qd, JointMatrix& C) const noexcept override {
+    base_.coriolis(q, qd, C);
+    C *= scale_;
+  }
+  void gravity(const JointVector& q, JointVector& g) const noexcept override {
+    base_.gravity(q, g);
+    g *= scale_;
+  }
+  void forward_kinematics(const JointVector& q, TaskVector& x) const noexcept override { base_.forward_kinematics(q, x); }
+  void jacobian(const JointVector& q, Jacobian& J) const noexcept override { base_.jacobian(q, J); }
+  void jacobian_dot_qd(const JointVector& q, const JointVector& qd, TaskVector& Jdqd) const noexcept override {
+    base_.jacobian_dot_qd(q, qd, Jdqd);
+  }
+  void nonlinear_terms(const JointVector& q, const JointVector& qd, JointVector& n) const noexcept override {
+    base_.nonlinear_terms(q, qd, n);
+    n *= scale_;
+  }
+
+ private:
+  const Base& base_;
+  double scale_;
+};
+
 // ------------------------------------------------------------------ closed-loop simulation
 
 /// Joint reference at time t [s]: position [rad | m], velocity, acceleration (sized n).
@@ -232,7 +277,12 @@ JointReference quintic_reference(const Eigen::VectorXd& from, const Eigen::Vecto
 enum class ArmControllerKind {
   kComputedTorque,  ///< v = qdd_ref + kd (qd_ref - qd) + kp (q_ref - q), then inverse dynamics (3.1)
   kJointSmc,        ///< control::JointSmc<N> (5.4)-(5.7) with k = 1, then inverse dynamics (3.1)
+  /// The joint impedance (5.4) alone: v = v^eq of (5.7), no sliding term (thesis 5.5's "no SMC").
+  kJointImpedance,
 };
+/// The sliding term of the joint SMC: first order K s(Sigma) (sign, saturation or sigmoid), or
+/// the super-twisting algorithm (3.59) on each joint's Sigma (control::SuperTwisting).
+enum class ArmSlidingLaw { kFirstOrder, kSuperTwisting };
 const char* to_string(ArmControllerKind k);
 bool arm_controller_from_string(const std::string& s, ArmControllerKind& k);
 
@@ -251,6 +301,13 @@ struct ArmSimOptions {
   double smc_K = 20.0;     ///< sliding gain [rad/s^2] (rejects a 20 % model error on the 7-DOF example)
   double smc_phi = 0.05;   ///< boundary layer [N m s]
   control::Switching smc_switching = control::Switching::kSaturation;
+  ArmSlidingLaw smc_law = ArmSlidingLaw::kFirstOrder;
+  double smc_k1 = 20.0;  ///< super-twisting proportional gain [(N m s)^{1/2} / s^2 per unit Bbar]
+  double smc_k2 = 50.0;  ///< super-twisting integral gain [rad/s^3]
+  bool smc_integral_sliding = true;  ///< ISMC: Sigma = sigma - sigma(t0) (theorem 3.3)
+  /// The controller's model's n = C qd + g is the model arm's times this factor, its inertia exact
+  /// (NonlinearScaledModel; 0.8 = thesis 5.5's n_hat = 0.8 n).
+  double model_nonlinear_scale = 1.0;
   bool compensate_friction = true;  ///< add the model's F qd to the torque
   double torque_limit = std::numeric_limits<double>::infinity();  ///< |tau_i| clip [N m]
   Eigen::VectorXd q0, qd0;  ///< initial state; empty: the reference at t = 0
@@ -260,7 +317,8 @@ void validate(const ArmSimOptions& o);
 
 struct ArmSimResult {
   /// Sampled at every controller step k T: t, q<i>, q_ref<i>, e<i> = q_ref - q, qd<i>, tau<i>,
-  /// x, y, z (tool position), E (plant energy), and sigma<i> for the joint SMC (i from 1).
+  /// x, y, z (tool position), E (plant energy), and sigma<i> for the joint SMC and the joint
+  /// impedance (i from 1).
   Trace trace;
   double rms_error = 0.0;   ///< RMS of q_ref - q over samples and joints [rad | m]
   double max_error = 0.0;   ///< max |q_ref - q| [rad | m]
@@ -270,7 +328,7 @@ struct ArmSimResult {
 };
 
 /// Closed loop: the controller (on `model`, the arm the controller knows, as a
-/// KdlRobotModel<N, 3>) runs every T on the sampled state of `plant` (the real arm), its torque
+/// KdlRobotModel<N, 3> wrapped in NonlinearScaledModel with opt.model_nonlinear_scale) runs every T on the sampled state of `plant` (the real arm), its torque
 /// held over the sample while the plant is integrated by RK4 with T/substeps steps. Joint
 /// counts 1..7; std::invalid_argument for other sizes, mismatched plant/model, bad options.
 ArmSimResult simulate_arm(const KdlArm& plant, const KdlArm& model, const JointReference& ref,
