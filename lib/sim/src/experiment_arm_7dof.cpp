@@ -151,8 +151,11 @@ ExperimentResult arm_7dof(const ExperimentOptions& o) {
   e.deviations = fmt::format(
       "The thesis's arm is the ABB YuMi right arm (its data omitted there); ours is `{}` ({}), so the per-joint pattern "
       "of Fig. 5.9 (which joints drift) is not comparable, only the with/without-SMC contrast. The thesis gives neither "
-      "its STA gains nor its reference; ours are the file's. The model error is the thesis's (n_hat = {} n, B exact).",
-      embedded::kArm7Path, s.plant.name, num(s.nonlinear_scale));
+      "its STA gains nor its reference; ours are the file's. The model error is the thesis's (n_hat = {} n, B exact). "
+      "At T = {} ms the discrete STA leaves a torque ripple: its RMS increment per sample is {}x the smooth no-SMC "
+      "controller's (and {}x below the sign SMC's); lower k1, k2 smooth the torque at the cost of tracking (the "
+      "gains are a choice: the thesis states none)",
+      embedded::kArm7Path, s.plant.name, num(s.nonlinear_scale), num(base.T * 1e3), g4(du_sta / du_no), g4(du_sign / du_sta));
   PlotSpec pe{"joint tracking error q_ref - q", "t [s]", "rad", {}, {}};
   PlotSpec pt{"joint torques, STA + ISMC", "t [s]", "N m", {}, {}};
   for (int j = 1; j <= n; ++j) {

@@ -74,17 +74,23 @@ ExperimentResult transparency(const ExperimentOptions& o) {
     t["kt_L_free_db"].push_back(kt_db(L, env, w, false));
     t["kt_H_free_db"].push_back(kt_db(H, env, w, false));
   }
-  // Where H's Zt stays within the tolerance of kp kf Ze: the largest interval containing the
-  // band's centre on the grid (delay-free, as 4.3).
-  const double tol = po.tolerance_db, w_mid = std::sqrt(po.wlo * po.whi);
+  // Where Zt stays within the tolerance of kp kf Ze: the widest interval (in decades) of the grid
+  // where it does (delay-free, as 4.3); {0, 0} if nowhere.
+  const double tol = po.tolerance_db;
   auto within_interval = [&](const network::PffParams& p) {
-    std::size_t i0 = 0;
-    while (i0 + 1 < ws.size() && ws[i0 + 1] <= w_mid) ++i0;
-    if (std::fabs(zt_dev_db(p, env, ws[i0])) > tol) return std::pair<double, double>{0.0, 0.0};
-    std::size_t lo = i0, hi = i0;
-    while (lo > 0 && std::fabs(zt_dev_db(p, env, ws[lo - 1])) <= tol) --lo;
-    while (hi + 1 < ws.size() && std::fabs(zt_dev_db(p, env, ws[hi + 1])) <= tol) ++hi;
-    return std::pair<double, double>{ws[lo], ws[hi]};
+    std::pair<double, double> best{0.0, 0.0};
+    std::size_t i = 0;
+    while (i < ws.size()) {
+      if (std::fabs(zt_dev_db(p, env, ws[i])) > tol) {
+        ++i;
+        continue;
+      }
+      std::size_t j = i;
+      while (j + 1 < ws.size() && std::fabs(zt_dev_db(p, env, ws[j + 1])) <= tol) ++j;
+      if (best.second == 0.0 || ws[j] / ws[i] > best.second / best.first) best = {ws[i], ws[j]};
+      i = j + 1;
+    }
+    return best;
   };
   const auto zH = within_interval(H), zL = within_interval(L);
   // The delay's effect on |Zt| over the band (4.3 neglects it): max | |Zt(d)| / |Zt(0)| | in dB.
@@ -121,7 +127,7 @@ ExperimentResult transparency(const ExperimentOptions& o) {
   const std::string Ltxt = fmt::format("L = {{ms {}, bs {}, ks {}}}", g4(L.ms), g4(L.bs), g4(L.ks));
   const std::string Htxt = fmt::format("H = {} L = {{ms {}, bs {}, ks {}}}", g4(pr.scale), g4(H.ms), g4(H.bs), g4(H.ks));
   auto iv = [](const std::pair<double, double>& z) {
-    return z.second > 0 ? fmt::format("[{}, {}] rad/s", g4(z.first), g4(z.second)) : std::string("nowhere near the band centre");
+    return z.second > 0 ? fmt::format("[{}, {}] rad/s", g4(z.first), g4(z.second)) : std::string("nowhere on the grid");
   };
   e.table.push_back({"scale S of H (tune: profiles.H.scale)", "\"scaling up\" by a constant (value not printed)",
                      g4(pr.scale), fmt::format("smallest S with |Kt/kf| within {} dB over {} ({} model, tune's default); "
@@ -151,8 +157,9 @@ ExperimentResult transparency(const ExperimentOptions& o) {
   e.claims.push_back({fmt::format("the scaled profile H's Zt is close to the ideal over the band (Fig. 4.12; taken as: within {} dB "
                                   "over {})", num(tol), band),
                       zH_close, Htxt + ": " + g4(mH.zt_deviation_db) + " dB; within the tolerance on " + iv(zH)});
-  e.claims.push_back({"H loses Zt transparency only above ~500 rad/s (Fig. 4.12; taken as: within the tolerance up to 500 rad/s)",
-                      zH.second >= 500.0, "upper end " + g4(zH.second) + " rad/s"});
+  e.claims.push_back({"H loses Zt transparency only above ~500 rad/s (Fig. 4.12; taken as: within the tolerance from the band's "
+                      "lower end up to 500 rad/s)",
+                      zH.second >= 500.0 && zH.first <= po.wlo, "within the tolerance on " + iv(zH)});
   e.claims.push_back({fmt::format("L has poor force fidelity, H's Kt is close to 0 dB (Fig. 4.13; taken as: L beyond, H within {} dB "
                                   "over {}, both Kt models)", num(tol), band),
                       mL.kt_deviation_db > tol && mH.kt_deviation_db <= tol * (1 + 1e-9) &&
