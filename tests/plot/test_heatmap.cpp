@@ -88,7 +88,7 @@ TEST(HeatMap, RefusesInconsistentGrids) {
   h.logx = true;
   EXPECT_THROW(tp::save(h, path), std::invalid_argument);  // 0 on a log axis
   h.logx = false;
-  EXPECT_THROW(tp::save(h, tmpname(".pdf")), teletune::UsageError);
+  EXPECT_THROW(tp::save(h, tmpname(".bmp")), teletune::UsageError);  // .png, .svg and .pdf only
   tp::HeatMap big;
   big.x.resize(1000);
   big.y.resize(251);
