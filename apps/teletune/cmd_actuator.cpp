@@ -194,6 +194,7 @@ struct IdentifyActuatorCmd {
   bool json = false, spectrum_only = false;
   unsigned threads = 0;
   std::string curve_file, plot_file, model = "second", tuning_in, out_file, frd_file;
+  bool hz = false;  // --plot's frequency axis in Hz
   std::optional<double> T_ctrl;  // the --tuning file's controller sample time [s]
 
   struct JointRun {
@@ -620,48 +621,160 @@ struct IdentifyActuatorCmd {
     f.commit();
   }
 
+  // Per joint (a column each): Bode magnitude with the 99 % band and the -3 dB marks, phase with its
+  // band, coherence, and the residual analysis of the --model chosen (autocorrelation and input
+  // cross-correlation over -M..M with the 99 % bands).
   void write_plot(const std::vector<JointRun>& runs) const {
-    std::vector<plot::Panel> panels;
-    auto db = [](std::complex<double> z) { return 20.0 * std::log10(std::abs(z)); };
-    for (const auto& r : runs) {
+    using plot::format_number;
+    const double fscale = hz ? 1.0 / (2 * kPi) : 1.0;
+    const std::string xlabel = hz ? "f [Hz]" : "w [rad/s]";
+    const ActuatorModel chosen = parse_model(model);
+    constexpr int kRows = 5;
+    const std::size_t ncol = runs.size();
+    std::vector<plot::Panel> panels(kRows * ncol);
+    for (std::size_t j = 0; j < ncol; ++j) {
+      const auto& r = runs[j];
       const auto& a = r.result;
       const auto& S = a.spectrum;
-      plot::Panel p;
-      p.title = fmt::format("{}actuator input filter {} -> {} (thesis Fig. 6.4)",
-                            r.joint ? fmt::format("Joint {}: ", r.joint) : std::string(),
-                            r.channel.input_column, r.channel.output_column);
-      p.xlabel = "w [rad/s]";
-      p.ylabel = "|F| [dB]";
-      p.logx = true;
-      std::vector<double> w(S.omega.begin() + 1, S.omega.end());
+      const std::string who = r.joint ? fmt::format("joint {}: ", r.joint) : std::string();
+      const std::string params = fmt::format("{} -> {}, T = {} s, dead time {} T", r.channel.input_column,
+                                             r.channel.output_column, format_number(a.sample_time),
+                                             a.delay_samples);
+      std::vector<double> w;
+      for (std::size_t k = 1; k < S.omega.size(); ++k) w.push_back(S.omega[k] * fscale);
       auto mags = [&](const std::vector<std::complex<double>>& h) {
         std::vector<double> m;
-        for (std::size_t k = 1; k < h.size(); ++k) m.push_back(db(h[k]));
+        for (std::size_t k = 1; k < h.size(); ++k) m.push_back(20.0 * std::log10(std::abs(h[k])));
         return m;
       };
-      p.series.push_back({"data Sxy/Sxx (6.8)", w, mags(S.F), true});
-      if (!spectrum_only) {
-        p.series.push_back({fmt::format("FIR, {} taps", a.fir.model.taps.size()), w,
-                            mags(a.fir.model.response(S.omega, a.sample_time)), false, true});
-        p.series.push_back({"first order", w, mags(a.first.tf.response_zoh(S.omega, a.sample_time, a.delay_samples))});
-        p.series.push_back({"second order", w, mags(a.second.tf.response_zoh(S.omega, a.sample_time, a.delay_samples))});
-        if (!a.second.covariance.empty()) {  // the 99 % band of the second-order magnitude (delta method)
-          const BodeBand b = bode_band(a.second, S.omega, a.sample_time, a.delay_samples);
-          std::vector<double> lo, hi;
-          for (std::size_t k = 1; k < b.omega.size(); ++k) {
-            hi.push_back(20 * std::log10(b.magnitude[k] + b.z * b.magnitude_std[k]));
-            lo.push_back(20 * std::log10(std::max(b.magnitude[k] - b.z * b.magnitude_std[k], 1e-300)));
+      auto phases = [&](const std::vector<std::complex<double>>& h) {  // unwrapped, degrees
+        std::vector<double> ph;
+        double prev = 0, offset = 0;
+        for (std::size_t k = 1; k < h.size(); ++k) {
+          double v = std::arg(h[k]) * 180 / kPi;
+          if (!std::isfinite(v)) {
+            ph.push_back(v);
+            continue;
           }
-          const int c = 8;
-          p.series.push_back({"second order 99 % band", w, hi, false, true, c});
-          p.series.push_back({"", w, lo, false, true, c});
+          if (!ph.empty()) {
+            while (v + offset - prev > 180) offset -= 360;
+            while (v + offset - prev < -180) offset += 360;
+          }
+          prev = v + offset;
+          ph.push_back(prev);
         }
-        p.hlines.push_back(db(a.second.dc_gain) - 10 * std::log10(2.0));
-        if (std::isfinite(a.second.bandwidth_3db)) p.vlines.push_back(a.second.bandwidth_3db);
+        return ph;
+      };
+      plot::Panel& pm = panels[0 * ncol + j];
+      plot::Panel& pp = panels[1 * ncol + j];
+      plot::Panel& pc = panels[2 * ncol + j];
+      pm.title = fmt::format("{}|F| (Fig. 6.4): {}", who, params);
+      pm.ylabel = "|F| [dB]";
+      pp.title = who + "phase of F";
+      pp.ylabel = "phase [deg]";
+      pc.title = fmt::format("{}coherence (Welch, {} window, {} segments of {})", who, window, S.segments, segment);
+      pc.ylabel = "coherence [-]";
+      pc.ylim = std::make_pair(0.0, 1.05);
+      pc.legend = plot::LegendPosition::kBottomLeft;
+      pm.legend = pp.legend = plot::LegendPosition::kBottomLeft;
+      for (plot::Panel* p : {&pm, &pp, &pc}) {
+        p->xlabel = xlabel;
+        p->logx = true;
       }
-      panels.push_back(std::move(p));
+      // Models first (thin lines), the data over them as points, so the data stays visible.
+      struct Model {
+        const char* name;
+        const ContinuousSummary* s;
+        int color;
+      };
+      if (!spectrum_only) {
+        const auto fir = a.fir.model.response(S.omega, a.sample_time);
+        const std::string firname = fmt::format("FIR, {} taps", a.fir.model.taps.size());
+        pm.series.push_back({firname, w, mags(fir), false, true, 5, 1.2});
+        pp.series.push_back({firname, w, phases(fir), false, true, 5, 1.2});
+        for (const Model& m : {Model{"first order", &a.first, 4}, Model{"second order", &a.second, 3}}) {
+          const auto h = m.s->tf.response_zoh(S.omega, a.sample_time, a.delay_samples);
+          const std::string name = fmt::format("{}{}", m.name, m.s->accepted ? "" : " (rejected)");
+          if (!m.s->covariance.empty()) {  // the 99 % band (delta method)
+            const BodeBand b = bode_band(*m.s, S.omega, a.sample_time, a.delay_samples);
+            plot::Band bm{fmt::format("{} 99 % band", m.name), w, {}, {}, m.color};
+            plot::Band bp{"", w, {}, {}, m.color};
+            const auto ph = phases(h);
+            for (std::size_t i = 1; i < b.omega.size(); ++i) {
+              bm.hi.push_back(20 * std::log10(b.magnitude[i] + b.z * b.magnitude_std[i]));
+              bm.lo.push_back(20 * std::log10(std::max(b.magnitude[i] - b.z * b.magnitude_std[i], 1e-300)));
+              bp.lo.push_back(ph[i - 1] - b.z * b.phase_std_deg[i]);
+              bp.hi.push_back(ph[i - 1] + b.z * b.phase_std_deg[i]);
+            }
+            pm.bands.push_back(std::move(bm));
+            pp.bands.push_back(std::move(bp));
+          }
+          pm.series.push_back({name, w, mags(h), false, false, m.color, 1.2});
+          pp.series.push_back({name, w, phases(h), false, false, m.color, 1.2});
+          if (std::isfinite(m.s->bandwidth_3db) && m.s->bandwidth_3db > 0) {
+            const double f3 = m.s->bandwidth_3db * fscale;
+            pm.markers.push_back({f3, 20 * std::log10(std::abs(m.s->dc_gain)) - 10 * std::log10(2.0),
+                                  fmt::format("{} -3 dB: {} {}", m.name, format_number(f3, 4), hz ? "Hz" : "rad/s"),
+                                  true});
+          }
+        }
+      }
+      pm.series.push_back({"data Sxy/Sxx (6.8)", w, mags(S.F), true, false, 1, 1.0, 0.6});
+      pp.series.push_back({"data", w, phases(S.F), true, false, 1, 1.0, 0.6});
+      pc.series.push_back({"coherence", w, std::vector<double>(S.coherence.begin() + 1, S.coherence.end()), true,
+                           false, 1, 1.0, 0.6});
+      pc.hlines.push_back(opt.coherence_threshold);
+
+      // Residual analysis of the chosen model (FIR, first or second order).
+      const ResidualAnalysis& ra = chosen == ActuatorModel::kFir          ? a.fir.residuals
+                                   : chosen == ActuatorModel::kFirstOrder ? a.first.residuals
+                                                                          : a.second.residuals;
+      const char* mname = chosen == ActuatorModel::kFir ? "FIR" : chosen == ActuatorModel::kFirstOrder ? "first order"
+                                                                                                      : "second order";
+      plot::Panel& pa = panels[3 * ncol + j];
+      plot::Panel& px = panels[4 * ncol + j];
+      pa.xlabel = px.xlabel = "lag tau [samples]";
+      pa.ylabel = "r_e(tau) [-]";
+      px.ylabel = "r_eu(tau) [-]";
+      if (spectrum_only || ra.lags == 0) {
+        pa.title = who + "residual autocorrelation: no model (--spectrum-only)";
+        px.title = who + "residual-input cross-correlation: no model";
+      } else {
+        pa.title = fmt::format("{}{} residual autocorrelation, {} lags: whiteness {}", who, mname, ra.lags,
+                               ra.whiteness_pass ? "pass" : "FAIL");
+        px.title = fmt::format("{}{} residual-input cross-correlation (tau < 0: feedback): independence {}", who,
+                               mname, ra.independence_pass ? "pass" : "FAIL");
+        plot::Series ac{"r_e", {}, {}, true, false, 2};
+        for (int t = 1; t <= ra.lags && t < static_cast<int>(ra.autocorrelation.size()); ++t) {
+          ac.x.push_back(t);
+          ac.y.push_back(ra.autocorrelation[static_cast<std::size_t>(t)]);
+        }
+        plot::Series xc{"r_eu", {}, {}, true, false, 2};
+        for (std::size_t i = 0; i < ra.cross_correlation.size(); ++i) {
+          xc.x.push_back(static_cast<double>(i) - ra.lags);
+          xc.y.push_back(ra.cross_correlation[i]);
+        }
+        auto bands = [](plot::Panel& p, const plot::Series& s, double b99, double sim) {
+          p.bands.push_back({fmt::format("99 % per lag (+-{})", format_number(b99, 3)), {s.x.front(), s.x.back()},
+                             {-b99, -b99}, {b99, b99}, -1});
+          p.series.push_back({fmt::format("99 % simultaneous (+-{})", format_number(sim, 3)), {s.x.front(), s.x.back()},
+                              {sim, sim}, false, true, 1, 1.0});
+          p.series.push_back({"", {s.x.front(), s.x.back()}, {-sim, -sim}, false, true, 1, 1.0});
+          p.series.push_back(s);
+          p.hlines.push_back(0);
+        };
+        if (!ac.x.empty()) bands(pa, ac, ra.bound_99, ra.simultaneous_bound_99);
+        if (!xc.x.empty()) bands(px, xc, ra.cross_bound_99, ra.cross_simultaneous_bound_99);
+        px.vlines.push_back(0);
+      }
     }
-    plot::save(panels, plot_file);
+    plot::Figure f;
+    f.title = fmt::format("identify actuator: {}{}", log_file, hz ? " (frequency in Hz)" : "");
+    f.panels = std::move(panels);
+    f.columns = static_cast<int>(ncol);
+    f.width_px = static_cast<int>(std::min<std::size_t>(ncol, 4)) * 700 + (ncol == 1 ? 300 : 0);
+    f.panel_height_px = 330;
+    plot::save(f, plot_file);
   }
 
   Json model_json(const JointRun& r, ActuatorModel m) const {
@@ -848,7 +961,10 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
                   "Empirical frequency response and the accepted models (numerator/denominator) for MATLAB frd/tf "
                   "and python-control: .mat (MATLAB 5) by extension, else CSV with columns omega_rad_s, real, imag, "
                   "magnitude, phase_deg, coherence (see README)");
-    a->add_option("--plot", cmd->plot_file, "Bode magnitude plot of data and models (PNG or SVG, Fig. 6.4)");
+    a->add_option("--plot", cmd->plot_file,
+                  "Bode magnitude, phase and coherence of data and models with the 99 % bands and -3 dB marks, and "
+                  "the residual analysis of --model (PNG, SVG or PDF by the extension; Fig. 6.4)");
+    a->add_flag("--hz", cmd->hz, "--plot: frequency axis in Hz (default rad/s)");
     a->add_option("--model", cmd->model, "Model written by -o: first, second (default) or fir");
     a->add_option("--tuning", cmd->tuning_in, "Tuning file to extend with section \"actuator\" (needs -o)");
     a->add_option("-o,--out", cmd->out_file, "Output: the extended tuning file, or (without --tuning) a model file");

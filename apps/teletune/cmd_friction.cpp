@@ -4,9 +4,11 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -620,16 +622,28 @@ struct IdentifyFrictionCmd {
     f.commit();
   }
 
+  // Per joint (a column each): the friction-velocity map, a zoom on |qd| <= a few qd_threshold
+  // (the Stribeck and smoothing region), the residual measured - model against qd, and the
+  // friction-position map. The models are thin lines drawn under the data points.
   void write_plot(const std::vector<JointRun>& runs, const Log& log, const std::vector<std::string>& inputs) const {
+    using plot::format_number;
     refuse_overwrite_of_inputs(plot_file, inputs, "--plot");
-    std::vector<plot::Panel> panels;
-    for (std::size_t ji = 0; ji < runs.size(); ++ji) {
+    constexpr int kRows = 4;
+    const std::size_t ncol = runs.size();
+    std::vector<plot::Panel> panels(kRows * ncol);
+    for (std::size_t ji = 0; ji < ncol; ++ji) {
       const auto& d = log.data[ji];
-      const auto& m = runs[ji].fit.model;
+      const auto& fit = runs[ji].fit;
+      const auto& m = fit.model;
       const std::string who = runs[ji].joint ? fmt::format("joint {}: ", runs[ji].joint) : std::string();
       const auto idx = decimate(d.size(), 4000);
       plot::Series meas = make_series("measured (B.1)", true), mod = make_series("model (B.7) at the logged q", true);
       plot::Series measq = make_series("measured (B.1)", true), modq = make_series("model (B.7)", true);
+      plot::Series res = make_series("measured - model (B.7)", true);
+      meas.color = measq.color = res.color = 1;
+      mod.color = modq.color = 3;
+      meas.marker_size = measq.marker_size = res.marker_size = 0.5;
+      mod.marker_size = modq.marker_size = 0.35;
       double qmean = 0, vmax = 0;
       for (std::size_t i = 0; i < d.size(); ++i) qmean += d.q[i], vmax = std::max(vmax, std::abs(d.qd[i]));
       qmean /= static_cast<double>(std::max<std::size_t>(1, d.size()));
@@ -639,22 +653,64 @@ struct IdentifyFrictionCmd {
         mod.x.push_back(d.qd[i]), mod.y.push_back(fm);
         measq.x.push_back(d.q[i]), measq.y.push_back(d.tau_f[i]);
         modq.x.push_back(d.q[i]), modq.y.push_back(fm);
+        res.x.push_back(d.qd[i]), res.y.push_back(d.tau_f[i] - fm);
       }
-      plot::Series curve = make_series(fmt::format("model at q = {:.3g} rad", qmean), false);
+      // The zoom: +-max(10 qd_threshold, 5 % of the largest speed), at most the whole range.
+      const double vz = std::min(vmax, std::max(10 * m.qd_threshold, 0.05 * vmax));
+      plot::Series curve = make_series(fmt::format("model at q = {} rad", format_number(qmean, 3)), false);
       plot::Series simple = make_series("simplified (6.13)", false, true);
+      plot::Series curvez = curve, simplez = simple;
+      curve.color = curvez.color = 2;
+      simple.color = simplez.color = 4;
+      curve.width = simple.width = curvez.width = simplez.width = 1.2;
       for (int k = -1000; k <= 1000; ++k) {
-        const double v = vmax * k / 1000.0;
-        curve.x.push_back(v), curve.y.push_back(control::friction_torque(m, qmean, v));
-        simple.x.push_back(v), simple.y.push_back(control::friction_torque_simplified(runs[ji].fit.simple, v));
+        for (auto [v, c, sm] : {std::tuple{vmax * k / 1000.0, &curve, &simple}, std::tuple{vz * k / 1000.0, &curvez, &simplez}}) {
+          c->x.push_back(v), c->y.push_back(control::friction_torque(m, qmean, v));
+          sm->x.push_back(v), sm->y.push_back(control::friction_torque_simplified(fit.simple, v));
+        }
       }
-      plot::Panel pv = make_panel(who + "friction - velocity map (Fig. B.11)", "qd [rad/s]", "tau_f [N m]");
-      pv.series = {meas, mod, curve, simple};
-      plot::Panel pq = make_panel(who + "friction - position map", "q [rad]", "tau_f [N m]");
-      pq.series = {measq, modq};
-      panels.push_back(std::move(pv));
-      panels.push_back(std::move(pq));
+      const std::string params = fmt::format("tau_c = {}/{} N m, tau_s = {}/{} N m (qd > 0 / qd < 0)",
+                                             format_number(m.positive.tau_c, 3), format_number(m.negative.tau_c, 3),
+                                             format_number(m.positive.tau_s, 3), format_number(m.negative.tau_s, 3));
+      const std::string params_zoom = fmt::format("kappa = {}/{} N m s/rad, qd_th = {} rad/s (dotted)",
+                                                  format_number(m.positive.kappa, 3), format_number(m.negative.kappa, 3),
+                                                  format_number(m.qd_threshold, 3));
+      plot::Panel& pv = panels[0 * ncol + ji];
+      pv = make_panel(who + "friction - velocity map (Fig. B.11): " + params, "qd [rad/s]", "tau_f [N m]");
+      pv.series = {simple, curve, mod, meas};  // models first, the data on top
+      pv.legend = plot::LegendPosition::kTopLeft;
+      plot::Panel& pz = panels[1 * ncol + ji];
+      pz = make_panel(fmt::format("{}zoom around qd = 0 (|qd| <= {} rad/s): {}", who, format_number(vz, 3), params_zoom),
+                      "qd [rad/s]", "tau_f [N m]");
+      pz.series = {simplez, curvez, mod, meas};
+      pz.xlim = std::make_pair(-vz, vz);
+      {  // y limits from what lies inside the zoom
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        for (const auto* s : {&curvez, &simplez, &meas})
+          for (std::size_t i = 0; i < s->x.size(); ++i)
+            if (std::abs(s->x[i]) <= vz && std::isfinite(s->y[i])) lo = std::min(lo, s->y[i]), hi = std::max(hi, s->y[i]);
+        if (hi > lo) pz.ylim = std::make_pair(lo - 0.08 * (hi - lo), hi + 0.08 * (hi - lo));
+      }
+      pz.vlines = {-m.qd_threshold, m.qd_threshold};
+      pz.legend = plot::LegendPosition::kTopLeft;
+      plot::Panel& pr = panels[2 * ncol + ji];
+      pr = make_panel(fmt::format("{}residual: RMS {} N m", who, format_number(fit.rms_residual, 3)), "qd [rad/s]",
+                      "measured - model [N m]");
+      pr.series = {res};
+      pr.hlines = {0.0};
+      plot::Panel& pq = panels[3 * ncol + ji];
+      pq = make_panel(fmt::format("{}friction - position map (q_o = {} rad)", who, format_number(m.q_o, 3)), "q [rad]",
+                      "tau_f [N m]");
+      pq.series = {modq, measq};
     }
-    plot::save(panels, plot_file);
+    plot::Figure f;
+    f.title = fmt::format("identify friction: {}", log_file);
+    f.panels = std::move(panels);
+    f.columns = static_cast<int>(ncol);
+    f.width_px = static_cast<int>(std::min<std::size_t>(ncol, 4)) * 700 + (ncol == 1 ? 300 : 0);
+    f.panel_height_px = 380;
+    f.shared_legend = ncol > 1;
+    plot::save(f, plot_file);
   }
 
   Json section_json(const std::vector<JointRun>& runs) const {
@@ -840,7 +896,7 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
     a->add_flag("--dynamic", cmd->fit_dynamic, "Fit both dynamic models (--lugre --maxwell-slip)");
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     a->add_option("--curve", cmd->curve_file, "CSV: qd, q, measured friction, model (B.7), simplified (6.13)");
-    a->add_option("--plot", cmd->plot_file, "Friction-velocity (Fig. B.11) and friction-position maps (PNG or SVG)");
+    a->add_option("--plot", cmd->plot_file, "Friction-velocity (Fig. B.11) and friction-position maps (PNG, SVG or PDF)");
     a->add_option("--tuning", cmd->tuning_in, "Tuning file to extend with section \"friction\" (needs -o)");
     a->add_option("-o,--out", cmd->out_file, "Output: the extended tuning file, or (without --tuning) a model file");
     reg.push_back({a, [cmd] { return cmd->run(); }});

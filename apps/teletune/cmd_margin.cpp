@@ -85,7 +85,7 @@ struct MarginCmd {
     double wmax = std::max(band, std::sqrt(p0.ks / p0.ms)) * 2.0;
     if (!(wmax > 0)) wmax = 10.0;
     const int nw = 160, nd = 120;
-    plot::Series unstable{"Lambda < 0", {}, {}, true};
+    plot::Series unstable{"Lambda < 0 (not absolutely stable)", {}, {}, true, false, 12, 2.0, 0.6};
     plot::Series w1s{"w1(d)", {}, {}, true}, w2s{"w2(d)", {}, {}, true};  // points: w2(d) jumps
     for (int i = 1; i <= nd; ++i) {
       PffParams p = p0;
@@ -109,8 +109,13 @@ struct MarginCmd {
       }
     }
     plot::Panel pn;
-    pn.title = fmt::format("PF-F stability map, band W = {:.4g} rad/s, d* = {}", band,
-                           std::isfinite(m.delay_margin) ? fmt::format("{:.6g} s", m.delay_margin) : "none");
+    using plot::format_number;
+    pn.title = fmt::format("PF-F stability map: band W = {} rad/s, d* = {}; bm = {} N s/m, ms = {} kg, bs = {} N s/m, "
+                           "ks = {} N/m, kp = {}, kf = {}",
+                           format_number(band), std::isfinite(m.delay_margin) ? format_number(m.delay_margin) + " s" : "none",
+                           format_number(p0.bm), format_number(p0.ms), format_number(p0.bs), format_number(p0.ks),
+                           format_number(p0.kp), format_number(p0.kf));
+    pn.legend = plot::LegendPosition::kTopRight;
     pn.xlabel = "w [rad/s]";
     pn.ylabel = "one-way delay d [s]";
     pn.series.push_back(unstable);
@@ -118,7 +123,8 @@ struct MarginCmd {
     pn.series.push_back(w2s);
     if (std::isfinite(m.delay_margin)) {
       pn.hlines.push_back(m.delay_margin);
-      pn.markers.push_back({m.frequency, m.delay_margin, "d*"});
+      pn.markers.push_back({m.frequency, m.delay_margin, fmt::format("d* = {} s", format_number(m.delay_margin))});
+      pn.hline_labels.push_back("d*");
     }
     if (band > 0) pn.vlines.push_back(band);
     plot::save(pn, plot_file);
@@ -133,7 +139,7 @@ void register_margin_commands(CLI::App& root, Registry& reg) {
       "margin", "Delay margin of the PF-F scheme: the largest delay keeping absolute stability over [0, W] (4.2.1)");
   cmd->sys.add(a);
   a->add_option("--band", cmd->band, "Required band W [rad/s] (default 0: stability from w = 0 only)");
-  a->add_option("--plot", cmd->plot_file, "Stability map over (w, d) with w1(d), w2(d) and d* (PNG or SVG)");
+  a->add_option("--plot", cmd->plot_file, "Stability map over (w, d) with w1(d), w2(d) and d* (PNG, SVG or PDF)");
   a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
   reg.push_back({a, [cmd] { return cmd->run(); }});
 }

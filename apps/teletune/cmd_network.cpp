@@ -131,18 +131,40 @@ struct StabilityCmd {
       f.commit();
     }
     if (!plot_file.empty()) {
+      using plot::format_number;
       plot::Panel pn;
-      pn.title = fmt::format("Llewellyn curve, d = {} s (thesis Fig. 4.4/4.6)", p.d);
+      pn.title = fmt::format("Llewellyn curve (Fig. 4.4/4.6): bm = {} N s/m, ms = {} kg, bs = {} N s/m, ks = {} N/m, "
+                             "kp = {}, kf = {}",
+                             format_number(p.bm), format_number(p.ms), format_number(p.bs), format_number(p.ks),
+                             format_number(p.kp), format_number(p.kf));
       pn.xlabel = "w [rad/s]";
       pn.ylabel = "Lambda [-]";
       pn.logx = !grid.linear;
-      pn.series.push_back({"Lambda (4.15)", w, lam});
-      pn.series.push_back({"Lambda_min envelope (4.20)", w, lmin, false, true});
+      pn.legend = plot::LegendPosition::kBottomLeft;
+      // The absolutely stable band [w1, w2] (w1 = 0 without an early crossing), shaded.
+      if (b.band != Band::kEmpty) {
+        const double lo = b.early_crossing && std::isfinite(b.w1) ? b.w1 : w.front();
+        const double hi = b.band == Band::kUnbounded || !std::isfinite(b.w2) ? w.back() : b.w2;
+        pn.spans.push_back({lo, hi,
+                            b.band == Band::kUnbounded
+                                ? std::string("stable band: every w")
+                                : fmt::format("stable band [{}, {}] rad/s", format_number(b.early_crossing ? b.w1 : 0, 4),
+                                              format_number(b.w2, 4)),
+                            4});
+      }
+      pn.series.push_back({"Lambda_min envelope (4.20)", w, lmin, false, true, 3, 1.2});
+      pn.series.push_back({"Lambda (4.15)", w, lam, false, false, 2, 1.5});
       pn.hlines.push_back(0.0);
-      if (b.early_crossing) pn.markers.push_back({b.w1, 0.0, "w1"});
-      if (std::isfinite(b.w2)) pn.markers.push_back({b.w2, 0.0, "w2"});
-      if (std::isfinite(b.w2_envelope)) pn.markers.push_back({b.w2_envelope, 0.0, "w2 env"});
-      plot::save(pn, plot_file);
+      if (b.early_crossing) pn.markers.push_back({b.w1, 0.0, fmt::format("w1 = {} rad/s", format_number(b.w1, 4)), true});
+      if (std::isfinite(b.w2)) pn.markers.push_back({b.w2, 0.0, fmt::format("w2 = {} rad/s", format_number(b.w2, 4)), true});
+      if (std::isfinite(b.w2_envelope))
+        pn.markers.push_back({b.w2_envelope, 0.0, fmt::format("w2 env = {} rad/s", format_number(b.w2_envelope, 4))});
+      plot::Figure f;
+      f.title = fmt::format("stability at d = {} s: {} band{}", format_number(p.d), to_string(b.band),
+                            b.band == Band::kEmpty || b.early_crossing ? " (NOT absolutely stable from w = 0)" : "");
+      f.panels = {pn};
+      f.panel_height_px = 520;
+      plot::save(f, plot_file);
     }
   }
 
@@ -300,23 +322,62 @@ struct TransparencyCmd {
         ideal[i] = kp * kf * ze[i];
         ktdb[i] = 20 * std::log10(kt[i]);
       }
+      using plot::format_number;
+      const std::string env_text = fmt::format("Ze = {} + {}/s", format_number(env.be), format_number(env.ke));
       plot::Panel a;
-      a.title = "Transmitted impedance (Fig. 4.12)";
+      a.title = fmt::format("Transmitted impedance (Fig. 4.12), {}, kp = {}, kf = {}", env_text, format_number(kp),
+                            format_number(kf));
       a.xlabel = "w [rad/s]";
       a.ylabel = "|Z| [N s/m]";
       a.logx = a.logy = !grid.linear;
-      a.series.push_back({"|Zt|", w, zt});
-      a.series.push_back({"ideal kp kf |Ze|", w, ideal, false, true});
-      a.series.push_back({"|Zt,max|", w, zmax, false, true});
-      a.series.push_back({"|Zt,min|", w, zmin, false, true});
+      a.legend = plot::LegendPosition::kTopRight;
+      a.series.push_back({"|Zt,max|", w, zmax, false, true, 4, 1.2});
+      a.series.push_back({"|Zt,min|", w, zmin, false, true, 5, 1.2});
+      a.series.push_back({"ideal kp kf |Ze|", w, ideal, false, true, 1, 1.2});
+      a.series.push_back({"|Zt|", w, zt, false, false, 2, 1.8});
       plot::Panel b;
-      b.title = "Force fidelity (Fig. 4.13)";
+      b.title = fmt::format("Force fidelity (Fig. 4.13), kf = {}", format_number(kf));
       b.xlabel = "w [rad/s]";
       b.ylabel = "|Kt| [dB]";
       b.logx = !grid.linear;
-      b.series.push_back({"|Kt|", w, ktdb});
-      b.series.push_back({"ideal kf", w, kf_db, false, true});
-      plot::save({a, b}, plot_file);
+      b.series.push_back({"ideal kf", w, kf_db, false, true, 1, 1.2});
+      b.series.push_back({"|Kt|", w, ktdb, false, false, 2, 1.8});
+      // Nyquist of Zt(jw): Re against Im over the grid, with the ideal kp kf Ze and decade marks.
+      plot::Panel n;
+      n.title = fmt::format("Nyquist of Zt(jw), w in [{}, {}] rad/s", format_number(w.front()), format_number(w.back()));
+      n.xlabel = "Re Zt [N s/m]";
+      n.ylabel = "Im Zt [N s/m]";
+      n.legend = plot::LegendPosition::kBottomRight;
+      plot::Series re_im{"Zt", {}, {}, false, false, 2, 1.8}, ideal_ri{"ideal kp kf Ze", {}, {}, false, true, 1, 1.2};
+      for (std::size_t i = 0; i < w.size(); ++i) {
+        const cplx z = transmitted_impedance(h, env, w[i]), zi = kp * kf * env.at(w[i]);
+        re_im.x.push_back(z.real());
+        re_im.y.push_back(z.imag());
+        ideal_ri.x.push_back(zi.real());
+        ideal_ri.y.push_back(zi.imag());
+      }
+      // Limits from Zt alone (the ideal kp kf Ze runs off to -i infinity as w -> 0; it is clipped).
+      double xl = 0, xh = 0, yl = 0, yh = 0;
+      for (std::size_t i = 0; i < re_im.x.size(); ++i) {
+        xl = std::min(xl, re_im.x[i]), xh = std::max(xh, re_im.x[i]);
+        yl = std::min(yl, re_im.y[i]), yh = std::max(yh, re_im.y[i]);
+      }
+      if (xh > xl && yh > yl) {
+        n.xlim = std::make_pair(xl - 0.05 * (xh - xl), xh + 0.05 * (xh - xl));
+        n.ylim = std::make_pair(yl - 0.05 * (yh - yl), yh + 0.05 * (yh - yl));
+      }
+      n.equal_aspect = true;
+      n.series = {ideal_ri, re_im};
+      for (double dec = std::pow(10.0, std::ceil(std::log10(w.front()))); dec <= w.back() * (1 + 1e-12); dec *= 10) {
+        const cplx z = transmitted_impedance(h, env, dec);
+        n.markers.push_back({z.real(), z.imag(), fmt::format("w = {}", format_number(dec))});
+      }
+      plot::Figure f;
+      f.title = fmt::format("transparency: Z-width {} decades, max |Zt / (kp kf Ze)| = {} dB", format_number(zw, 4),
+                            format_number(dev_zt, 3));
+      f.panels = {a, b, n};
+      f.panel_height_px = 420;
+      plot::save(f, plot_file);
     }
     return 0;
   }
@@ -624,7 +685,7 @@ void register_network_commands(CLI::App& root, Registry& reg) {
     cmd->sys.add(a);
     a->add_option("--hybrid", cmd->hybrid_file, "General hybrid matrix JSON {H11..H22: {num, den, delay}} instead of PF-F");
     a->add_option("--curve", cmd->curve_file, "Write w, Lambda, Lambda_min to this CSV");
-    a->add_option("--plot", cmd->plot_file, "Plot the curve with the crossings (PNG or SVG)");
+    a->add_option("--plot", cmd->plot_file, "Plot the curve with the crossings (PNG, SVG or PDF)");
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     cmd->grid.add(a, "curve/scan");
     reg.push_back({a, [cmd] { return cmd->run(); }});
@@ -638,7 +699,7 @@ void register_network_commands(CLI::App& root, Registry& reg) {
     a->add_option("--be", cmd->env.be, "Environment damping be [N s/m] (default 100)");
     a->add_option("--ke", cmd->env.ke, "Environment stiffness ke [N/m] (default 6e5)");
     a->add_option("--curve", cmd->curve_file, "Write |Zt|, phase, |Zt,max|, |Zt,min|, |Ze|, |Kt| against w to this CSV");
-    a->add_option("--plot", cmd->plot_file, "Plot |Zt| and |Kt| (PNG or SVG)");
+    a->add_option("--plot", cmd->plot_file, "Plot |Zt| and |Kt| (PNG, SVG or PDF)");
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     cmd->grid.add(a, "analysis (default 0.1 to 1000 rad/s, 2000 points)");
     reg.push_back({a, [cmd] { return cmd->run(); }});
@@ -671,7 +732,7 @@ void register_network_commands(CLI::App& root, Registry& reg) {
     a->add_option("--vary", cmd->vary, "NAME=START:STOP:COUNT[:log], repeatable (NAME: mm bm km ms bs ks kp kf delay)");
     add_out_option(a, cmd->out_file, "Output file (default stdout); .jsonl selects JSON lines", "--output");
     a->add_option("--format", cmd->format, "csv or jsonl (default from the extension, else csv)");
-    a->add_option("--plot", cmd->plot_file, "Heat map of w2 over the two varied parameters (PNG or SVG)");
+    a->add_option("--plot", cmd->plot_file, "Heat map of w2 over the two varied parameters (PNG, SVG or PDF)");
     a->add_option("--threads", cmd->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
     a->add_option("--shard", cmd->shard, "K/N: compute only the K-th of N parts (default 1/1)");
     a->add_flag("-q,--quiet", cmd->quiet, "No progress or summary on stderr");

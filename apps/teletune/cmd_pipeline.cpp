@@ -388,6 +388,24 @@ class Pipeline {
       if (rc != 0 && rc != static_cast<int>(ExitCode::kNegativeVerdict)) return fail_step("/tune");
       figures_["stability"] = "stability_L.png";
     }
+    // 2b. transparency of profile L in the tune step's environment (|Zt|, |Kt| and the Nyquist of Zt)
+    {
+      double be = 100, ke = 6e5;  // the tune defaults
+      if (const Json& j = steps_.front().result; j.is_object() && j.contains("analysis") &&
+                                                 j["analysis"].contains("environment")) {
+        be = j["analysis"]["environment"].value("be", be);
+        ke = j["analysis"]["environment"].value("ke", ke);
+      }
+      std::vector<std::string> s = {"transparency", "--mm", fmt::format("{}", t0.master.mm), "--bm",
+                                    fmt::format("{}", t0.master.bm), "--km", fmt::format("{}", t0.master.km),
+                                    "--ms", fmt::format("{}", t0.L.ms), "--bs", fmt::format("{}", t0.L.bs),
+                                    "--ks", fmt::format("{}", t0.L.ks), "--kp", fmt::format("{}", t0.kp),
+                                    "--kf", fmt::format("{}", t0.kf), "--be", clean_num(be), "--ke", clean_num(ke),
+                                    "--plot", in_work("transparency_L.png"), "--json"};
+      rc = step("transparency", "transmitted impedance and force fidelity of profile L", s);
+      if (rc != 0) return fail_step("/tune");
+      figures_["transparency"] = "transparency_L.png";
+    }
 
     // 3. identify actuator
     const Section act = section("actuator");
@@ -779,7 +797,15 @@ class Pipeline {
                         "early crossing {}.\n\n",
                         fmt_num(j.value("w1", NAN)), j["w2"].is_number() ? fmt_num(j["w2"].get<double>()) : "none",
                         j.value("band", ""), j.value("early_crossing", false) ? "yes" : "no");
-      md += figure("stability", "Llewellyn curve of profile L");
+      md += figure("stability", "Llewellyn curve of profile L, the absolutely stable band shaded");
+    } else if (r.name == "transparency") {
+      md += fmt::format("Profile L against Ze = {} + {}/s: Z-width {} decades, largest |Zt / (kp kf Ze)| {} dB, "
+                        "largest |Kt / kf| {} dB.\n\n",
+                        fmt_num(j.contains("environment") ? j["environment"].value("be", NAN) : NAN),
+                        fmt_num(j.contains("environment") ? j["environment"].value("ke", NAN) : NAN),
+                        fmt_num(j.value("z_width", NAN)), fmt_num(j.value("zt_deviation_db_max", NAN)),
+                        fmt_num(j.value("kt_deviation_db_max", NAN)));
+      md += figure("transparency", "Transmitted impedance, force fidelity and the Nyquist plot of Zt (profile L)");
     } else if (r.name == "identify-actuator") {
       for (const auto& jt : j.value("joints", Json::array())) {
         md += fmt::format("Joint {}: dead time {} samples;", jt["joint"].is_number() ? jt["joint"].dump() : std::string("1"),
@@ -791,7 +817,8 @@ class Pipeline {
         }
         md += "\n\n";
       }
-      md += figure("actuator", "Actuator frequency response and models");
+      md += figure("actuator", "Actuator Bode magnitude, phase and coherence with the 99 % bands and -3 dB marks; "
+                               "residual analysis of the chosen model");
     } else if (r.name == "identify-friction") {
       for (const auto& jt : j.value("joints", Json::array())) {
         md += "| side | kappa [N m s/rad] | tau_c [N m] | tau_s [N m] | alpha [s/rad] | eta [N m/rad] |\n"
@@ -810,7 +837,7 @@ class Pipeline {
         else
           md += "\n";
       }
-      md += figure("friction", "Friction maps");
+      md += figure("friction", "Friction-velocity map, zoom around qd = 0, residuals and friction-position map");
     } else if (r.name == "smc-gains") {
       if (j.contains("checks")) {
         md += "| device | condition | gain | value | bound | holds |\n|---|---|---|---|---|---|\n";
@@ -939,7 +966,8 @@ void register_pipeline_commands(CLI::App& root, Registry& reg) {
   a->footer(
       "DIR holds pipeline.json (the manifest, docs/pipeline.md): one section per step with that command's\n"
       "options by their long names (\"delay\": 0.1 is --delay 0.1), log paths relative to DIR. Steps, each an\n"
-      "ordinary teletune command run in-process: tune -> stability (profile L at d + T, plotted) -> identify\n"
+      "ordinary teletune command run in-process: tune -> stability (profile L at d + T, plotted) -> transparency\n"
+      "(profile L, plotted) -> identify\n"
       "actuator -> identify friction -> smc-gains -> simulate every validation scenario as fixed L, fixed H and\n"
       "switching (two-state adaptation), each at the design delay d (--delay or tune.delay) with the identified\n"
       "actuator (filter and dead time) and friction in the plant of the device the manifest names (\"device\",\n"

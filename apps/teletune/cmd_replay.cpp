@@ -415,7 +415,31 @@ struct ReplayCmd {
       p.series.push_back(std::move(fe));
       panels.push_back(std::move(p));
     }
-    plot::save(panels, plot_file, 1000, 300);
+    {  // the logged positions and the tracking error against the delayed master position
+      plot::Panel p = panel("Positions (logged)", "position [m]");
+      plot::Series xm{"x_m master", {}, {}, false, false, -1, 1.5}, xs{"x_s slave", {}, {}, false, false, -1, 1.5};
+      plot::Panel e = panel(fmt::format("Tracking error x_s(t) - x_m(t - d), d = {} s ({} samples)",
+                                        plot::format_number(c.delay), r.delay_samples),
+                            "tracking error [m]");
+      plot::Series es{"x_s(t) - x_m(t - d)", {}, {}, false, false, -1, 1.5};
+      const std::size_t lag = r.delay_samples;
+      for (std::size_t i : idx) {
+        if (i >= log.t.size() || i >= log.x_m.size() || i >= log.x_s.size()) continue;
+        xm.x.push_back(log.t[i]), xm.y.push_back(log.x_m[i]);
+        xs.x.push_back(log.t[i]), xs.y.push_back(log.x_s[i]);
+        if (i >= lag) es.x.push_back(log.t[i]), es.y.push_back(log.x_s[i] - log.x_m[i - lag]);
+      }
+      p.series = {xm, xs};
+      e.series = {es};
+      e.hlines = {0.0};
+      panels.insert(panels.begin(), {p, e});
+    }
+    plot::Figure f;
+    f.title = fmt::format("replay of {}: {}", log_file,
+                          r.network_active ? "verdict: the network was ACTIVE" : "verdict: passive throughout");
+    f.panels = std::move(panels);
+    f.panel_height_px = 300;
+    plot::save(f, plot_file);
   }
 };
 
@@ -492,7 +516,7 @@ void register_replay_commands(CLI::App& root, Registry& reg) {
   a->add_option("--slave-damping", cmd->slave_damping, "Slave damping estimate b_hat [N s/m] (default 0)");
   a->add_option("--momentum-gain", cmd->momentum_gain, "Momentum observer gain k [1/s] (default 50; k T < 2)");
   add_out_option(a, cmd->out_file, "Write the per-sample series (CSV)", "--output");
-  a->add_option("--plot", cmd->plot_file, "Plot the energy flows (PNG or SVG)");
+  a->add_option("--plot", cmd->plot_file, "Plot the energy flows (PNG, SVG or PDF)");
   a->add_flag("--json", cmd->json, "Summary, detectors, intervals and switches as JSON on stdout");
   a->add_flag("--fail-on-active", cmd->fail_on_active, "Exit 4 if the passivity definition (4.32) is violated");
   reg.push_back({a, [cmd] { return cmd->run(); }});

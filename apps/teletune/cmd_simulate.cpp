@@ -20,12 +20,112 @@
 namespace teletune::cli {
 namespace {
 
+// The --plot figure of a simulation: one panel per PlotSpec whose y label names the quantity and
+// its unit, the wall labelled, a tracking-error panel (x_s - kp x_m,d: the slave's error against
+// its delayed set-point, when the trace has it), the verdict in the title. Multi-joint arm results
+// (series "joint 1", "joint 2", ...) become a grid: one column per joint, one row per quantity.
+plot::Figure simulation_figure(const sim::ExperimentResult& r, double kp) {
+  using plot::format_number;
+  auto ylabel_of = [](const sim::PlotSpec& p) {
+    if (p.ylabel.find('[') != std::string::npos) return p.ylabel;  // already "quantity [unit]"
+    std::string q = p.title;
+    if (const auto k = q.find(" ("); k != std::string::npos) q = q.substr(0, k);
+    return fmt::format("{} [{}]", q, p.ylabel);
+  };
+  auto series_of = [&](const sim::SeriesSpec& s, plot::Series& ser) {
+    const auto& tr = r.runs.at(s.run).trace;
+    if (!tr.has(s.x) || !tr.has(s.y)) return false;
+    ser.label = s.label;
+    ser.x = tr[s.x];
+    ser.y = tr[s.y];
+    ser.dashed = s.dashed;
+    ser.width = 1.5;
+    return true;
+  };
+  auto is_wall_panel = [](const sim::PlotSpec& p) {
+    for (const auto& s : p.series)
+      if (s.y == "xs") return true;
+    return false;
+  };
+  // Joints: every series of every panel labelled "joint N" with N = 1..J.
+  std::size_t joints = 0;
+  bool per_joint = !r.plots.empty();
+  for (const auto& p : r.plots) {
+    if (p.series.size() < 2) per_joint = false;
+    for (std::size_t i = 0; i < p.series.size(); ++i)
+      if (p.series[i].label != fmt::format("joint {}", i + 1)) per_joint = false;
+    joints = std::max(joints, p.series.size());
+  }
+  plot::Figure f;
+  f.title = fmt::format("verdict {}{}: {}", sim::to_string(r.verdict),
+                        r.verdict_reason.empty() ? std::string() : " (" + r.verdict_reason + ")", r.title);
+  f.panel_height_px = 330;
+  if (per_joint) {  // one row (or more, four joints a row) per quantity
+    const std::size_t cols = std::min<std::size_t>(joints, 4), rows = (joints + cols - 1) / cols;
+    f.columns = static_cast<int>(cols);
+    f.width_px = static_cast<int>(cols) * 480;
+    for (const auto& p : r.plots)
+      for (std::size_t j = 0; j < rows * cols; ++j) {
+        plot::Panel panel;
+        if (j >= joints) {
+          panel.blank = true;
+          f.panels.push_back(std::move(panel));
+          continue;
+        }
+        panel.title = fmt::format("joint {}: {}", j + 1, p.title);
+        panel.xlabel = p.xlabel;
+        panel.ylabel = ylabel_of(p);
+        panel.hlines = p.hlines;
+        panel.legend = plot::LegendPosition::kNone;  // the panel title names the joint
+        plot::Series ser;
+        if (j < p.series.size() && series_of(p.series[j], ser)) panel.series.push_back(std::move(ser));
+        f.panels.push_back(std::move(panel));
+      }
+    return f;
+  }
+  for (const auto& p : r.plots) {
+    plot::Panel panel;
+    panel.title = p.title;
+    panel.xlabel = p.xlabel;
+    panel.ylabel = ylabel_of(p);
+    panel.hlines = p.hlines;
+    if (is_wall_panel(p))
+      for (double h : p.hlines) panel.hline_labels.push_back(fmt::format("wall at x = {} m", format_number(h)));
+    for (const auto& s : p.series) {
+      plot::Series ser;
+      if (series_of(s, ser)) panel.series.push_back(std::move(ser));
+    }
+    f.panels.push_back(std::move(panel));
+  }
+  // Tracking error of each run with a slave: x_s - kp x_m,d (what tracking_rms measures), or
+  // x_s - x_m without the delayed set-point channel.
+  plot::Panel err;
+  err.title = "tracking error";
+  err.xlabel = "t [s]";
+  err.title = fmt::format("tracking error, kp = {}", format_number(kp));
+  err.ylabel = "x_s - kp x_m,d [m]";
+  err.hlines = {0.0};
+  for (const auto& run : r.runs) {
+    const auto& tr = run.trace;
+    if (!tr.has("t") || !tr.has("xs") || !(tr.has("xm_d") || tr.has("xm"))) continue;
+    const auto& t = tr["t"];
+    const auto& xs = tr["xs"];
+    const auto& xm = tr.has("xm_d") ? tr["xm_d"] : tr["xm"];
+    plot::Series s{r.runs.size() > 1 ? run.name : std::string("x_s - kp x_m,d"), t, {}, false, false, -1, 1.5};
+    for (std::size_t i = 0; i < t.size() && i < xs.size() && i < xm.size(); ++i) s.y.push_back(xs[i] - kp * xm[i]);
+    err.series.push_back(std::move(s));
+  }
+  if (!err.series.empty()) f.panels.push_back(std::move(err));
+  return f;
+}
+
 struct SimulateCmd {
   std::string scenario, tuning_file, trace_file, plot_file, profile, dump_file;  // profile "": L, mode kept
   std::string markdown_figure;
   bool list = false, json = false, markdown = false, unchecked = false;
   double duration_scale = 1.0;
   int substeps = 0;  // 0: the scenario file's own (10 for a built-in)
+  double kp = 1;     // the channel's position scaling (a scenario file's), for the tracking-error panel
 
   int run() {
     if (list) {
@@ -82,6 +182,7 @@ struct SimulateCmd {
         throw InputError(InputLocation(scenario), std::string("invalid scenario: ") + e.what());
       }
       if (!dump_file.empty()) write_file_atomically(dump_file, sim::scenario_to_json(s).dump(2) + "\n", inputs);
+      kp = s.channel.kp;
       r = sim::run_scenario(s);
     }
     return finish(r, inputs);
@@ -95,26 +196,7 @@ struct SimulateCmd {
     }
     if (!plot_file.empty()) {
       refuse_overwrite_of_inputs(plot_file, inputs, "--plot");
-      std::vector<plot::Panel> panels;
-      for (const auto& p : r.plots) {
-        plot::Panel panel;
-        panel.title = p.title;
-        panel.xlabel = p.xlabel;
-        panel.ylabel = p.ylabel;
-        panel.hlines = p.hlines;
-        for (const auto& s : p.series) {
-          const auto& tr = r.runs.at(s.run).trace;
-          if (!tr.has(s.x) || !tr.has(s.y)) continue;
-          plot::Series ser;
-          ser.label = s.label;
-          ser.x = tr[s.x];
-          ser.y = tr[s.y];
-          ser.dashed = s.dashed;
-          panel.series.push_back(std::move(ser));
-        }
-        panels.push_back(std::move(panel));
-      }
-      plot::save(panels, plot_file, 1000, 350);
+      plot::save(simulation_figure(r, kp), plot_file);
     }
     if (json) {
       std::cout << sim::experiment_json(r).dump(2) << "\n";
@@ -165,7 +247,7 @@ void register_simulate_commands(CLI::App& root, Registry& reg) {
                 "With --tuning: the slave's profile fixed to L or H, or 'switching' (the two-state adaptation "
                 "between them); without it the scenario's adaptation mode is kept, fixed at L");
   add_out_option(a, cmd->trace_file, "Write the trace CSV (one block of columns per run)", "--output");
-  a->add_option("--plot", cmd->plot_file, "Plot the main traces (PNG or SVG)");
+  a->add_option("--plot", cmd->plot_file, "Plot the main traces (PNG, SVG or PDF)");
   a->add_flag("--json", cmd->json, "Write metrics, comparison and verdict as JSON on stdout");
   a->add_flag("--markdown", cmd->markdown, "Write the comparison as a Markdown section on stdout (report)");
   a->add_option("--markdown-figure", cmd->markdown_figure, "With --markdown: figure path to link in the section");

@@ -99,8 +99,10 @@ struct ZWidthCmd {
     }
     if (!plot_file.empty()) {
       plot::Panel p;
-      p.title = fmt::format("Z-width: m = {:g} kg, b = {:g} N s/m, T = {:g} s, {}{}", dev.mass, dev.damping, T,
-                            cutoff ? fmt::format("dirty derivative {:g} rad/s", *cutoff) : "backward difference",
+      using plot::format_number;
+      p.title = fmt::format("Z-width: m = {} kg, b = {} N s/m, T = {} s, {}{}", format_number(dev.mass),
+                            format_number(dev.damping), format_number(T),
+                            cutoff ? fmt::format("dirty derivative {} rad/s", format_number(*cutoff)) : "backward difference",
                             dev.compute_delay + dev.actuator.dead_samples
                                 ? fmt::format(", delay {} samples", dev.compute_delay + dev.actuator.dead_samples)
                                 : "");
@@ -115,7 +117,8 @@ struct ZWidthCmd {
       }
       p.series.push_back({std::string(to_string(crit)) + " boundary", x, y});
       p.series.push_back({std::string(to_string(other)) + " boundary", xo, yo, false, true});
-      p.markers.push_back({0.0, z.k_max_at_b0, fmt::format("k_max = {:.6g}", z.k_max_at_b0)});
+      p.markers.push_back({0.0, z.k_max_at_b0, fmt::format("k_max at B = 0: {} N/m", format_number(z.k_max_at_b0))});
+      p.legend = plot::LegendPosition::kTopRight;
       plot::save(p, plot_file);
     }
     if (json) {
@@ -194,7 +197,7 @@ void register_zwidth_commands(CLI::App& root, Registry& reg) {
   a->add_option("--cutoff-k", cmd->cutoff_k, "Stiffness K [N/m] for the best velocity cut-off (default k_max_at_b0 / 2)");
   a->add_option("--cutoff-range", cmd->cutoff_range, "LO:HI [rad/s] searched for the best cut-off (default 2 pi : pi/T)");
   a->add_option("-o,--out", cmd->out_file, "Write the boundary B,K_max to this CSV");
-  a->add_option("--plot", cmd->plot_file, "Plot the K-B boundary (PNG or SVG)");
+  a->add_option("--plot", cmd->plot_file, "Plot the K-B boundary (PNG, SVG or PDF)");
   a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
   reg.push_back({a, [cmd] { return cmd->run(); }});
 }

@@ -28,7 +28,7 @@ int run_cli(const std::vector<std::string>& args);
 /// Gets or creates a command group such as "identify" or "synth" (subcommands under it).
 CLI::App* command_group(CLI::App& root, const std::string& name, const std::string& description);
 
-/// Throws UsageError unless `path` (a --plot option) is empty or ends in .png or .svg (any case):
+/// Throws UsageError unless `path` (a --plot option) is empty or ends in .png, .svg or .pdf (any case):
 /// checked before any work, so a typo costs nothing.
 void check_plot_extension(const std::string& path);
 

@@ -12,6 +12,7 @@
 #include "commands.hpp"
 #include "teletune/core/error.hpp"
 #include "teletune/core/provenance.hpp"
+#include "teletune/plot/format.hpp"
 
 namespace teletune::cli {
 namespace {
@@ -20,11 +21,7 @@ std::string g_command_line;
 const std::string& command_line() { return g_command_line; }
 
 void check_plot_extension(const std::string& path) {
-  if (path.empty()) return;
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext != ".png" && ext != ".svg")
-    throw UsageError(fmt::format("--plot {}: unknown plot format '{}' (expected .png or .svg)", path, ext));
+  if (!path.empty()) plot::format_of(path);  // .png, .svg or .pdf
 }
 
 namespace {

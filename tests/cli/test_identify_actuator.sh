@@ -13,6 +13,11 @@ expect_exit 2 "$TT" synth actuator --snr abc -o c.csv
 expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input tau_fw --output tau \
   --validate "$SRC/data/actuator/f2_joint1_validation.csv" --json --curve curve.csv --plot bode.svg
 cp out.txt ident.json
+grep -q '<svg' bode.svg || { echo "FAIL: bode.svg"; exit 1; }
+# --hz: the same figure on a Hz axis, as PDF
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input tau_fw --output tau \
+  --hz --plot bode.pdf
+[ "$(head -c 5 bode.pdf)" = "%PDF-" ] || { echo "FAIL: bode.pdf is not a PDF"; exit 1; }
 /usr/bin/python3 - <<'PY'
 import json, math
 j = json.load(open("ident.json"))["joints"][0]

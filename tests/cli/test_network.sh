@@ -24,6 +24,11 @@ head -1 c.csv | grep -q '^w,Lambda,Lambda_min$'
 [ -s c.png ]
 expect_exit 0 "$TT" stability --system "$S" --plot c.svg
 grep -q '<svg' c.svg
+# PDF by the extension (any case), through pdfcairo
+expect_exit 0 "$TT" stability --system "$S" --plot c.PDF
+[ "$(head -c 5 c.PDF)" = "%PDF-" ] || { echo "FAIL: c.PDF is not a PDF"; exit 1; }
+expect_exit 0 "$TT" transparency --system "$S" --plot t.pdf
+[ "$(head -c 5 t.pdf)" = "%PDF-" ] && [ "$(wc -c < t.pdf)" -gt 5000 ] || { echo "FAIL: t.pdf"; exit 1; }
 
 # bad command lines: code 2, naming the option
 expect_exit 2 "$TT" stability --system "$S" --bs -1
@@ -33,6 +38,7 @@ expect_grep 'missing system parameter' err.txt
 expect_exit 2 "$TT" stability --system "$S" --no-such-option
 expect_exit 2 "$TT" stability --system "$S" --plot x.bmp
 [ ! -e x.bmp ]
+expect_grep "unknown plot format '.bmp' (expected .png, .svg or .pdf)" err.txt
 
 # bad files: code 3, naming the JSON path or line/column
 printf '{"bm": 4, "ms": "heavy"}' > bad.json

@@ -114,7 +114,7 @@ expect_exit 2 "$TT" replay --log "$LOG" --delay -1
 expect_grep "delay" err.txt
 expect_exit 2 "$TT" replay --log "$LOG" --slave-mass 1 --momentum-gain 600
 expect_grep "momentum-gain 600 times the sample time" err.txt
-expect_exit 2 "$TT" replay --log "$LOG" --plot out.pdf
+expect_exit 2 "$TT" replay --log "$LOG" --plot out.bmp
 cp "$LOG" in.csv
 expect_exit 2 "$TT" replay --log in.csv -o in.csv
 cmp -s in.csv "$LOG" || { echo "FAIL: input overwritten"; exit 1; }

@@ -47,7 +47,7 @@ for args in "--vary bs=1:30:5" "--vary bs=1:30:5 --vary ks=20:20:1" "--vary bs=1
   [ ! -e never.csv ] && [ ! -e never.png ] || { echo "FAIL: output written by a refused --plot ($args)"; exit 1; }
 done
 expect_grep 'cannot be combined with --shard' err.txt
-expect_exit 2 "$TT" sweep --system "$S" --vary bs=1:30:5 --vary ks=1:30:5 -q -o never.csv --plot never.pdf
+expect_exit 2 "$TT" sweep --system "$S" --vary bs=1:30:5 --vary ks=1:30:5 -q -o never.csv --plot never.bmp
 [ ! -e never.csv ]
 expect_exit 2 "$TT" sweep --system "$S" --vary bs=1:30:1000 --vary ks=1:30:1000 -q -o never.csv --plot never.png
 expect_grep 'at most 250000' err.txt

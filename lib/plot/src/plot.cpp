@@ -28,6 +28,11 @@ constexpr int kNPalette = 10;
 constexpr int kLight = 10;  // offset of the lightened palette
 constexpr int kGreyFill = 22;
 constexpr double kCharScale = 0.8;
+constexpr double kCharPx = 16.0;  // default character height [px], whatever the page size
+// The default character height in mm on the open stream (PLplot scales its own with the page size,
+// which made the text of a tall figure large); set by open_stream, used by every plschr.
+double g_char_mm = 0;
+double g_sym_mm = 0;  // the same for plpoin's markers (half the character height)
 
 struct Range {
   double lo = std::numeric_limits<double>::infinity();
@@ -78,7 +83,7 @@ void draw_legend(const std::vector<LegendEntry>& entries, LegendPosition where) 
     bcol[i] = e.kind == 2 ? fill_colour(e.color) : 0;
     lsty[i] = e.dashed ? 3 : 1;
     text[i] = e.text.c_str();
-    sym[i] = "#(728)";
+    sym[i] = "#(850)";  // the filled circle of plpoin code 17
   }
   PLINT pos = PL_POSITION_INSIDE;
   switch (where) {
@@ -101,6 +106,7 @@ struct Viewport {
 };
 
 void draw_panel(const Panel& p, const Viewport& vp, bool legend) {
+  if (p.blank) return;
   Range xr, yr;
   for (const auto& s : p.series)
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
@@ -188,13 +194,14 @@ void draw_panel(const Panel& p, const Viewport& vp, bool legend) {
   TickContext ticks{xhi - xlo, yhi - ylo};
   plslabelfunc(tick_label, &ticks);
   plcol0(1);
-  plschr(0, kCharScale);
+  plschr(g_char_mm, kCharScale);
   plwidth(0.5);
   const std::string xopt = p.logx ? "bcnstlg" : "bcnstgo";
   const std::string yopt = p.logy ? "bcnstlvg" : "bcnstvgo";
   plbox(xopt.c_str(), 0.0, 0, yopt.c_str(), 0.0, 0);
   plslabelfunc(nullptr, nullptr);
-  pllab(p.xlabel.c_str(), p.ylabel.c_str(), p.title.c_str());
+  pllab(p.xlabel.c_str(), "", p.title.c_str());
+  plmtex("l", 6.4, 0.5, 0.5, p.ylabel.c_str());  // clear of tick labels up to ~7 characters
 
   plwidth(1.0);
   pllsty(2);
@@ -205,9 +212,9 @@ void draw_panel(const Panel& p, const Viewport& vp, bool legend) {
     plcol0(1);
     plline(2, xs, ys);
     if (i < p.hline_labels.size() && !p.hline_labels[i].empty()) {
-      plschr(0, 0.7);
+      plschr(g_char_mm, 0.7);
       plptex(xlo + 0.01 * (xhi - xlo), y + 0.02 * (yhi - ylo), 1, 0, 0, p.hline_labels[i].c_str());
-      plschr(0, kCharScale);
+      plschr(g_char_mm, kCharScale);
     }
   }
   for (double v : p.vlines) {
@@ -233,9 +240,9 @@ void draw_panel(const Panel& p, const Viewport& vp, bool legend) {
       if (xs.empty()) return;
       plcol0(c);
       if (s.points) {
-        plssym(0, s.marker_size);
+        plssym(g_sym_mm, s.marker_size);
         plpoin(static_cast<PLINT>(xs.size()), xs.data(), ys.data(), 17);
-        plssym(0, 1.0);
+        plssym(g_sym_mm, 1.0);
       } else {
         pllsty(s.dashed ? 3 : 1);
         plwidth(s.width);
@@ -269,15 +276,21 @@ void draw_panel(const Panel& p, const Viewport& vp, bool legend) {
       pllsty(1);
     }
     PLFLT xs[1] = {x}, ys[1] = {y};
-    plssym(0, 1.5);
+    plssym(g_sym_mm, 1.6);
     plpoin(1, xs, ys, 4);
-    plssym(0, 1.0);
-    plschr(0, 0.7);
-    // Labels alternate above and below the point, stepping away so that neighbours do not collide.
-    const double dy = (0.04 + 0.045 * (k / 2)) * (yhi - ylo) * (k % 2 ? -1 : 1);
-    const double just = x > xlo + 0.85 * (xhi - xlo) ? 1.0 : x < xlo + 0.15 * (xhi - xlo) ? 0.0 : 0.5;
-    plptex(x, std::clamp(y + dy, ylo + 0.03 * (yhi - ylo), yhi - 0.05 * (yhi - ylo)), 0, 0, just, m.label.c_str());
-    plschr(0, kCharScale);
+    plssym(g_sym_mm, 1.0);
+    plschr(g_char_mm, 0.7);
+    if (m.vline) {  // beside its line near the top, one row lower per marker; left of it near the right edge
+      const bool left = x > xlo + 0.55 * (xhi - xlo);
+      const double gap = 0.008 * (xhi - xlo);
+      plptex(left ? x - gap : x + gap, yhi - (0.06 + 0.06 * k) * (yhi - ylo), 1, 0, left ? 1.0 : 0.0, m.label.c_str());
+    } else {
+      // Labels alternate above and below the point, stepping away so that neighbours do not collide.
+      const double dy = (0.04 + 0.045 * (k / 2)) * (yhi - ylo) * (k % 2 ? -1 : 1);
+      const double just = x > xlo + 0.85 * (xhi - xlo) ? 1.0 : x < xlo + 0.15 * (xhi - xlo) ? 0.0 : 0.5;
+      plptex(x, std::clamp(y + dy, ylo + 0.03 * (yhi - ylo), yhi - 0.05 * (yhi - ylo)), 0, 0, just, m.label.c_str());
+    }
+    plschr(g_char_mm, kCharScale);
     ++k;
   }
   if (legend) draw_legend(legend_entries, p.legend);
@@ -307,6 +320,12 @@ std::string open_stream(const std::string& path, int width_px, int height_px) {
   plscol0(kGreyFill, 215, 215, 215);
   plstar(1, 1);
   plfontld(1);
+  pladv(0);
+  PLFLT x0, x1, y0, y1;
+  plgspa(&x0, &x1, &y0, &y1);  // the page in mm
+  g_char_mm = kCharPx * (x1 - x0) / width_px;
+  g_sym_mm = 0.5 * g_char_mm;
+  plschr(g_char_mm, 1.0);
   return tmp;
 }
 
@@ -393,10 +412,9 @@ void save(const Figure& fig, const std::string& path) {
   const double title_px = fig.title.empty() ? 0.0 : 36.0;
   const double W = fig.width_px, H = fig.panel_height_px * rows + title_px;
   const std::string tmp = open_stream(path, fig.width_px, static_cast<int>(H));
-  pladv(0);
   // Margins around each panel's axes, in pixels: tick labels and the axis label on the left and
   // below, the panel title above.
-  constexpr double kLeft = 78, kRight = 22, kBottom = 52, kTop = 34;
+  constexpr double kLeft = 120, kRight = 22, kBottom = 64, kTop = 40;
   const double cw = W / cols, ch = fig.panel_height_px;
   for (int i = 0; i < n; ++i) {
     const int r = i / cols, c = i % cols;
@@ -409,7 +427,7 @@ void save(const Figure& fig, const std::string& path) {
     plvpor(0, 1, 1.0 - title_px / H, 1.0);
     plwind(0, 1, 0, 1);
     plcol0(1);
-    plschr(0, 1.0);
+    plschr(g_char_mm, 1.0);
     plptex(0.5, 0.35, 0, 0, 0.5, fig.title.c_str());
   }
   finish(tmp, path);
@@ -441,7 +459,6 @@ void save(const HeatMap& h, const std::string& path, int width_px, int height_px
 
   const std::string tmp = open_stream(path, width_px, height_px);
   set_heat_colours();
-  pladv(0);
   plvpor(0.09, 0.80, 0.12, 0.90);
   plwind(xlo, xhi, ylo, yhi);
   for (std::size_t i = 0; i < h.x.size(); ++i)
@@ -454,7 +471,7 @@ void save(const HeatMap& h, const std::string& path, int width_px, int height_px
   TickContext ticks{xhi - xlo, yhi - ylo};
   plslabelfunc(tick_label, &ticks);
   plcol0(1);
-  plschr(0, kCharScale);
+  plschr(g_char_mm, kCharScale);
   plbox(h.logx ? "bcnstl" : "bcnsto", 0.0, 0, h.logy ? "bcnstlv" : "bcnstvo", 0.0, 0);
   pllab(h.xlabel.c_str(), h.ylabel.c_str(), h.title.c_str());
   std::vector<LegendEntry> entries;
@@ -473,9 +490,9 @@ void save(const HeatMap& h, const std::string& path, int width_px, int height_px
     if (xs.empty()) continue;
     plcol0(c);
     if (s.points) {
-      plssym(0, 1.3 * s.marker_size);
+      plssym(g_sym_mm, 1.3 * s.marker_size);
       plpoin(static_cast<PLINT>(xs.size()), xs.data(), ys.data(), 17);
-      plssym(0, 1.0);
+      plssym(g_sym_mm, 1.0);
     } else {
       pllsty(s.dashed ? 3 : 1);
       plwidth(s.width);
@@ -489,9 +506,9 @@ void save(const HeatMap& h, const std::string& path, int width_px, int height_px
     if (!std::isfinite(x) || !std::isfinite(y)) continue;
     plcol0(1);
     PLFLT xs[1] = {x}, ys[1] = {y};
-    plssym(0, 1.5);
+    plssym(g_sym_mm, 1.5);
     plpoin(1, xs, ys, 4);
-    plssym(0, 1.0);
+    plssym(g_sym_mm, 1.0);
     plptex(x, y + 0.04 * (yhi - ylo), 0, 0, 0.5, m.label.c_str());
   }
   draw_legend(entries, LegendPosition::kTopLeft);

@@ -65,6 +65,7 @@ struct Panel {
   std::optional<std::pair<double, double>> xlim, ylim;
   LegendPosition legend = LegendPosition::kTopRight;  ///< always inside the axes
   bool equal_aspect = false;  ///< same scale on x and y (a Nyquist plot); linear axes only
+  bool blank = false;  ///< draws nothing: an empty cell that keeps a grid's rows aligned
 };
 
 /// Panels laid out on a grid (row-major) under an optional figure title.
