@@ -101,3 +101,12 @@ function(teletune_test name)
   include(GoogleTest)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
+
+# Issue 17, fast start: the CLI's plug-ins (the commands, plotting) live in <libdir>/teletune and
+# are found relative to the executable: TELETUNE_PLUGIN_RELDIR is that folder relative to the
+# binary folder (../lib/teletune), the same in the build tree (bin/ and lib/teletune/ under the
+# build folder), the install tree and the .deb.
+set(TELETUNE_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/teletune)
+file(RELATIVE_PATH TELETUNE_PLUGIN_RELDIR /prefix/${CMAKE_INSTALL_BINDIR} /prefix/${TELETUNE_PLUGIN_INSTALL_DIR})
+cmake_path(ABSOLUTE_PATH TELETUNE_PLUGIN_RELDIR BASE_DIRECTORY ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} NORMALIZE
+           OUTPUT_VARIABLE TELETUNE_PLUGIN_BUILD_DIR)

@@ -10,6 +10,9 @@
 #   3. friction fit (B.4) of a 1e6-sample log       vs scipy.optimize.least_squares (friction_scipy.py)
 #   4. tuning optimum (4.23), delays 0.01..1 s      vs scipy differential_evolution + SLSQP
 #                                                    (tuning_scipy.py)
+#   5. start-up of --version and stability vs /bin/true (TELETUNE_BEFORE=EXE: also another build),
+#      1000 stability calls vs python3 + scipy, a sweep's whole process vs a graded-grid numpy peer
+#      (scripts/bench_startup.py; alone: bench_startup.py BUILD/bin/teletune --splice FILE)
 # Each section gives sizes, teletune's and the peer's wall and CPU time, the ratio peer/teletune,
 # the agreement, and whether the issue-8 target is met (missed targets are reported, not hidden).
 # --quick: small sizes (1e4 sweep, 1e5 Welch, 1e5 friction, one delay), under a minute; the
@@ -505,10 +508,20 @@ def section_tuning():
     return md.splitlines() + [""]
 
 
+# ---------------------------------------------------------------- 5. start-up (issue 17)
+def section_startup():
+    """scripts/bench_startup.py: start-up vs /bin/true (and TELETUNE_BEFORE, another build, if set),
+    1000 stability calls vs python3 + scipy, a sweep's whole process vs the graded numpy peer."""
+    sys.path.insert(0, os.path.join(ROOT, "scripts"))
+    import bench_startup
+    return bench_startup.section(TT, os.environ.get("TELETUNE_BEFORE") or None, 20 if QUICK else 200,
+                                 50 if QUICK else 1000, QUICK)
+
+
 def main():
     sections, failed = [], []
     for name, fn in (("sweep", section_sweep), ("welch", section_welch), ("friction", section_friction),
-                     ("tuning", section_tuning)):
+                     ("tuning", section_tuning), ("startup", section_startup)):
         log(f"{name} ...")
         try:
             sections += fn()
@@ -550,7 +563,13 @@ def main():
              f"- Whole teletune processes include their start-up ({sw * 1e3:.0f} ms wall / {sc * 1e3:.0f} ms CPU for "
              "`teletune --version` here) and their file I/O; the in-process peers exclude the interpreter start and "
              "the imports."] + [f"- {x}" for x in NOTES] + [""]
-    text = "\n".join(head + sections + notes)
+    # The hand-written "CI budget" section of the report being replaced is carried over.
+    keep = []
+    if os.path.exists(os.environ["OUT"]):
+        old = open(os.environ["OUT"]).read()
+        if "\n## CI budget" in old:
+            keep = ["## CI budget" + old.split("\n## CI budget", 1)[1].rstrip("\n"), ""]
+    text = "\n".join(head + sections + notes + keep)
     with open(os.environ["OUT_TMP"], "w") as f:
         f.write(text)
     print(text)

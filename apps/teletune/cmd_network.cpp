@@ -2,6 +2,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstdlib>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -10,6 +12,8 @@
 #include <memory>
 #include <numbers>
 #include <thread>
+#include <tuple>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -371,6 +375,41 @@ struct PassivityCmd {
 };
 
 // ---------------------------------------------------------------------------------------- sweep
+// --shard auto: the shard of this task of a Slurm job array (sbatch --array=A-B[:S], docs/slurm.md).
+// Task ids run A, A + S, ..., B (SLURM_ARRAY_TASK_MIN/_MAX/_STEP, any A: ids need not start at 0 or
+// 1); the task with id A + (K - 1) S computes shard K of N = SLURM_ARRAY_TASK_COUNT. An array given
+// as a list (--array=1,5,9) has no such order: refused, as is a task id outside the range.
+std::pair<std::size_t, std::size_t> slurm_shard() {
+  auto var = [](const char* name, bool required) -> long long {
+    const char* v = std::getenv(name);
+    if (!v || !*v) {
+      if (!required) return -1;
+      throw UsageError(fmt::format("--shard auto: {} is not set (run inside a Slurm job array: "
+                                   "sbatch --array=1-N, docs/slurm.md; elsewhere give --shard K/N)", name));
+    }
+    char* end = nullptr;
+    errno = 0;
+    const long long x = std::strtoll(v, &end, 10);
+    if (errno || end == v || *end || x < 0)
+      throw UsageError(fmt::format("--shard auto: {}='{}' is not a non-negative integer", name, v));
+    return x;
+  };
+  const long long id = var("SLURM_ARRAY_TASK_ID", true), count = var("SLURM_ARRAY_TASK_COUNT", true);
+  const long long min = var("SLURM_ARRAY_TASK_MIN", true), max = var("SLURM_ARRAY_TASK_MAX", false);
+  long long step = var("SLURM_ARRAY_TASK_STEP", false);
+  if (step <= 0) step = 1;
+  if (count == 0) throw UsageError("--shard auto: SLURM_ARRAY_TASK_COUNT is 0");
+  if (max >= 0 && max != min + (count - 1) * step)
+    throw UsageError(fmt::format("--shard auto: the job array is not a range (SLURM_ARRAY_TASK_MIN={}, _MAX={}, _STEP={}, "
+                                 "_COUNT={}): give it as --array=A-B or A-B:S, or use --shard K/N",
+                                 min, max, step, count));
+  if (id < min || (id - min) % step != 0 || (id - min) / step >= count)
+    throw UsageError(fmt::format("--shard auto: SLURM_ARRAY_TASK_ID={} is not one of the array's {} tasks {}, {}, ... "
+                                 "(SLURM_ARRAY_TASK_MIN={}, _STEP={})",
+                                 id, count, min, min + step, min, step));
+  return {static_cast<std::size_t>((id - min) / step + 1), static_cast<std::size_t>(count)};
+}
+
 struct SweepCmd {
   SystemOptions sys;
   std::vector<std::string> vary;
@@ -436,10 +475,13 @@ struct SweepCmd {
       if (total > 10'000'000'000ull / a.values.size()) throw UsageError("--vary: more than 1e10 points");
       total *= a.values.size();
     }
-    // --shard K/N
+    // --shard K/N, or auto: K/N of a Slurm job array's task
     std::size_t K = 1, N = 1;
-    if (std::sscanf(shard.c_str(), "%zu/%zu", &K, &N) != 2 || N == 0 || K == 0 || K > N)
-      throw UsageError(fmt::format("--shard '{}': expected K/N with 1 <= K <= N", shard));
+    if (shard == "auto") {
+      std::tie(K, N) = slurm_shard();
+    } else if (char end = 0; std::sscanf(shard.c_str(), "%zu/%zu%c", &K, &N, &end) != 2 || N == 0 || K == 0 || K > N) {
+      throw UsageError(fmt::format("--shard '{}': expected K/N with 1 <= K <= N, or auto", shard));
+    }
     const std::size_t first = (K - 1) * total / N, last = K * total / N;
     // --plot: a heat map of w2 over the two parameters that take more than one value.
     std::vector<std::size_t> map_axes;
@@ -665,7 +707,9 @@ void register_network_commands(CLI::App& root, Registry& reg) {
               "(the envelope never reaches 0) is an empty cell (JSON null). --plot FILE draws w2 as a heat map\n"
               "over the two varied parameters (exactly two --vary with COUNT > 1; not with --shard).\n"
               "--shard K/N writes the K-th of N contiguous parts (only shard 1 writes the CSV header), so\n"
-              "`cat shard1.csv shard2.csv ...` is the full sweep. Example:\n"
+              "`cat shard1.csv shard2.csv ...` is the full sweep. --shard auto takes K/N from a Slurm job array\n"
+              "(sbatch --array=A-B[:S]: task SLURM_ARRAY_TASK_ID = A + (K - 1) S of SLURM_ARRAY_TASK_COUNT = N;\n"
+              "docs/slurm.md). Example:\n"
               "  teletune sweep --system data/systems/thesis_sensitivity.json --vary bs=1:100:50:log --vary delay=0.01:1:20 -o sweep.csv");
     cmd->sys.add(a);
     a->add_option("--vary", cmd->vary, "NAME=START:STOP:COUNT[:log], repeatable (NAME: mm bm km ms bs ks kp kf delay)");
@@ -673,7 +717,7 @@ void register_network_commands(CLI::App& root, Registry& reg) {
     a->add_option("--format", cmd->format, "csv or jsonl (default from the extension, else csv)");
     a->add_option("--plot", cmd->plot_file, "Heat map of w2 over the two varied parameters (PNG or SVG)");
     a->add_option("--threads", cmd->threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
-    a->add_option("--shard", cmd->shard, "K/N: compute only the K-th of N parts (default 1/1)");
+    a->add_option("--shard", cmd->shard, "K/N: compute only the K-th of N parts (default 1/1); auto: from Slurm's job array");
     a->add_flag("-q,--quiet", cmd->quiet, "No progress or summary on stderr");
     reg.push_back({a, [cmd] { return cmd->run(); }});
   }

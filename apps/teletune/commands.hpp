@@ -1,6 +1,6 @@
 #pragma once
 // Command registry: each command group registers its subcommands and a run function that
-// returns the exit code. Errors are thrown as teletune::Error and mapped in main.cpp.
+// returns the exit code. Errors are thrown as teletune::Error and mapped in cli_app.cpp.
 #include <functional>
 #include <string>
 #include <vector>
@@ -18,6 +18,13 @@ using Registry = std::vector<Command>;
 /// The full command line as typed (for provenance); a pipeline step's own command line while
 /// the step runs.
 const std::string& command_line();
+/// Sets command_line() from a process's argv (main(), the commands plug-in's entry).
+void set_command_line(int argc, char** argv);
+
+/// Registers the commands of this program: every command (commands_all.cpp: the plug-in, the
+/// teletune::cli library) or the lean executable's light commands plus a stand-in for each
+/// plug-in command (commands_lean.cpp), in the same order, so that help and suggestions agree.
+void register_commands(CLI::App& root, Registry& reg);
 
 /// Parses and runs one teletune command line (argv[0] is the program name) with a fresh set of
 /// commands and returns its exit code; errors are printed on stderr as by the executable. The

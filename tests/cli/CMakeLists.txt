@@ -21,3 +21,8 @@ endif()
 # Signal latencies (SIGINT/SIGTERM within LIMIT_MS, no partial outputs): timing, and the same
 # clean-up code paths that every other CLI test runs under the sanitizers.
 set_tests_properties(cli_test_signals PROPERTIES LABELS "cli;release-only")
+# Issue 17: the lean executable's table of plug-in commands against their registration.
+teletune_test(cli_test_command_table SOURCES test_command_table.cpp ${PROJECT_SOURCE_DIR}/apps/teletune/command_table.cpp
+              LIBS teletune::cli)
+# Fast start (tests/cli/test_fast_start.sh) reads the lean executable's NEEDED entries and the
+# loader's log: the same under the sanitizers. Slurm shards: cli_test_slurm_shard.
