@@ -90,7 +90,8 @@ def nlibs(exe):
     return len([l for l in out.splitlines() if "=>" in l or l.strip().startswith("/")])
 
 
-def section(tt, before, runs, calls, quick):
+def section(tt, before, runs, calls, quick, peer_calls=None):
+    peer_calls = peer_calls or calls
     import numpy as np
     sys.path.insert(0, os.path.join(ROOT, "tests", "peers"))
     import stability_scipy  # noqa: F401  (the peer must import: numpy + scipy present)
@@ -130,7 +131,9 @@ def section(tt, before, runs, calls, quick):
               "Kerberos, FFTW, OpenSSL, KDL, ...)."]
     # 2. 1000 calls
     t_tt = shell_loop([tt, "stability", *SYSTEM, "--json"], calls)
-    t_py = shell_loop([PY, os.path.join(ROOT, "tests", "peers", "stability_scipy.py"), *SYSTEM], calls)
+    t_py = shell_loop([PY, os.path.join(ROOT, "tests", "peers", "stability_scipy.py"), *SYSTEM], peer_calls)
+    # per call, so that a shorter peer loop (--peer-calls) compares the same thing
+    t_py = (t_py[0] * calls / peer_calls, t_py[1] * calls / peer_calls)
     t_true = shell_loop(["/bin/true"], calls)
     w2_tt = float(re.search(r'"w2": ([0-9.eE+-]+)', subprocess.run([tt, "stability", *SYSTEM, "--json"],
                                                                     capture_output=True, text=True).stdout).group(1))
@@ -138,7 +141,8 @@ def section(tt, before, runs, calls, quick):
         [PY, os.path.join(ROOT, "tests", "peers", "stability_scipy.py"), *SYSTEM], capture_output=True,
         text=True).stdout).group(1))
     L += ["", f"{calls} calls in a bash loop (`for ((i = 0; i < {calls}; i++)); do CMD > /dev/null; done`, the whole "
-          "loop: bash and its children):", "",
+          "loop: bash and its children)" + (f"; the python loop ran {peer_calls} calls, scaled to {calls}" if peer_calls != calls else "")
+          + ":", "",
           "| loop body | wall [s] | CPU [s] | per call wall [ms] | ratio python/teletune wall | ratio CPU |",
           "|---|---|---|---|---|---|",
           f"| `teletune stability ... --json` | {t_tt[0]:.2f} | {t_tt[1]:.2f} | {ms(t_tt[0] / calls)} | "
@@ -215,12 +219,13 @@ def main():
     ap.add_argument("--before")
     ap.add_argument("--runs", type=int, default=200)
     ap.add_argument("--calls", type=int, default=1000)
+    ap.add_argument("--peer-calls", type=int, help="calls in the python loop (default --calls), scaled to --calls")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--splice")
     a = ap.parse_args()
     if a.quick:
         a.runs, a.calls = min(a.runs, 20), min(a.calls, 50)
-    lines = section(os.path.abspath(a.teletune), a.before and os.path.abspath(a.before), a.runs, a.calls, a.quick)
+    lines = section(os.path.abspath(a.teletune), a.before and os.path.abspath(a.before), a.runs, a.calls, a.quick, a.peer_calls)
     if a.splice:
         splice(a.splice, lines)
     print("\n".join(lines))

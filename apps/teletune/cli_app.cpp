@@ -12,7 +12,7 @@
 
 #include "commands.hpp"
 #include "teletune/core/error.hpp"
-#include "teletune/core/provenance.hpp"
+#include "teletune/core/version.hpp"
 
 namespace teletune::cli {
 namespace {
@@ -168,7 +168,8 @@ int run_cli(int argc, char** argv) {
     return static_cast<int>(ExitCode::kBadCommandLine);
   }
   if (version) {
-    std::cout << version_line() << "\n";
+    // version_line()'s text (provenance.cpp), from version.hpp: the lean executable links no OpenSSL.
+    std::cout << fmt::format("teletune {} ({})", kVersion, kGitRevision) << "\n";
     return 0;
   }
   for (auto& c : reg) {

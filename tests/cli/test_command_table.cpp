@@ -3,11 +3,14 @@
 // commands; `teletune --help` and the "did you mean" suggestions are then the same as the full CLI's.
 #include <gtest/gtest.h>
 
+#include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "command_table.hpp"
 #include "commands.hpp"
+#include "teletune/core/provenance.hpp"
 
 namespace {
 std::vector<CLI::App*> top_level(CLI::App& app) {
@@ -48,4 +51,15 @@ TEST(CommandTable, CommandWordIsTheFirstNonOption) {
   EXPECT_EQ(teletune::cli::command_word(static_cast<int>(none.size()), none.data()), "");
   EXPECT_FALSE(teletune::cli::is_plugin_command(""));
   EXPECT_FALSE(teletune::cli::is_plugin_command("stability"));
+}
+
+TEST(CommandTable, VersionIsTheProvenanceVersionLine) {
+  // The driver prints the version from version.hpp (the lean executable links no OpenSSL, whose
+  // provenance.cpp holds version_line()): the same text.
+  std::ostringstream out;
+  std::streambuf* saved = std::cout.rdbuf(out.rdbuf());
+  const int rc = teletune::cli::run_cli(std::vector<std::string>{"teletune", "--version"});
+  std::cout.rdbuf(saved);
+  EXPECT_EQ(rc, 0);
+  EXPECT_EQ(out.str(), teletune::version_line() + "\n");
 }

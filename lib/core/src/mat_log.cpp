@@ -12,6 +12,7 @@
 #include <optional>
 #include <unordered_map>
 
+#include <dlfcn.h>
 #include <sys/stat.h>
 
 #include <fmt/format.h>
@@ -21,6 +22,40 @@
 
 namespace teletune::detail {
 namespace {
+
+// matio is opened on first use (issue 17, fast start): libmatio brings HDF5, curl and Kerberos, about
+// 20 libraries that a program reading no .mat file (the CLI's network commands) should not load.
+// TELETUNE_MATIO_SONAME is the SONAME of the libmatio found at configure time (lib/core/CMakeLists.txt).
+struct Matio {
+#define TELETUNE_MATIO_FN(f) decltype(&::Mat_##f) f = nullptr;
+  TELETUNE_MATIO_FN(LogInitFunc) TELETUNE_MATIO_FN(Close) TELETUNE_MATIO_FN(VarFree) TELETUNE_MATIO_FN(VarGetCell)
+  TELETUNE_MATIO_FN(VarGetStructFieldByName) TELETUNE_MATIO_FN(VarGetStructFieldnames)
+  TELETUNE_MATIO_FN(VarGetNumberOfFields) TELETUNE_MATIO_FN(Open) TELETUNE_MATIO_FN(VarReadNext)
+#undef TELETUNE_MATIO_FN
+};
+const Matio& matio() {
+  static const Matio m = [] {
+    Matio t;
+    void* h = ::dlopen(TELETUNE_MATIO_SONAME, RTLD_NOW | RTLD_GLOBAL);
+    const char* why = h ? nullptr : ::dlerror();
+    auto sym = [&](const char* name) {
+      void* p = h ? ::dlsym(h, name) : nullptr;
+      if (!p)
+        throw Error(static_cast<ExitCode>(127),  // the CLI's "incomplete installation"
+                    fmt::format("reading a .mat file needs the matio library {}, which cannot be loaded ({}); install "
+                                "libmatio (Debian: libmatio11)",
+                                TELETUNE_MATIO_SONAME, why ? std::string(why) : fmt::format("no {} in it", name)));
+      return p;
+    };
+#define TELETUNE_MATIO_FN(f) t.f = reinterpret_cast<decltype(t.f)>(sym("Mat_" #f));
+    TELETUNE_MATIO_FN(LogInitFunc) TELETUNE_MATIO_FN(Close) TELETUNE_MATIO_FN(VarFree) TELETUNE_MATIO_FN(VarGetCell)
+    TELETUNE_MATIO_FN(VarGetStructFieldByName) TELETUNE_MATIO_FN(VarGetStructFieldnames)
+    TELETUNE_MATIO_FN(VarGetNumberOfFields) TELETUNE_MATIO_FN(Open) TELETUNE_MATIO_FN(VarReadNext)
+#undef TELETUNE_MATIO_FN
+    return t;
+  }();
+  return m;
+}
 
 // matio reports problems through a global log function (stderr by default). Library code never
 // prints: the last error or warning is kept and added to the InputError (matio 1.5.23 reports a
@@ -33,7 +68,7 @@ extern "C" void teletune_matio_log(int level, char* message) {
 }
 void install_matio_logger() {
   static std::once_flag once;
-  std::call_once(once, [] { Mat_LogInitFunc("teletune", teletune_matio_log); });
+  std::call_once(once, [] { matio().LogInitFunc("teletune", teletune_matio_log); });
 }
 std::string matio_detail() {
   if (g_last_matio_message.empty()) return {};
@@ -41,10 +76,10 @@ std::string matio_detail() {
 }
 
 struct MatCloser {
-  void operator()(mat_t* m) const { Mat_Close(m); }
+  void operator()(mat_t* m) const { matio().Close(m); }
 };
 struct VarFreer {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+  void operator()(matvar_t* v) const { matio().VarFree(v); }
 };
 using MatPtr = std::unique_ptr<mat_t, MatCloser>;
 using VarPtr = std::unique_ptr<matvar_t, VarFreer>;
@@ -176,7 +211,7 @@ class Loader {
     std::vector<std::string> out;
     const std::size_t n = numel(v);
     for (std::size_t i = 0; i < n; ++i) {
-      matvar_t* c = Mat_VarGetCell(v, static_cast<int>(i));
+      matvar_t* c = matio().VarGetCell(v, static_cast<int>(i));
       if (!c || c->class_type != MAT_C_CHAR || c->rank != 2 || (c->dims[0] > 1)) return std::nullopt;
       const auto rows = char_rows(c, v->name ? v->name : "");
       out.push_back(rows.empty() ? std::string() : rows.front());
@@ -187,7 +222,7 @@ class Loader {
   /// Label of one logged signal: label, else the last component of blockName, else signal<k>.
   std::string signal_label(matvar_t* sig, std::size_t k, const std::string& what) const {
     for (const char* field : {"label", "blockName"}) {
-      matvar_t* f = Mat_VarGetStructFieldByName(sig, field, k);
+      matvar_t* f = matio().VarGetStructFieldByName(sig, field, k);
       if (!f || f->class_type != MAT_C_CHAR || numel(f) == 0) continue;
       const auto rows = char_rows(f, what + "." + field);
       std::string s = rows.empty() ? std::string() : rows.front();
@@ -210,8 +245,8 @@ class Loader {
     const std::string var = v->name ? v->name : "";
     Group g{var, {}};
     if (numel(v) != 1) fail(var, fmt::format("structure with time must be 1 x 1, got {}", dims_string(v)));
-    matvar_t* time = Mat_VarGetStructFieldByName(v, "time", 0);
-    matvar_t* signals = Mat_VarGetStructFieldByName(v, "signals", 0);
+    matvar_t* time = matio().VarGetStructFieldByName(v, "time", 0);
+    matvar_t* signals = matio().VarGetStructFieldByName(v, "signals", 0);
     if (time && numel(time) > 0) {
       std::vector<double> t = numbers(time, var + ".time");
       if (time->dims[0] != 1 && time->dims[1] != 1)
@@ -223,7 +258,7 @@ class Loader {
     const std::size_t k_count = numel(signals);
     for (std::size_t k = 0; k < k_count; ++k) {
       const std::string what = fmt::format("{}.signals({})", var, k + 1);
-      matvar_t* values = Mat_VarGetStructFieldByName(signals, "values", k);
+      matvar_t* values = matio().VarGetStructFieldByName(signals, "values", k);
       if (!values) fail(what, "no field 'values'");
       std::vector<double> data = numbers(values, what + ".values");
       const std::string label = signal_label(signals, k, what);
@@ -244,8 +279,8 @@ class Loader {
 
   static bool is_structure_with_time(const matvar_t* v) {
     if (v->class_type != MAT_C_STRUCT) return false;
-    char* const* f = Mat_VarGetStructFieldnames(v);
-    const unsigned nf = Mat_VarGetNumberOfFields(const_cast<matvar_t*>(v));
+    char* const* f = matio().VarGetStructFieldnames(v);
+    const unsigned nf = matio().VarGetNumberOfFields(const_cast<matvar_t*>(v));
     bool has_time = false, has_signals = false;
     for (unsigned i = 0; f && i < nf; ++i) {
       if (f[i] && std::strcmp(f[i], "time") == 0) has_time = true;
@@ -258,12 +293,12 @@ class Loader {
     check_header(path_);
     install_matio_logger();
     g_last_matio_message.clear();
-    MatPtr mat(Mat_Open(path_.c_str(), MAT_ACC_RDONLY));
+    MatPtr mat(matio().Open(path_.c_str(), MAT_ACC_RDONLY));
     if (!mat) throw InputError({path_}, "not a MATLAB MAT-file, or corrupt" + matio_detail());
     std::vector<VarPtr> vars;
     for (;;) {
       g_last_matio_message.clear();
-      VarPtr v(Mat_VarReadNext(mat.get()));
+      VarPtr v(matio().VarReadNext(mat.get()));
       if (!v) break;
       if (!v->name) continue;
       vars.push_back(std::move(v));
