@@ -90,7 +90,7 @@ def nlibs(exe):
     return len([l for l in out.splitlines() if "=>" in l or l.strip().startswith("/")])
 
 
-def section(tt, before, runs, calls, quick, peer_calls=None):
+def section(tt, before, runs, calls, quick, peer_calls=None, repeat=None):
     peer_calls = peer_calls or calls
     import numpy as np
     sys.path.insert(0, os.path.join(ROOT, "tests", "peers"))
@@ -161,7 +161,7 @@ def section(tt, before, runs, calls, quick, peer_calls=None):
     tmp = tempfile.mkdtemp(prefix="teletune-startup.")
     tcsv, pcsv = os.path.join(tmp, "t.csv"), os.path.join(tmp, "p.csv")
     fixed = ["--ms", "1", "--kp", "1", "--kf", "0.3"]
-    rep = 3 if not quick else 1
+    rep = repeat or (3 if not quick else 1)
     tt_runs = {}
     for th in sorted({1, os.cpu_count() or 1}):
         tt_runs[th] = min((child([tt, "sweep", *fixed, "--mm", "1", "--km", "0", "--threads", str(th), "-q", *sweep,
@@ -221,11 +221,12 @@ def main():
     ap.add_argument("--calls", type=int, default=1000)
     ap.add_argument("--peer-calls", type=int, help="calls in the python loop (default --calls), scaled to --calls")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--repeat", type=int, help="sweep runs of each, best taken (default 3, --quick 1)")
     ap.add_argument("--splice")
     a = ap.parse_args()
     if a.quick:
         a.runs, a.calls = min(a.runs, 20), min(a.calls, 50)
-    lines = section(os.path.abspath(a.teletune), a.before and os.path.abspath(a.before), a.runs, a.calls, a.quick, a.peer_calls)
+    lines = section(os.path.abspath(a.teletune), a.before and os.path.abspath(a.before), a.runs, a.calls, a.quick, a.peer_calls, a.repeat)
     if a.splice:
         splice(a.splice, lines)
     print("\n".join(lines))
