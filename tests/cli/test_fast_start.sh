@@ -39,10 +39,10 @@ expect_grep "^teletune: error: unknown command 'tuen' (did you mean tune?)" err.
 # The same answers in the plug-in as in the lean executable (the pipeline runs stability there).
 "$TT" stability --system "$S" --json > lean.json
 expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 -o t.json -q
-expect_exit 0 "$TT" check-config --tuning t.json
+expect_exit 0 "$TT" check-config t.json
 # Incomplete installation: the missing plug-in's path is named, exit 127, no output left behind.
 mkdir empty
-TELETUNE_PLUGIN_DIR=$PWD/empty expect_exit 127 "$TT" check-config --tuning t.json
+TELETUNE_PLUGIN_DIR=$PWD/empty expect_exit 127 "$TT" check-config t.json
 expect_grep "teletune check-config: error: this command is in the plug-in $PWD/empty/teletune-commands.so, which cannot be loaded" err.txt
 TELETUNE_PLUGIN_DIR=$PWD/empty expect_exit 127 "$TT" stability --system "$S" --curve c.csv --plot p.png
 expect_grep "teletune stability: error: plotting needs the plug-in $PWD/empty/teletune-plot.so, which cannot be loaded" err.txt
