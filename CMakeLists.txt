@@ -54,6 +54,23 @@ endif()
 
 add_subdirectory(lib)
 add_subdirectory(apps)
+# The Python module (python/): on by default when pybind11 and the Python 3 headers are found.
+# The system interpreter (Debian's, with python3-numpy and python3-distributed) unless told otherwise.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python 3 interpreter of the teletune module")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(Python3_FOUND AND pybind11_FOUND)
+  option(TELETUNE_BUILD_PYTHON "Build the teletune Python module (pybind11)" ON)
+else()
+  option(TELETUNE_BUILD_PYTHON "Build the teletune Python module (pybind11)" OFF)
+endif()
+if(TELETUNE_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 add_subdirectory(examples)
 include(TeletunePackage)  # install: CMake package, pkg-config files
 

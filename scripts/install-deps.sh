@@ -18,5 +18,7 @@ PKGS=(
   liborocos-kdl-dev        # rigid-body dynamics of the generic N-DOF serial arm (simulate)
   libgtest-dev libbenchmark-dev      # tests and benchmarks
   python3-numpy python3-scipy        # peer comparisons (tests/peers, /usr/bin/python3)
+  pybind11-dev python3-dev python3-pytest  # the Python module (python/) and its tests (tests/python)
+  python3-distributed                # Dask: teletune.sweep(client=...) and its LocalCluster test
 )
 bash "$(dirname "$0")/apt-install.sh" "${PKGS[@]}"

@@ -1,5 +1,5 @@
 # Unit tests per library (tests/<lib>/), CLI integration tests (tests/cli/), benchmarks (tests/bench/).
-foreach(_dir core control control_io network tuning ident sim haptic plot cli fuzz install)
+foreach(_dir core control control_io network tuning ident sim haptic plot cli fuzz install python)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_dir}/CMakeLists.txt)
     add_subdirectory(${_dir})
   endif()

@@ -1,0 +1,20 @@
+#pragma once
+// The CLI's command set called in-process (the Python module's one way into teletune): the same
+// parsing, checks, JSON and exit codes as the executable, without what belongs to a process of
+// its own (no signal handlers are installed, nothing calls exit).
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace teletune::cli {
+
+/// Runs `teletune args...` (args without the program name, e.g. {"stability", "--bm", "4", ...})
+/// and returns its exit code (0 ok, 1 numerical failure, 2 bad command line, 3 bad file content,
+/// 4 negative verdict). What the command writes to std::cout goes to `out`, std::cerr (errors,
+/// warnings, notes) to `err`; text written with C stdio (the human-readable reports of some
+/// commands) is not captured, so callers wanting data pass --json or -o. One call at a time in a
+/// process (the standard streams are process-wide): concurrent calls wait for each other.
+/// Interrupts: no watchdog is installed, so a call runs to its end.
+int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+}  // namespace teletune::cli
