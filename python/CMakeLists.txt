@@ -2,7 +2,7 @@
 # options, errors, Dask sharding) over teletune._core (pybind11: the CLI's command set in-process,
 # apps/teletune/cli_run.hpp, and the runtime controllers). Built into <build>/python/teletune
 # (PYTHONPATH=<build>/python), installed under the Python site path relative to the prefix.
-pybind11_add_module(teletune_python MODULE src/module.cpp)
+pybind11_add_module(teletune_python MODULE NO_EXTRAS src/module.cpp)  # NO_EXTRAS: no LTO (CI time)
 set_target_properties(teletune_python PROPERTIES OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/teletune)
 target_link_libraries(teletune_python PRIVATE teletune_cli teletune::control_io nlohmann_json::nlohmann_json fmt::fmt)

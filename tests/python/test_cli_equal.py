@@ -45,11 +45,18 @@ def test_margin_equal_cli():
     assert teletune.margin(**kw) == expected
 
 
+def without_wall_time(d):
+    """Drops optimisation.seconds (the wall time of the run; everything else must be identical)."""
+    d = dict(d, optimisation=dict(d["optimisation"]))
+    assert d["optimisation"].pop("seconds") >= 0
+    return d
+
+
 def test_tune_and_check_config_equal_cli(tmp_path):
     kw = dict(kp=1, kf=0.3, delay=0.1, global_evals=200, global_evals_min=100)
     rc, expected = cli_json("tune", *argv(kw), "-q")
     got = teletune.tune(quiet=True, **kw)
-    assert got == expected
+    assert without_wall_time(got) == without_wall_time(expected)
     # The tuning file written in-process is the CLI's, byte for byte apart from provenance.
     teletune.tune(quiet=True, out=tmp_path / "py.json", **kw)
     assert cli("tune", *argv(kw), "-q", "-o", tmp_path / "cli.json")[0] == 0
