@@ -42,3 +42,19 @@ def test_run_returns_code_and_streams():
     rc, out, err = teletune.run("--version")
     rc2, out2, err2 = cli("--version")
     assert rc == rc2 == 0 and out.decode() == out2
+
+
+def test_in_process_call_installs_no_signal_handler():
+    # The executable's interrupt watchdog (sigaction on SIGINT/SIGTERM) is main()'s only: a call
+    # from Python leaves the interpreter's handlers as they were.
+    import ctypes
+    import signal
+    libc = ctypes.CDLL(None)
+    libc.signal.restype = ctypes.c_void_p
+    libc.signal.argtypes = [ctypes.c_int, ctypes.c_void_p]
+    before = libc.signal(signal.SIGTERM, None)  # None = SIG_DFL; returns the handler it replaces
+    libc.signal(signal.SIGTERM, before)
+    teletune.stability(bm=4, ms=1, bs=10, ks=20, kp=1, kf=0.3, delay=0.1)
+    after = libc.signal(signal.SIGTERM, before)
+    assert after == before
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
