@@ -179,6 +179,23 @@ Json second_json(const ContinuousSummary& s) {
               {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
 }
 
+/// A required column option `name` with a deprecated hidden alias `old` (one release, issue 16)
+/// that prints "teletune identify actuator: warning: --input is deprecated, use --input-col";
+/// giving both is a usage error.
+void add_column_option(CLI::App* app, const std::string& name, const std::string& old, std::string& value,
+                       const std::string& help) {
+  CLI::Option* now = app->add_option(name, value, help);
+  CLI::Option* dep = app->add_option(old, value, "Deprecated alias of " + name)->group("");
+  dep->each([name, old](const std::string&) {
+    std::cerr << "teletune identify actuator: warning: " << old << " is deprecated, use " << name << "\n";
+  });
+  app->parse_complete_callback([now, dep, name, old] {
+    if (now->count() + dep->count() == 0) throw CLI::RequiredError(name);
+    if (now->count() > 0 && dep->count() > 0)
+      throw CLI::ArgumentMismatch(fmt::format("give {} only ({} is its deprecated name)", name, old));
+  });
+}
+
 // ------------------------------------------------------------------------- identify actuator
 struct IdentifyActuatorCmd {
   std::string log_file, input_col, output_col, time_col, joints_spec, validate_file;
@@ -239,7 +256,7 @@ struct IdentifyActuatorCmd {
     if (!joints_spec.empty()) {
       joints = parse_joint_list(joints_spec);
       if (input_col.find("{i}") == std::string::npos || output_col.find("{i}") == std::string::npos)
-        throw UsageError("--joints needs '{i}' in --input and --output (e.g. --input tau_fw_{i})");
+        throw UsageError("--joints needs '{i}' in --input-col and --output-col (e.g. --input-col tau_fw_{i})");
     }
     std::vector<std::pair<std::string, std::string>> cols;
     for (int j : joints)
@@ -800,14 +817,18 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
         "(the ZOH model already lags one sample: a one-sample read delay is reported as 1).\n"
         "Coherence below --coherence-threshold is reported as a warning (the result stays usable).\n"
         "Examples:\n"
-        "  teletune identify actuator --log data/actuator/f2_joint1.csv --input tau_fw --output tau\n"
+        "  teletune identify actuator --log data/actuator/f2_joint1.csv --input-col tau_fw --output-col tau\n"
         "  teletune identify actuator --log data/actuator/f2_7joints.csv --joints 1..7 \\\n"
-        "      --input tau_fw_{i} --output tau_{i} --json\n"
-        "  teletune identify actuator --log est.csv --input tau_fw --output tau --validate val.csv \\\n"
+        "      --input-col tau_fw_{i} --output-col tau_{i} --json\n"
+        "  teletune identify actuator --log est.csv --input-col tau_fw --output-col tau --validate val.csv \\\n"
         "      --curve f.csv --plot f.png --tuning in.json -o out.json --model first");
     a->add_option("--log", cmd->log_file, "Input log: CSV with a header row of column names, or MATLAB .mat (see README)")->required();
-    a->add_option("--input", cmd->input_col, "Input column (feed-forward torque tau_fw); may contain {i}")->required();
-    a->add_option("--output", cmd->output_col, "Output column (applied torque tau); may contain {i}")->required();
+    // --input/--output: the column options' names before 0.x (they read like files, issue 16):
+    // deprecated aliases for one release, with a warning.
+    add_column_option(a, "--input-col", "--input", cmd->input_col,
+                      "Input column (feed-forward torque tau_fw); may contain {i}");
+    add_column_option(a, "--output-col", "--output", cmd->output_col,
+                      "Output column (applied torque tau); may contain {i}");
     auto* t = a->add_option("--time", cmd->time_col,
                             "Time column in s (default 'time', else 't'); must increase regularly");
     add_nan_option(a, cmd->nan);

@@ -19,7 +19,7 @@ with open("unrelated.csv", "w") as f:
     for k in range(3000):
         f.write(f"{k*T:.6f},{random.gauss(0, 1):.9f},{5 + random.gauss(0, 1):.9f}\n")
 PY
-expect_exit 0 "$TT" identify actuator --log sine.csv --input tau_fw --output tau --delay 0 --json
+expect_exit 0 "$TT" identify actuator --log sine.csv --input-col tau_fw --output-col tau --delay 0 --json
 cp out.txt sine.json
 /usr/bin/python3 - <<'PY'
 import json
@@ -32,14 +32,14 @@ assert j["any_accepted"] is True
 PY
 expect_grep 'FIR model rejected' err.txt
 # the rejected FIR is not written as a model: exit 1, no file
-expect_exit 1 "$TT" identify actuator --log sine.csv --input tau_fw --output tau --delay 0 --model fir -o m.json
+expect_exit 1 "$TT" identify actuator --log sine.csv --input-col tau_fw --output-col tau --delay 0 --model fir -o m.json
 expect_grep 'rejected' err.txt
 [ ! -e m.json ] || { echo "FAIL: a rejected model was written"; exit 1; }
-expect_exit 0 "$TT" identify actuator --log sine.csv --input tau_fw --output tau --delay 0 --model first -o m.json
+expect_exit 0 "$TT" identify actuator --log sine.csv --input-col tau_fw --output-col tau --delay 0 --model first -o m.json
 expect_grep '"first_order"' m.json
 
 # --- an output unrelated to the input: every model fits worse than the mean -> exit 1, no files
-expect_exit 1 "$TT" identify actuator --log unrelated.csv --input tau_fw --output tau --delay 1 --json \
+expect_exit 1 "$TT" identify actuator --log unrelated.csv --input-col tau_fw --output-col tau --delay 1 --json \
   --curve c.csv
 expect_grep 'every model was rejected' err.txt
 expect_grep 'worse than the mean' err.txt
@@ -48,7 +48,7 @@ expect_grep '"accepted": false' out.txt
 
 # --- a constant input stays exit 3 with a message saying so
 awk -F, -v OFS=, 'NR>1{$2="0.5"}1' unrelated.csv > const.csv
-expect_exit 3 "$TT" identify actuator --log const.csv --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log const.csv --input-col tau_fw --output-col tau
 expect_grep 'constant' err.txt
 expect_grep 'nothing excites' err.txt
 echo "actuator validation CLI: all checks passed"
@@ -56,11 +56,11 @@ echo "actuator validation CLI: all checks passed"
 # --- held-out validation: automatic split of the last 25 %, --holdout 0, --validate FILE
 expect_exit 0 "$TT" synth actuator --filter f2 --seed 4 --duration 20 -o f2.csv
 expect_exit 0 "$TT" synth actuator --filter f2 --seed 5 --duration 10 -o f2v.csv
-expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --json
+expect_exit 0 "$TT" identify actuator --log f2.csv --input-col tau_fw --output-col tau --delay 1 --json
 cp out.txt h.json
-expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --json --holdout 0
+expect_exit 0 "$TT" identify actuator --log f2.csv --input-col tau_fw --output-col tau --delay 1 --json --holdout 0
 cp out.txt h0.json
-expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --json --validate f2v.csv
+expect_exit 0 "$TT" identify actuator --log f2.csv --input-col tau_fw --output-col tau --delay 1 --json --validate f2v.csv
 cp out.txt hv.json
 /usr/bin/python3 - <<'PY'
 import json
@@ -78,12 +78,12 @@ hv = json.load(open("hv.json"))["joints"][0]
 assert hv["validation"]["source"] == "file" and hv["validation"]["file"] == "f2v.csv"
 assert hv["validation"]["samples"] == 2501 and hv["estimation_samples"] == 5001
 PY
-expect_exit 2 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --holdout 0.95
+expect_exit 2 "$TT" identify actuator --log f2.csv --input-col tau_fw --output-col tau --holdout 0.95
 echo "actuator held-out validation CLI: all checks passed"
 
 # --- --frd: CSV and MAT (by extension) with the accepted models as numerator/denominator
-expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --frd f.csv
-expect_exit 0 "$TT" identify actuator --log f2.csv --input tau_fw --output tau --delay 1 --frd f.mat
+expect_exit 0 "$TT" identify actuator --log f2.csv --input-col tau_fw --output-col tau --delay 1 --frd f.csv
+expect_exit 0 "$TT" identify actuator --log f2.csv --input-col tau_fw --output-col tau --delay 1 --frd f.mat
 test -s f.mat
 expect_grep '^omega_rad_s,real,imag,magnitude,phase_deg,coherence$' f.csv
 expect_grep '^# model second_order: numerator = \[' f.csv
@@ -114,10 +114,10 @@ with open("jit.csv", "w") as f:
         f.write(f"{(k * 0.004 + random.uniform(-4e-4, 4e-4)) * 1000:.6f},{u:.9f},{y:.9f}\n")
         y = 0.8 * y + 0.2 * u
 PY
-expect_exit 3 "$TT" identify actuator --log jit.csv --input tau_fw --output tau --time-unit ms
+expect_exit 3 "$TT" identify actuator --log jit.csv --input-col tau_fw --output-col tau --time-unit ms
 expect_grep 'irregular sampling' err.txt
 expect_grep '--resample T' err.txt
-expect_exit 0 "$TT" identify actuator --log jit.csv --input tau_fw --output tau --time-unit ms --resample 0.004 --json
+expect_exit 0 "$TT" identify actuator --log jit.csv --input-col tau_fw --output-col tau --time-unit ms --resample 0.004 --json
 /usr/bin/python3 -c '
 import json
 j = json.load(open("out.txt"))
@@ -126,5 +126,5 @@ assert s["resampled"] is True and s["time_column_unit"] == "ms" and s["logged_ro
 assert abs(s["median_step"] - 0.004) < 2e-4 and 4e-4 < s["max_step_deviation"] <= 8e-4 + 1e-9, s
 assert j["sample_time"] == 0.004
 assert "linear interpolation" in s["resample_method"]'
-expect_exit 2 "$TT" identify actuator --log jit.csv --input tau_fw --output tau --time-unit min
+expect_exit 2 "$TT" identify actuator --log jit.csv --input-col tau_fw --output-col tau --time-unit min
 echo "actuator sampling CLI: all checks passed"

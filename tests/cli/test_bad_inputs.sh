@@ -185,10 +185,10 @@ grep -v '^#' "$A" | sed -n '1,1p' > headeronly.csv
 (grep -v '^#' "$A" | sed -n '1,100p'; echo "0.396,1e999,0.1"; grep -v '^#' "$A" | tail -n +102) > inf.csv
 (grep -v '^#' "$A" | sed -n '1,100p'; echo "0.396,,0.1"; grep -v '^#' "$A" | tail -n +102) > emptycell.csv
 (grep -v '^#' "$A" | sed -n '1,100p'; echo "0.396,1,0.1,7"; grep -v '^#' "$A" | tail -n +102) > extra.csv
-ident() { "$TT" identify actuator --input tau_fw --output tau --spectrum-only "$@"; }
+ident() { "$TT" identify actuator --input-col tau_fw --output-col tau --spectrum-only "$@"; }
 expect_exit 0 ident --log semi.csv
 expect_exit 0 ident --log bomcrlf.csv
-fails_cleanly 3 m.json "$TT" identify actuator --log trunc.csv --input tau_fw --output tau -o m.json
+fails_cleanly 3 m.json "$TT" identify actuator --log trunc.csv --input-col tau_fw --output-col tau -o m.json
 expect_grep 'trunc.csv:[0-9]*:[0-9]* (column' err.txt
 fails_cleanly 3 c.csv ident --log mixed.csv --curve c.csv
 expect_grep "mixed.csv:5:1 (column 'time'): expected a number, got '0;-0.585" err.txt
@@ -209,19 +209,19 @@ expect_grep "emptycell.csv:101:2 (column 'tau_fw'): empty cell" err.txt
 fails_cleanly 3 c.csv ident --log extra.csv --curve c.csv
 expect_grep 'extra.csv:101:4: too many fields' err.txt
 fails_cleanly 3 c.csv ident --log /nonexistent.csv --curve c.csv
-fails_cleanly 3 c.csv "$TT" identify actuator --log "$A" --input nope --output tau --curve c.csv
+fails_cleanly 3 c.csv "$TT" identify actuator --log "$A" --input-col nope --output-col tau --curve c.csv
 expect_grep "no column named 'nope'" err.txt
 # absurd sizes and values
 fails_cleanly 3 c.csv ident --log "$A" --segment 1000000000000 --curve c.csv
 expect_grep 'fewer than one Welch segment' err.txt
 fails_cleanly 2 c.csv ident --log "$A" --segment 0 --curve c.csv
-fails_cleanly 2 m.json "$TT" identify actuator --log "$A" --input tau_fw --output tau --max-delay 1000000000 -o m.json
-fails_cleanly 2 m.json "$TT" identify actuator --log "$A" --input tau_fw --output tau --fir-taps 1000000000 -o m.json
-fails_cleanly 2 m.json "$TT" identify actuator --log "$A" --input tau_fw --output tau --delay -5 -o m.json
+fails_cleanly 2 m.json "$TT" identify actuator --log "$A" --input-col tau_fw --output-col tau --max-delay 1000000000 -o m.json
+fails_cleanly 2 m.json "$TT" identify actuator --log "$A" --input-col tau_fw --output-col tau --fir-taps 1000000000 -o m.json
+fails_cleanly 2 m.json "$TT" identify actuator --log "$A" --input-col tau_fw --output-col tau --delay -5 -o m.json
 fails_cleanly 2 c.csv ident --log "$A" --joints 1..1000000000 --curve c.csv
 fails_cleanly 2 c.csv ident --log "$A" --overlap 1 --curve c.csv
 fails_cleanly 2 c.csv ident --log "$A" --sample-time nan --curve c.csv
-fails_cleanly 2 m.json "$TT" identify actuator --log "$A" --input tau_fw --output tau -o "$A"
+fails_cleanly 2 m.json "$TT" identify actuator --log "$A" --input-col tau_fw --output-col tau -o "$A"
 fails_cleanly 2 c.csv ident --log "$A" --curve c.csv --plot p.bmp
 expect_grep "unknown plot format '.bmp'" err.txt
 

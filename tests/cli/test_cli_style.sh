@@ -58,3 +58,22 @@ for c in simulate replay pipeline; do
   "$TT" $c --help > h.txt
   expect_grep '\-o,--out' h.txt
 done
+
+# identify actuator: the column options are --input-col/--output-col; --input/--output stay one
+# release as deprecated (hidden) aliases that warn and give the same result; both names at once,
+# or neither, is a command-line error
+A=$SRC/data/actuator/f1_joint1.csv
+expect_exit 0 "$TT" identify actuator --log "$A" --input-col tau_fw --output-col tau --holdout 0 --max-delay 2 --json
+mv out.txt act_new.json
+if grep -q 'deprecated' err.txt; then echo "FAIL: --input-col warned"; exit 1; fi
+expect_exit 0 "$TT" identify actuator --log "$A" --input tau_fw --output tau --holdout 0 --max-delay 2 --json
+expect_grep '^teletune identify actuator: warning: --input is deprecated, use --input-col' err.txt
+expect_grep '^teletune identify actuator: warning: --output is deprecated, use --output-col' err.txt
+cmp act_new.json out.txt || { echo "FAIL: --input/--output and --input-col/--output-col differ"; exit 1; }
+expect_exit 2 "$TT" identify actuator --log "$A" --input-col tau_fw --input tau_fw --output-col tau
+expect_grep '^teletune identify actuator: error: .*--input-col only' err.txt
+expect_exit 2 "$TT" identify actuator --log "$A" --output-col tau
+expect_grep '^teletune identify actuator: error: .*--input-col' err.txt
+"$TT" identify actuator --help > h.txt
+expect_grep '\-\-input-col' h.txt
+if grep -q -- '--input TEXT' h.txt; then echo "FAIL: the deprecated --input is listed in --help"; exit 1; fi

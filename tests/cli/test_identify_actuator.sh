@@ -10,7 +10,7 @@ expect_exit 2 "$TT" synth actuator --filter f3 -o c.csv
 expect_exit 2 "$TT" synth actuator --snr abc -o c.csv
 
 # --- identification of F2 from the committed 60 s log: delay 1, poles within 1 %, JSON keys
-expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input tau_fw --output tau \
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau \
   --validate "$SRC/data/actuator/f2_joint1_validation.csv" --json --curve curve.csv --plot bode.svg
 cp out.txt ident.json
 /usr/bin/python3 - <<'PY'
@@ -43,7 +43,7 @@ expect_grep '^w,freq_hz,mag,phase_deg,coherence,pxx,pyy,fir_mag' curve.csv
 test -s bode.svg
 
 # --- F1 log: first-order pole within 1 %
-expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f1_joint1.csv" --input tau_fw --output tau --json
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f1_joint1.csv" --input-col tau_fw --output-col tau --json
 /usr/bin/python3 -c '
 import json, sys
 j = json.load(open("out.txt"))["joints"][0]
@@ -52,74 +52,74 @@ assert abs(j["first_order"]["pole"] - 72.9) / 72.9 < 0.01, j["first_order"]["pol
 
 # --- human summary and multi-joint expansion
 expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_7joints.csv" --joints 1..3 \
-  --input 'tau_fw_{i}' --output 'tau_{i}' --curve multi.csv
+  --input-col 'tau_fw_{i}' --output-col 'tau_{i}' --curve multi.csv
 expect_grep 'joint 3: tau_fw_3 -> tau_3' out.txt
 expect_grep 'dead time     1 sample' out.txt
 expect_grep '^joint,w,' multi.csv
-expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_7joints.csv" --joints 1..3 --input tau_fw_1 --output tau_1
+expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_7joints.csv" --joints 1..3 --input-col tau_fw_1 --output-col tau_1
 
 # --- tuning file section and standalone model file
 printf '{"format": "teletune-tuning", "version": 1, "sample_time": 0.004}\n' > in.json
-expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input tau_fw --output tau \
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau \
   --tuning in.json -o out.json --model first
 expect_grep '"actuator"' out.json
 expect_grep '"first_order"' out.json
-expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input tau_fw --output tau --tuning in.json
-expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input tau_fw --output tau \
+expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau --tuning in.json
+expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau \
   --tuning in.json -o in.json
-expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input tau_fw --output tau -o model.json --model fir
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau -o model.json --model fir
 expect_grep '"teletune-actuator-model"' model.json
 expect_grep '"taps"' model.json
-expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input tau_fw --output tau --model third -o m.json
+expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau --model third -o m.json
 
 # --- bad input: each a clear error, exit 3, naming file/line/column
 head -300 a.csv > short_ok.csv
-expect_exit 3 "$TT" identify actuator --log a.csv --input tau_fw --output torque
+expect_exit 3 "$TT" identify actuator --log a.csv --input-col tau_fw --output-col torque
 expect_grep "a.csv" err.txt
 expect_grep "torque" err.txt
 # non-numeric cell on data line 10 (3 comment lines + header: line 10 is data row 6)
 awk -F, -v OFS=, 'NR==10{$2="abc"}1' short_ok.csv > nonnum.csv
-expect_exit 3 "$TT" identify actuator --log nonnum.csv --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log nonnum.csv --input-col tau_fw --output-col tau
 expect_grep 'nonnum.csv:10' err.txt
 awk -F, -v OFS=, 'NR==12{$3="nan"}1' short_ok.csv > nan.csv
-expect_exit 3 "$TT" identify actuator --log nan.csv --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log nan.csv --input-col tau_fw --output-col tau
 expect_grep 'nan.csv:12' err.txt
 awk -F, -v OFS=, 'NR==20{$1="0.001"}1' short_ok.csv > nonmono.csv
-expect_exit 3 "$TT" identify actuator --log nonmono.csv --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log nonmono.csv --input-col tau_fw --output-col tau
 expect_grep "nonmono.csv:20:1 (column 'time')" err.txt
 expect_grep 'does not increase' err.txt
 awk -F, -v OFS=, 'NR>=30 && NR>4 {$1=$1+0.002}1' short_ok.csv > irregular.csv
-expect_exit 3 "$TT" identify actuator --log irregular.csv --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log irregular.csv --input-col tau_fw --output-col tau
 expect_grep "irregular.csv:30:1 (column 'time')" err.txt
 expect_grep 'irregular sampling' err.txt
 # --sample-time skips the time column (the irregular log is then accepted)
-expect_exit 0 "$TT" identify actuator --log irregular.csv --input tau_fw --output tau --sample-time 0.004
+expect_exit 0 "$TT" identify actuator --log irregular.csv --input-col tau_fw --output-col tau --sample-time 0.004
 head -104 a.csv > tooshort.csv
-expect_exit 3 "$TT" identify actuator --log tooshort.csv --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log tooshort.csv --input-col tau_fw --output-col tau
 expect_grep 'fewer than one Welch segment' err.txt
 awk -F, -v OFS=, 'NR>4{$2="0.5"}1' short_ok.csv > const.csv
-expect_exit 3 "$TT" identify actuator --log const.csv --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log const.csv --input-col tau_fw --output-col tau
 expect_grep "column 'tau_fw'" err.txt
 expect_grep 'constant' err.txt
-expect_exit 2 "$TT" identify actuator --log a.csv --input tau_fw --output tau --overlap 1.5
-expect_exit 2 "$TT" identify actuator --log a.csv --input tau_fw --output tau --window kaiser
+expect_exit 2 "$TT" identify actuator --log a.csv --input-col tau_fw --output-col tau --overlap 1.5
+expect_exit 2 "$TT" identify actuator --log a.csv --input-col tau_fw --output-col tau --window kaiser
 
 # --- low coherence: a warning on stderr, result still given
 expect_exit 0 "$TT" synth actuator --seed 5 --duration 20 --snr 0 -o noisy.csv
-expect_exit 0 "$TT" identify actuator --log noisy.csv --input tau_fw --output tau --delay 1
+expect_exit 0 "$TT" identify actuator --log noisy.csv --input-col tau_fw --output-col tau --delay 1
 expect_grep 'warning: coherence below 0.5' err.txt
 expect_grep 'second order' out.txt
 # --- a long log (1e6 samples): progress of each step on stderr, same result for 1 and 2 threads,
 # and SIGINT during a fit: exit 130 at once, no model file (nor its temporary file)
 expect_exit 0 "$TT" synth actuator --seed 3 --duration 4000 --digits 7 -o long.csv
-expect_exit 0 "$TT" identify actuator --log long.csv --input tau_fw --output tau --delay 1 \
+expect_exit 0 "$TT" identify actuator --log long.csv --input-col tau_fw --output-col tau --delay 1 \
   --spectrum-only --threads 1 --curve c1.csv
-expect_exit 0 "$TT" identify actuator --log long.csv --input tau_fw --output tau --delay 1 \
+expect_exit 0 "$TT" identify actuator --log long.csv --input-col tau_fw --output-col tau --delay 1 \
   --spectrum-only --threads 2 --curve c2.csv
 cmp <(grep -v '^#' c1.csv) <(grep -v '^#' c2.csv)
 rm -f model.json
 set +e
-"$TT" identify actuator --log long.csv --input tau_fw --output tau --delay 1 -o model.json 2>int.err &
+"$TT" identify actuator --log long.csv --input-col tau_fw --output-col tau --delay 1 -o model.json 2>int.err &
 pid=$!
 for _ in $(seq 1 1200); do grep -q 'first-order output-error fit' int.err && break; sleep 0.1; done
 kill -INT $pid

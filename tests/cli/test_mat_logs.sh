@@ -3,10 +3,10 @@
 # data/actuator/f2_joint1.mat is f2_joint1.csv saved by Octave as the vectors time, tau_fw, tau.
 
 # --- identify actuator: the same identified model from the .mat as from the CSV
-expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input tau_fw --output tau \
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau \
   --validate "$SRC/data/actuator/f2_joint1_validation.csv" --json
 cp out.txt csv.json
-expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.mat" --input tau_fw --output tau \
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.mat" --input-col tau_fw --output-col tau \
   --validate "$SRC/data/actuator/f2_joint1_validation.csv" --json
 cp out.txt mat.json
 /usr/bin/python3 - <<'PY'
@@ -35,22 +35,22 @@ assert j["samples"] == 15001 and j["delay_samples"] == 1, (j["samples"], j["dela
 PY
 
 # --- human summary names the same model; --sample-time skips the time vector
-expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.mat" --input tau_fw --output tau
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.mat" --input-col tau_fw --output-col tau
 expect_grep 'dead time     1 sample' out.txt
-expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.mat" --input tau_fw --output tau --sample-time 0.004
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.mat" --input-col tau_fw --output-col tau --sample-time 0.004
 
 # --- bad .mat input: exit 3, naming the file (and the variables / columns)
-expect_exit 3 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.mat" --input tau_fw --output torque
+expect_exit 3 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.mat" --input-col tau_fw --output-col torque
 expect_grep "f2_joint1.mat: no column named 'torque' (columns: time, tau_fw, tau)" err.txt
 head -5 "$SRC/data/actuator/f2_joint1.csv" > text.mat
-expect_exit 3 "$TT" identify actuator --log text.mat --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log text.mat --input-col tau_fw --output-col tau
 expect_grep 'text.mat: not a MATLAB MAT-file' err.txt
 : > empty.MAT
-expect_exit 3 "$TT" identify actuator --log empty.MAT --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log empty.MAT --input-col tau_fw --output-col tau
 expect_grep 'empty.MAT: empty file' err.txt
 head -c 20000 "$SRC/data/actuator/f2_joint1.mat" > cut.mat
-expect_exit 3 "$TT" identify actuator --log cut.mat --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log cut.mat --input-col tau_fw --output-col tau
 expect_grep 'cut.mat' err.txt
-expect_exit 3 "$TT" identify actuator --log missing.mat --input tau_fw --output tau
+expect_exit 3 "$TT" identify actuator --log missing.mat --input-col tau_fw --output-col tau
 expect_grep 'missing.mat: cannot open file' err.txt
 echo "MAT logs CLI: all checks passed"

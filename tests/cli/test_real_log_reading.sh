@@ -4,12 +4,12 @@ A=$SRC/data/actuator/f2_joint1.csv
 F=$SRC/data/friction/torque_j7.csv
 
 # --- identify actuator: the reference result on the clean log
-expect_exit 0 $TT identify actuator --log $A --input tau_fw --output tau --json
+expect_exit 0 $TT identify actuator --log $A --input-col tau_fw --output-col tau --json
 cp out.txt ref.json
 
 # Header ending in two empty names (a spreadsheet export), each row with two trailing empty fields.
 awk 'BEGIN{h=0} /^#/ {print; next} { if (!h) { print $0 ",,"; h=1 } else print $0 ",," }' $A > trailing.csv
-expect_exit 0 $TT identify actuator --log trailing.csv --input tau_fw --output tau --json
+expect_exit 0 $TT identify actuator --log trailing.csv --input-col tau_fw --output-col tau --json
 expect_grep "ignored 2 trailing column(s) with an empty name" err.txt
 /usr/bin/python3 - ref.json out.txt <<'PY'
 import json, sys
@@ -20,16 +20,16 @@ PY
 # Holes: 3 empty cells and one NaN in the output column (data rows 100-103 of the log).
 awk 'BEGIN{n=0} /^#/ {print; next} { n++; if (n >= 101 && n <= 104) { split($0, c, ","); if (n == 104) c[3] = "NaN"; else c[3] = ""; print c[1] "," c[2] "," c[3] } else print }' $A > holes.csv
 # default: refused with the line, the column and the hint
-expect_exit 3 $TT identify actuator --log holes.csv --input tau_fw --output tau
+expect_exit 3 $TT identify actuator --log holes.csv --input-col tau_fw --output-col tau
 expect_grep "holes.csv:" err.txt
 expect_grep "column 'tau'" err.txt
 expect_grep "\-\-nan drop" err.txt
 # drop: the rows go, so the time grid has a gap: refused with the hint to interpolate
-expect_exit 3 $TT identify actuator --log holes.csv --input tau_fw --output tau --nan drop
+expect_exit 3 $TT identify actuator --log holes.csv --input-col tau_fw --output-col tau --nan drop
 expect_grep "dropped 4 of" err.txt
 expect_grep "nan interpolate keeps the grid" err.txt
 # interpolate: 4 cells filled, the model stays the reference's (poles within 1 %)
-expect_exit 0 $TT identify actuator --log holes.csv --input tau_fw --output tau --nan interpolate --json
+expect_exit 0 $TT identify actuator --log holes.csv --input-col tau_fw --output-col tau --nan interpolate --json
 expect_grep "4 cells interpolated linearly in time" err.txt
 /usr/bin/python3 - ref.json out.txt <<'PY'
 import json, sys
@@ -40,7 +40,7 @@ for k in ("bandwidth_3db", "dc_gain"):
     assert abs(vb - va) <= 0.01 * abs(va), (k, va, vb)
 assert b["second_order"]["fit_percent"] > 95, b["second_order"]["fit_percent"]
 PY
-expect_exit 2 $TT identify actuator --log holes.csv --input tau_fw --output tau --nan skip
+expect_exit 2 $TT identify actuator --log holes.csv --input-col tau_fw --output-col tau --nan skip
 expect_grep "expected error, drop or interpolate" err.txt
 
 # --- identify friction: the log's time column is 't'; renamed 'time' it is found by default too

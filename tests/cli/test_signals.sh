@@ -93,7 +93,7 @@ unchanged tune.json
 # --- identify actuator / friction on generated logs (long enough to be mid-run after 0.3 s)
 "$TT" synth actuator --seed 3 --duration 2000 --digits 7 -o act.csv
 interrupt "identify actuator" INT after:0.3 \
-  "$TT" identify actuator --log act.csv --input tau_fw --output tau --delay 1 -o model.json --curve c.csv
+  "$TT" identify actuator --log act.csv --input-col tau_fw --output-col tau --delay 1 -o model.json --curve c.csv
 absent model.json; absent c.csv
 "$TT" synth friction --experiment sweep --seed 2 --duration 2000 --digits 7 -o fr.csv
 interrupt "identify friction" TERM after:0.3 \

@@ -42,7 +42,7 @@ fi
 trap '[ "${KEEP:-0}" = 1 ] || rm -f "$F" "$F.part"' EXIT
 
 bytes=$(stat -c %s "$F")
-args=(identify actuator --log "$F" --input tau_fw --output tau --segment 4096)
+args=(identify actuator --log "$F" --input-col tau_fw --output-col tau --segment 4096)
 [ "$MODE" = spectrum ] && args+=(--spectrum-only)
 echo "running: $TT ${args[*]}" >&2
 /usr/bin/time -v "$TT" "${args[@]}" > /tmp/teletune_large_log.out 2> /tmp/teletune_large_log.time || {
