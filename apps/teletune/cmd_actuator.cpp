@@ -36,9 +36,10 @@ using namespace ident;
 constexpr double kPi = std::numbers::pi;
 
 constexpr const char* kMethod =
-    "dead time: argmin over d of the second-order output-error residual; F = Sxy/Sxx (Welch); "
-    "FIR by least squares; K/(s+p) and (b1 s + b0)/(s^2 + a1 s + a0) by output error on the "
-    "ZOH-discretised model (Ceres, Levenberg-Marquardt)";
+    "dead time: argmin over d of each order's output-error residual; F = Sxy/Sxx (Welch); "
+    "FIR by least squares; K/(s+p), (b1 s + b0)/(s^2 + a1 s + a0) and (b2 s^2 + b1 s + b0)/"
+    "(s^3 + a2 s^2 + a1 s + a0) by output error on the ZOH-discretised model (Ceres, "
+    "Levenberg-Marquardt); order and dead time selected by AIC";
 
 Window parse_window(const std::string& s) {
   if (s == "hann" || s == "hanning") return Window::kHann;
@@ -55,11 +56,26 @@ const char* window_name(Window w) {
   return "?";
 }
 
-ActuatorModel parse_model(const std::string& s) {
+/// --model: a forced model, or nullopt for "auto" (the AIC selection).
+std::optional<ActuatorModel> parse_model(const std::string& s) {
+  if (s == "auto") return std::nullopt;
+  if (s == "third" || s == "third_order" || s == "3") return ActuatorModel::kThirdOrder;
   if (s == "second" || s == "second_order" || s == "2") return ActuatorModel::kSecondOrder;
   if (s == "first" || s == "first_order" || s == "1") return ActuatorModel::kFirstOrder;
   if (s == "fir") return ActuatorModel::kFir;
-  throw UsageError(fmt::format("--model '{}': expected first, second or fir", s));
+  throw UsageError(fmt::format("--model '{}': expected auto, first, second, third (or 1, 2, 3) or fir", s));
+}
+ActuatorModel model_of_order(int m) {
+  return m == 1 ? ActuatorModel::kFirstOrder : m == 3 ? ActuatorModel::kThirdOrder : ActuatorModel::kSecondOrder;
+}
+const char* model_key(ActuatorModel m) {
+  switch (m) {
+    case ActuatorModel::kFir: return "fir";
+    case ActuatorModel::kFirstOrder: return "first_order";
+    case ActuatorModel::kSecondOrder: return "second_order";
+    case ActuatorModel::kThirdOrder: return "third_order";
+  }
+  return "?";
 }
 
 double parse_db(const std::string& s, const std::string& opt) {
@@ -210,7 +226,12 @@ struct IdentifyActuatorCmd {
   std::size_t segment = 256;
   bool json = false, spectrum_only = false;
   unsigned threads = 0;
-  std::string curve_file, plot_file, model = "second", tuning_in, out_file, frd_file;
+  std::string curve_file, plot_file, model = "auto", tuning_in, out_file, frd_file;
+  // The model written by -o (and marked "used" in the JSON): --model, or with --model auto the
+  // AIC selection (select_common_order); set once the joints are identified.
+  std::optional<ActuatorModel> forced;
+  ActuatorModel used = ActuatorModel::kSecondOrder;
+  std::size_t runs_ = 1;  // joints identified
   std::optional<double> T_ctrl;  // the --tuning file's controller sample time [s]
 
   struct JointRun {
@@ -242,7 +263,7 @@ struct IdentifyActuatorCmd {
     opt.welch.segment_length = segment;
     opt.welch.threads = threads;
     opt.validate();
-    const ActuatorModel chosen = parse_model(model);
+    forced = parse_model(model);
     if (!tuning_in.empty() && out_file.empty())
       throw UsageError("--tuning IN.json needs -o OUT.json (the input file is never overwritten)");
     if (sample_time && !(*sample_time > 0 && std::isfinite(*sample_time)))
@@ -284,12 +305,12 @@ struct IdentifyActuatorCmd {
         v.fail("missing required key (the controller sample time the dead time is converted to)", "sample_time");
       T_ctrl = v.number("sample_time");
       if (!(*T_ctrl > 0)) v.fail(fmt::format("expected a number > 0, got {}", *T_ctrl), "sample_time");
-      if (chosen == ActuatorModel::kFir &&
+      if (forced == ActuatorModel::kFir &&
           std::abs(log.sample_time - *T_ctrl) > tuning_file::kSampleTimeRelTolerance * std::max(log.sample_time, *T_ctrl))
         throw InputError(InputLocation(log_file),
                          fmt::format("sample time {:.6g} s differs from {}'s sample_time {:.6g} s: FIR taps are per "
-                                     "log sample and do not hold at the controller's sample time; use --model first "
-                                     "or second",
+                                     "log sample and do not hold at the controller's sample time; use --model auto, "
+                                     "first, second or third",
                                      log.sample_time, tuning_in, *T_ctrl));
     }
     std::optional<ActuatorLog> vlog;
@@ -302,6 +323,7 @@ struct IdentifyActuatorCmd {
     }
 
     std::vector<JointRun> runs;
+    runs_ = joints.size();
     const auto started = std::chrono::steady_clock::now();
     for (std::size_t i = 0; i < joints.size(); ++i) {
       JointRun r;
@@ -349,8 +371,14 @@ struct IdentifyActuatorCmd {
       runs.push_back(std::move(r));
     }
 
+    if (!spectrum_only) {
+      std::vector<const ActuatorIdentResult*> results;
+      for (const auto& r : runs) results.push_back(&r.result);
+      const int m = select_common_order(results);
+      used = forced ? *forced : model_of_order(m == 0 ? 2 : m);
+    }
     if (T_ctrl && !spectrum_only)
-      for (auto& r : runs) r.dead_time = tuning_file::convert_dead_time(r.result.delay_samples, log.sample_time, *T_ctrl);
+      for (auto& r : runs) r.dead_time = tuning_file::convert_dead_time(used_delay(r), log.sample_time, *T_ctrl);
     if (json)
       print_json(runs, log);
     else
@@ -369,19 +397,17 @@ struct IdentifyActuatorCmd {
       for (const auto& r : runs) {
         const std::string who = r.joint ? fmt::format("joint {}: ", r.joint) : std::string();
         if (!r.result.any_accepted())
-          throw ComputationError(fmt::format("{}every model was rejected (FIR: {}; first order: {}; second order: {}); "
-                                             "no file written",
-                                             who, r.result.fir.reason, r.result.first.reason, r.result.second.reason));
+          throw ComputationError(fmt::format("{}every model was rejected (FIR: {}; first order: {}; second order: {}; "
+                                             "third order: {}); no file written",
+                                             who, r.result.fir.reason, r.result.first.reason, r.result.second.reason,
+                                             r.result.third.reason));
         const auto& a = r.result;
-        const bool ok = chosen == ActuatorModel::kFir ? a.fir.accepted
-                        : chosen == ActuatorModel::kFirstOrder ? a.first.accepted
-                                                               : a.second.accepted;
+        const bool ok = used == ActuatorModel::kFir ? a.fir.accepted : a.continuous(order_of(used)).accepted;
         if (!out_file.empty() && !ok)
-          throw ComputationError(fmt::format("{}the --model {} chosen for -o was rejected ({}); not written to {}", who,
-                                             model,
-                                             chosen == ActuatorModel::kFir ? a.fir.reason
-                                             : chosen == ActuatorModel::kFirstOrder ? a.first.reason
-                                                                                   : a.second.reason,
+          throw ComputationError(fmt::format("{}the {} model {} for -o was rejected ({}); not written to {}", who,
+                                             model_key(used), forced ? "chosen by --model" : "selected by AIC",
+                                             used == ActuatorModel::kFir ? a.fir.reason
+                                                                         : a.continuous(order_of(used)).reason,
                                              out_file));
       }
     std::vector<std::string> inputs;
@@ -390,8 +416,17 @@ struct IdentifyActuatorCmd {
     if (!curve_file.empty()) write_curve(runs, inputs);
     if (!frd_file.empty()) write_frd(runs, inputs);
     if (!plot_file.empty()) write_plot(runs);
-    if (!out_file.empty()) write_model(runs, log, chosen, inputs);
+    if (!out_file.empty()) write_model(runs, log, used, inputs);
     return 0;
+  }
+
+  static int order_of(ActuatorModel m) {
+    return m == ActuatorModel::kFirstOrder ? 1 : m == ActuatorModel::kThirdOrder ? 3 : m == ActuatorModel::kFir ? 0 : 2;
+  }
+  /// Dead time (log samples) of the model written by -o: the continuous model's own d_m; the FIR
+  /// has none (its taps start at lag 0).
+  int used_delay(const JointRun& r) const {
+    return used == ActuatorModel::kFir ? 0 : r.result.continuous(order_of(used)).delay;
   }
 
   Json joint_json(const JointRun& r) const {
@@ -407,8 +442,11 @@ struct IdentifyActuatorCmd {
                   {"overlap_samples", opt.welch.overlap_samples()},
                   {"segments", a.spectrum.segments}};
     if (spectrum_only) return j;
-    j["delay_samples"] = a.delay_samples;  // log samples
-    j["dead_time_s"] = a.delay_samples * a.sample_time;
+    // The dead time of the continuous model used (written by -o): each order has its own (its
+    // "delay_samples" below); with --model fir that of the AIC-selected continuous model.
+    const int dly = used == ActuatorModel::kFir ? a.delay_samples : used_delay(r);
+    j["delay_samples"] = dly;  // log samples
+    j["dead_time_s"] = dly * a.sample_time;
     if (r.dead_time) {  // with --tuning: in controller samples at the file's sample time
       j["controller_sample_time"] = *T_ctrl;
       j["dead_time_samples"] = r.dead_time->ok ? Json(r.dead_time->samples) : Json(nullptr);
@@ -418,16 +456,22 @@ struct IdentifyActuatorCmd {
     j["delay_samples_counts"] =
         "whole log samples of dead time beyond the zero-order hold's one-sample step of the continuous models "
         "(a strictly proper ZOH model already lags one sample: a one-sample read delay is 1); dead_time_s = "
-        "delay_samples * sample_time. fir.delay_samples: the FIR's own, the first lag (from 0, ZOH step "
-        "included) whose tap differs from 0 at 99 %";
+        "delay_samples * sample_time. The top-level delay_samples is the dead time of the model used (-o); "
+        "first_order/second_order/third_order.delay_samples: each order's own (the argmin of its residual). "
+        "fir.delay_samples: the FIR's own, the first lag (from 0, ZOH step included) whose tap differs from 0 "
+        "at 99 %";
     j["fir"] = fir_json(a.fir, a.sample_time);
     j["first_order"] = first_json(a.first);
     j["second_order"] = second_json(a.second);
+    j["third_order"] = second_json(a.third);
     // Standard deviations (delta method from the output-error covariance) and the 99 % Bode band.
-    for (auto [key, cs] : {std::pair{"first_order", &a.first}, std::pair{"second_order", &a.second}}) {
+    for (auto [key, cs] : {std::pair{"first_order", &a.first}, std::pair{"second_order", &a.second},
+                           std::pair{"third_order", &a.third}}) {
+      j[key]["delay_samples"] = cs->delay;
+      j[key]["dead_time_s"] = cs->delay * a.sample_time;
       j[key]["uncertainty"] = uncertainty_json(*cs);
       if (!cs->covariance.empty())
-        j[key]["bode_band"] = bode_band_json(bode_band(*cs, a.spectrum.omega, a.sample_time, a.delay_samples));
+        j[key]["bode_band"] = bode_band_json(bode_band(*cs, a.spectrum.omega, a.sample_time, cs->delay));
     }
     j["estimation_samples"] = a.samples;
     if (r.validation)
@@ -443,6 +487,7 @@ struct IdentifyActuatorCmd {
       j["fir"]["validation_fit_percent"] = json_number(r.validation->fir);
       j["first_order"]["validation_fit_percent"] = json_number(r.validation->first);
       j["second_order"]["validation_fit_percent"] = json_number(r.validation->second);
+      j["third_order"]["validation_fit_percent"] = json_number(r.validation->third);
     }
     j["excitation"] = {{"pe_order", a.excitation.pe_order},
                        {"pe_order_tested", a.excitation.tested},
@@ -461,10 +506,29 @@ struct IdentifyActuatorCmd {
         const auto& c = a.candidates[static_cast<std::size_t>(i)];
         return {{"order", c.order}, {"delay_samples", c.delay}, {"aic", json_number(c.aic)}};
       };
-      j["order_selection"] = {{"criterion", "AIC = N ln(SSE/N) + 2k; FPE = SSE/N (1 + k/N)/(1 - k/N)"},
-                              {"candidates", t},
-                              {"best_fir", best(a.best_fir)},
-                              {"best_continuous", best(a.best_continuous)}};
+      Json sel = best(a.best_continuous);
+      if (!sel.is_null()) {
+        sel["model"] = model_key(model_of_order(a.selected_order()));
+        sel["criterion"] = "aic";
+        sel["accepted"] = a.continuous(a.selected_order()).accepted;
+      }
+      j["order_selection"] = {
+          {"criterion", "AIC = N ln(SSE/N) + 2k; FPE = SSE/N (1 + k/N)/(1 - k/N)"},
+          {"selection", "the continuous (order, dead time) with the least AIC (MATLAB selstruc 'aic'); FIR lengths "
+                        "compete in the table (best_fir) but a model file needs a continuous filter"},
+          {"candidates", t},
+          {"best_fir", best(a.best_fir)},
+          {"best_continuous", best(a.best_continuous)},
+          {"selected", sel},
+          {"used", {{"model", model_key(used)},
+                    {"by", forced ? "--model" : runs_ > 1 ? "auto: least AIC summed over the joints" : "auto"}}}};
+      // Each model says whether it is the selected one and whether -o writes it.
+      for (int m = 1; m <= 3; ++m) {
+        const char* key = model_key(model_of_order(m));
+        j[key]["selected"] = a.selected_order() == m;
+        j[key]["used"] = used == model_of_order(m);
+      }
+      j["fir"]["used"] = used == ActuatorModel::kFir;
     }
     Json bands = Json::array();
     for (auto [lo, hi] : a.low_coherence_bands) bands.push_back(Json::array({lo, hi}));
@@ -514,8 +578,8 @@ struct IdentifyActuatorCmd {
                  window_name(opt.welch.window), opt.welch.segment_length, opt.welch.overlap_samples(),
                  a.spectrum.segments);
       if (spectrum_only) continue;
-      fmt::print("  dead time     {} sample{} ({:.4g} s)", a.delay_samples, a.delay_samples == 1 ? "" : "s",
-                 a.delay_samples * a.sample_time);
+      const int dly = used == ActuatorModel::kFir ? a.delay_samples : used_delay(r);
+      fmt::print("  dead time     {} sample{} ({:.4g} s)", dly, dly == 1 ? "" : "s", dly * a.sample_time);
       if (r.dead_time && r.dead_time->ok)
         fmt::print(" = {} controller sample{} at T = {:.6g} s", r.dead_time->samples,
                    r.dead_time->samples == 1 ? "" : "s", *T_ctrl);
@@ -534,39 +598,53 @@ struct IdentifyActuatorCmd {
       fmt::print("  FIR ({} taps, lags 0..{}, first significant lag {}) [{}], DC gain {:.4g}, fit {:.2f} %{}\n",
                  a.fir.model.taps.size(), a.fir.model.taps.size() - 1, a.fir.delay_samples, taps,
                  a.fir.dc_gain, a.fir.fit_percent, vfit(r.validation ? r.validation->fir : 0));
-      fmt::print("  first order   {} / ({}): pole {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}\n",
+      // A model's dead time is printed where it differs from the one reported above.
+      const int shown = used == ActuatorModel::kFir ? a.delay_samples : used_delay(r);
+      auto own_delay = [&](const ContinuousSummary& cs) {
+        return cs.delay == shown ? std::string() : fmt::format(" (dead time {} samples)", cs.delay);
+      };
+      fmt::print("  first order   {} / ({}): pole {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}{}\n",
                  fmt_poly(a.first.tf.num), fmt_poly(a.first.tf.den), fmt_pole(a.first.poles[0]),
                  a.first.dc_gain, fmt_w(a.first.bandwidth_3db), a.first.fit_percent,
-                 vfit(r.validation ? r.validation->first : 0));
+                 vfit(r.validation ? r.validation->first : 0), own_delay(a.first));
       std::string ps;
       for (auto p : a.second.poles) ps += (ps.empty() ? "" : ", ") + fmt_pole(p);
-      fmt::print("  second order  ({}) / ({}): poles {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}\n",
+      fmt::print("  second order  ({}) / ({}): poles {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}{}\n",
                  fmt_poly(a.second.tf.num), fmt_poly(a.second.tf.den), ps, a.second.dc_gain,
                  fmt_w(a.second.bandwidth_3db), a.second.fit_percent,
-                 vfit(r.validation ? r.validation->second : 0));
+                 vfit(r.validation ? r.validation->second : 0), own_delay(a.second));
+      std::string ps3;
+      for (auto p : a.third.poles) ps3 += (ps3.empty() ? "" : ", ") + fmt_pole(p);
+      fmt::print("  third order   ({}) / ({}): poles {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}{}\n",
+                 fmt_poly(a.third.tf.num), fmt_poly(a.third.tf.den), ps3, a.third.dc_gain,
+                 fmt_w(a.third.bandwidth_3db), a.third.fit_percent,
+                 vfit(r.validation ? r.validation->third : 0), own_delay(a.third));
       fmt::print("  excitation    persistently exciting of order {}{} (tested up to {}); {:.0f} % of the bins with "
                  "coherence >= {:g}\n",
                  a.excitation.pe_order, a.excitation.pe_order == a.excitation.tested ? " or more" : "",
                  a.excitation.tested, 100 * a.coherent_fraction, opt.coherence_threshold);
       for (auto [name, ok, why] : {std::tuple{"FIR", a.fir.accepted, a.fir.reason},
                                    std::tuple{"first order", a.first.accepted, a.first.reason},
-                                   std::tuple{"second order", a.second.accepted, a.second.reason}})
+                                   std::tuple{"second order", a.second.accepted, a.second.reason},
+                                   std::tuple{"third order", a.third.accepted, a.third.reason}})
         if (!ok) fmt::print("  REJECTED      {}: {}\n", name, why);
       if (a.best_fir >= 0 && a.best_continuous >= 0) {
         const auto& bf = a.candidates[static_cast<std::size_t>(a.best_fir)];
         const auto& bc = a.candidates[static_cast<std::size_t>(a.best_continuous)];
-        fmt::print("  AIC           best FIR {} taps (lags 0..{}); best continuous order {} at dead time {} "
-                   "({} candidates, --json lists them)\n",
-                   bf.order, bf.order - 1, bc.order, bc.delay, a.candidates.size());
+        fmt::print("  AIC           best FIR {} taps (lags 0..{}); selected: continuous order {} at dead time {} "
+                   "({} candidates, --json lists them); -o writes the {} model ({})\n",
+                   bf.order, bf.order - 1, bc.order, bc.delay, a.candidates.size(), model_key(used),
+                   forced ? "--model" : runs_ > 1 ? "auto, AIC summed over the joints" : "auto");
       }
       auto rs = [](const ResidualAnalysis& q) {
         return fmt::format("{} (max |r_e| {:.3g}), {} (max |r_eu| {:.3g})", q.whiteness_pass ? "white" : "NOT white",
                            q.max_autocorrelation, q.independence_pass ? "independent" : "NOT independent",
                            q.max_cross_correlation);
       };
-      fmt::print("  residuals     {} lags, simultaneous 99 % band {:.3g}: FIR {}; first order {}; second order {}\n",
+      fmt::print("  residuals     {} lags, simultaneous 99 % band {:.3g}: FIR {}; first order {}; second order {}; "
+                 "third order {}\n",
                  a.second.residuals.lags, a.second.residuals.simultaneous_bound_99, rs(a.fir.residuals),
-                 rs(a.first.residuals), rs(a.second.residuals));
+                 rs(a.first.residuals), rs(a.second.residuals), rs(a.third.residuals));
     }
   }
 
@@ -577,18 +655,19 @@ struct IdentifyActuatorCmd {
     for (const char* c : {"w", "freq_hz", "mag", "phase_deg", "coherence", "pxx", "pyy"}) head.push_back(c);
     if (!spectrum_only)
       for (const char* c : {"fir_mag", "fir_phase_deg", "first_mag", "first_phase_deg", "second_mag",
-                            "second_phase_deg"})
+                            "second_phase_deg", "third_mag", "third_phase_deg"})
         head.push_back(c);
     f.stream() << csv_row(head) << "\n";
     auto deg = [](std::complex<double> z) { return std::arg(z) * 180.0 / kPi; };
     for (const auto& r : runs) {
       const auto& a = r.result;
       const auto& S = a.spectrum;
-      std::vector<std::complex<double>> hf, h1, h2;
-      if (!spectrum_only) {
+      std::vector<std::complex<double>> hf, h1, h2, h3;
+      if (!spectrum_only) {  // each continuous model with its own dead time
         hf = a.fir.model.response(S.omega, a.sample_time);
-        h1 = a.first.tf.response_zoh(S.omega, a.sample_time, a.delay_samples);
-        h2 = a.second.tf.response_zoh(S.omega, a.sample_time, a.delay_samples);
+        h1 = a.first.tf.response_zoh(S.omega, a.sample_time, a.first.delay);
+        h2 = a.second.tf.response_zoh(S.omega, a.sample_time, a.second.delay);
+        h3 = a.third.tf.response_zoh(S.omega, a.sample_time, a.third.delay);
       }
       for (std::size_t k = 0; k < S.omega.size(); ++k) {
         std::vector<std::string> row;
@@ -597,7 +676,8 @@ struct IdentifyActuatorCmd {
                          S.Sxx[k], S.Syy[k]})
           row.push_back(csv_number(v));
         if (!spectrum_only)
-          for (double v : {std::abs(hf[k]), deg(hf[k]), std::abs(h1[k]), deg(h1[k]), std::abs(h2[k]), deg(h2[k])})
+          for (double v : {std::abs(hf[k]), deg(hf[k]), std::abs(h1[k]), deg(h1[k]), std::abs(h2[k]), deg(h2[k]),
+                           std::abs(h3[k]), deg(h3[k])})
             row.push_back(csv_number(v));
         f.stream() << csv_row(row) << "\n";
       }
@@ -621,9 +701,13 @@ struct IdentifyActuatorCmd {
           m.den[0] = 1.0;
           c.models.push_back(m);
         }
-        const double delay = a.delay_samples * a.sample_time;
-        if (a.first.accepted) c.models.push_back({"first_order", a.first.tf.num, a.first.tf.den, 0.0, delay});
-        if (a.second.accepted) c.models.push_back({"second_order", a.second.tf.num, a.second.tf.den, 0.0, delay});
+        const double Ts = a.sample_time;
+        if (a.first.accepted)
+          c.models.push_back({"first_order", a.first.tf.num, a.first.tf.den, 0.0, a.first.delay * Ts});
+        if (a.second.accepted)
+          c.models.push_back({"second_order", a.second.tf.num, a.second.tf.den, 0.0, a.second.delay * Ts});
+        if (a.third.accepted)
+          c.models.push_back({"third_order", a.third.tf.num, a.third.tf.den, 0.0, a.third.delay * Ts});
       }
       chans.push_back(std::move(c));
     }
@@ -694,13 +778,14 @@ struct IdentifyActuatorCmd {
       if (r.dead_time) j["dead_time_samples"] = 0;
       j["log_dead_time_samples"] = 0;
     } else {
-      j["dead_time_s"] = r.dead_time ? r.dead_time->seconds : a.delay_samples * a.sample_time;
+      const int d = a.continuous(order_of(m)).delay;
+      j["dead_time_s"] = r.dead_time ? r.dead_time->seconds : d * a.sample_time;
       if (r.dead_time) j["dead_time_samples"] = r.dead_time->samples;
-      j["log_dead_time_samples"] = a.delay_samples;
+      j["log_dead_time_samples"] = d;
     }
     Json body = m == ActuatorModel::kFir           ? fir_json(a.fir, a.sample_time)
                 : m == ActuatorModel::kFirstOrder ? first_json(a.first)
-                                                  : second_json(a.second);
+                                                  : second_json(a.continuous(order_of(m)));
     // Only the keys the tuning-file reader knows (control_io read_actuator): the diagnostics
     // (residual_analysis, accepted, ...) stay in the --json report.
     for (const char* k : {"taps", "gain", "pole", "numerator", "denominator", "poles", "dc_gain", "bandwidth_3db",
@@ -712,7 +797,7 @@ struct IdentifyActuatorCmd {
   void write_model(const std::vector<JointRun>& runs, const ActuatorLog& log, ActuatorModel m,
                    const std::vector<std::string>& inputs) const {
     Json sec;
-    sec["model"] = m == ActuatorModel::kFir ? "fir" : m == ActuatorModel::kFirstOrder ? "first_order" : "second_order";
+    sec["model"] = model_key(m);
     sec["description"] =
         m == ActuatorModel::kFir
             ? "tau[k] = sum_i taps[i] tau_fw[k - log_dead_time_samples - i] at log_sample_time"
@@ -870,7 +955,10 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
                   "and python-control: .mat (MATLAB 5) by extension, else CSV with columns omega_rad_s, real, imag, "
                   "magnitude, phase_deg, coherence (see README)");
     a->add_option("--plot", cmd->plot_file, "Bode magnitude plot of data and models (PNG or SVG, Fig. 6.4)");
-    a->add_option("--model", cmd->model, "Model written by -o: first, second (default) or fir");
+    a->add_option("--model", cmd->model,
+                  "Model written by -o: auto (default: the continuous order and dead time with the least AIC; "
+                  "over several joints the order with the least summed AIC), first, second, third (or 1, 2, 3) "
+                  "or fir");
     a->add_option("--tuning", cmd->tuning_in, "Tuning file to extend with section \"actuator\" (needs -o)");
     a->add_option("-o,--out", cmd->out_file, "Output: the extended tuning file, or (without --tuning) a model file");
     reg.push_back({a, [cmd] { return cmd->run(); }});

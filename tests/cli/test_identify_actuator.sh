@@ -70,7 +70,47 @@ expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" -
 expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau -o model.json --model fir
 expect_grep '"teletune-actuator-model"' model.json
 expect_grep '"taps"' model.json
-expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau --model third -o m.json
+expect_exit 2 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau --model fourth -o m.json
+
+# --- order selection by AIC (--model auto, the default): the planted order is selected and written,
+# the candidate table (orders 1-3 at every dead time, FIR lengths) is in the JSON; --model forces one
+for f in f1 f2; do
+  expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/${f}_joint1.csv" --input-col tau_fw --output-col tau \
+    --max-delay 3 --json -o auto_$f.json
+  mv out.txt sel_$f.json
+done
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau \
+  --max-delay 3 --model third -o third.json
+/usr/bin/python3 - <<'PY'
+import json
+for f, order, key in (("f1", 1, "first_order"), ("f2", 2, "second_order")):
+    j = json.load(open(f"sel_{f}.json"))["joints"][0]
+    s = j["order_selection"]
+    assert s["selected"]["order"] == order and s["selected"]["model"] == key, (f, s["selected"])
+    assert s["selected"]["criterion"] == "aic" and s["selected"]["delay_samples"] == 1, s["selected"]
+    assert s["used"] == {"model": key, "by": "auto"}, s["used"]
+    cont = [c for c in s["candidates"] if c["family"] == "continuous"]
+    assert sorted({(c["order"], c["delay_samples"]) for c in cont}) == [(m, d) for m in (1, 2, 3) for d in range(4)], cont
+    assert min(c["aic"] for c in cont) == s["selected"]["aic"]
+    assert any(c["family"] == "fir" for c in s["candidates"])
+    assert j[key]["selected"] and j[key]["used"] and not j["fir"]["used"]
+    assert j["delay_samples"] == j[key]["delay_samples"] == 1
+    for m in ("first_order", "second_order", "third_order"):
+        assert "residual_analysis" in j[m] and "uncertainty" in j[m] and "validation_fit_percent" in j[m], m
+    assert len(j["third_order"]["denominator"]) == 4
+    written = json.load(open(f"auto_{f}.json"))["actuator"]
+    assert written["model"] == key, written["model"]
+    assert written["joints"][0]["denominator"] == j[key]["denominator"]
+    assert written["joints"][0]["log_dead_time_samples"] == 1
+t = json.load(open("third.json"))["actuator"]
+assert t["model"] == "third_order" and len(t["joints"][0]["denominator"]) == 4, t
+PY
+# a tuning file with a third-order actuator loads (check-config)
+expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --ks-margin 0.9 -q -o tt.json
+expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau \
+  --max-delay 3 --tuning tt.json -o t3.json --model 3
+expect_exit 0 "$TT" check-config t3.json --json
+expect_grep '"actuator": true' out.txt
 
 # --- bad input: each a clear error, exit 3, naming file/line/column
 head -300 a.csv > short_ok.csv

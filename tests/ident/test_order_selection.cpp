@@ -47,6 +47,6 @@ TEST(OrderSelection, PlantedFirLengthAndSecondOrderDelay) {
     EXPECT_EQ(b.delay, 1);
     int continuous = 0;
     for (const auto& c : r.candidates) continuous += c.family == "continuous";
-    EXPECT_EQ(continuous, 10);  // orders 1, 2 at dead times 0..4
+    EXPECT_EQ(continuous, 15);  // orders 1, 2, 3 at dead times 0..4
   }
 }

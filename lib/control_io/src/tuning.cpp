@@ -68,15 +68,16 @@ int int_0_1000(const JsonView& j, const std::string& key) {
 std::vector<ActuatorJoint> read_actuator(const JsonView& sec, double T, std::vector<LoadNote>& notes) {
   sec.only_keys({"model", "description", "log_sample_time", "sample_time", "method", "joints"});
   const std::string model = sec.string("model");
-  if (model != "first_order" && model != "second_order" && model != "fir")
-    sec.fail(fmt::format("expected \"first_order\", \"second_order\" or \"fir\", got \"{}\"", model), "model");
+  if (model != "first_order" && model != "second_order" && model != "third_order" && model != "fir")
+    sec.fail(fmt::format("expected \"first_order\", \"second_order\", \"third_order\" or \"fir\", got \"{}\"", model),
+             "model");
   bool seen_ts = false, seen_delay = false;
   const std::string ts_key = aliased(sec, "log_sample_time", "sample_time", notes, seen_ts);
   const double T_log = ts_key.empty() ? 0.0 : positive(sec, ts_key);
   const bool same_clock = T_log == 0.0 || same_sample_time(T_log, T);
   if (model == "fir" && !same_clock)
     sec.fail(fmt::format("FIR taps are per log sample ({} = {} s) and do not hold at the file's sample_time {} s: "
-                         "identify a continuous model (first_order, second_order) for this controller",
+                         "identify a continuous model (first_order, second_order, third_order) for this controller",
                          ts_key, T_log, T),
              "model");
   std::vector<ActuatorJoint> out;

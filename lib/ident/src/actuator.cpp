@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -12,6 +13,8 @@
 
 namespace teletune::ident {
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::vector<double> residual(const std::vector<double>& y, const std::vector<double>& yhat) {
   std::vector<double> e(y.size());
@@ -24,6 +27,7 @@ ContinuousSummary summarise(const OeFitResult& f, const std::vector<double>& u,
                             const ResidualOptions& ro) {
   ContinuousSummary s;
   s.tf = f.tf;
+  s.delay = delay;
   s.poles = f.tf.poles();
   s.dc_gain = f.tf.dc_gain();
   s.bandwidth_3db = f.tf.bandwidth_3db();
@@ -124,38 +128,41 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
   r.sample_time = Ts;
   r.samples = u.size();
 
-  // 1. Dead time: argmin of the second-order output-error residual.
+  // 1. Dead time per continuous order: argmin of its output-error residual.
+  int dm[4] = {0, 0, 0, 0};  // d_m, m = 1..3
   if (opt.fixed_delay >= 0) {
-    r.delay_samples = opt.fixed_delay;
+    dm[1] = dm[2] = dm[3] = opt.fixed_delay;
   } else {
     OeFitOptions quick = opt.fit;
     quick.multi_start = false;
-    double best = std::numeric_limits<double>::infinity();
+    double best[4] = {0, kInf, kInf, kInf};
     for (int d = 0; d <= opt.max_delay; ++d) {
       check_interrupted();
       if (opt.progress)
         opt.progress(fmt::format("dead-time search: d = {} ({} of {})", d, d + 1, opt.max_delay + 1));
-      double sse = std::numeric_limits<double>::infinity();
-      try {
-        sse = fit_output_error(u, y, Ts, d, 2, quick).sse;
-      } catch (const ComputationError&) {
-      }
-      r.delay_sse.push_back(sse);
-      if (std::isfinite(sse)) r.candidates.push_back({"continuous", 2, d, 4, sse, 0, 0});
-      try {
-        const double s1 = fit_output_error(u, y, Ts, d, 1, quick).sse;
-        if (std::isfinite(s1)) r.candidates.push_back({"continuous", 1, d, 2, s1, 0, 0});
-      } catch (const ComputationError&) {
-      }
-      if (sse < best) {
-        best = sse;
-        r.delay_samples = d;
+      for (int m : {2, 1, 3}) {
+        double sse = kInf;
+        try {
+          sse = fit_output_error(u, y, Ts, d, m, quick).sse;
+        } catch (const ComputationError&) {
+        }
+        if (m == 2) r.delay_sse.push_back(sse);
+        if (std::isfinite(sse)) r.candidates.push_back({"continuous", m, d, 2 * m, sse, 0, 0});
+        if (sse < best[m]) {
+          best[m] = sse;
+          dm[m] = d;
+        }
       }
     }
-    if (!std::isfinite(best))
+    if (!std::isfinite(best[2]))
       throw ComputationError("dead-time search: no output-error fit succeeded for any delay");
+    for (int m : {1, 3})
+      if (!std::isfinite(best[m])) dm[m] = dm[2];
   }
-  const int d = r.delay_samples;
+  // The FIR's length (d + fir_taps, as (6.10)) and the excitation order use the second-order
+  // dead time, as before the order selection: they do not depend on which order AIC selects.
+  const int d = dm[2];
+  r.delay_samples = d;  // until the selection below
 
   // 2. Empirical response and coherence (6.8)-(6.9).
   if (opt.progress) opt.progress("Welch estimate and FIR");
@@ -215,33 +222,64 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
   check_model(r.fir.accepted, r.fir.reason, r.fir.fit_percent, d + opt.fir_taps,
               fmt::format("{}-tap FIR", d + opt.fir_taps), r.excitation);
 
-  // 4. Continuous models by output error on the ZOH discretisation (6.11)-(6.12).
-  for (int order : {1, 2}) {
-    if (opt.progress) opt.progress(order == 1 ? "first-order output-error fit" : "second-order output-error fit");
-    ContinuousSummary& cs = order == 1 ? r.first : r.second;
+  // 4. Continuous models by output error on the ZOH discretisation (6.11)-(6.12), order 3 beside.
+  static const char* const kWhat[4] = {"", "first-order model K/(s+p)", "second-order model", "third-order model"};
+  for (int order : {1, 2, 3}) {
+    if (opt.progress) opt.progress(fmt::format("{} output-error fit", order == 1 ? "first-order" : order == 2 ? "second-order" : "third-order"));
+    ContinuousSummary& cs = r.continuous(order);
+    const int dd = dm[order];
     try {
-      cs = summarise(fit_output_error(u, y, Ts, d, order, opt.fit), u, y, Ts, d, opt.residuals);
+      OeFitResult f = fit_output_error(u, y, Ts, dd, order, opt.fit);
+      if (order == 3 && r.second.accepted && r.second.tf.order() == 2) {
+        // Also start from the second-order fit with a fast real pole P/(s + P) in series (P = 4
+        // and 10 times the fastest pole's magnitude): the nested model the data already support,
+        // so the order-3 fit does not end in a worse basin than order 2 reached.
+        double wmax = 0;
+        for (auto p : r.second.poles) wmax = std::max(wmax, std::abs(p));
+        for (double k : {4.0, 10.0}) {
+          const double P = k * wmax;
+          const auto& n2 = r.second.tf.num;
+          const auto& d2 = r.second.tf.den;
+          if (!(P > 0) || !std::isfinite(P)) continue;
+          const ContinuousTf start = third_order(0.0, P * n2[0], P * n2[1], d2[1] + P, d2[2] + P * d2[1], P * d2[2]);
+          try {
+            OeFitResult g = fit_output_error_from(u, y, Ts, dd, start, opt.fit);
+            if (g.sse < f.sse) f = g;
+          } catch (const Error&) {
+          }
+        }
+      }
+      cs = summarise(f, u, y, Ts, dd, opt.residuals);
       cs.accepted = true;
     } catch (const ComputationError& e) {
       const double nan = std::numeric_limits<double>::quiet_NaN();
-      cs.tf = order == 1 ? first_order(nan, nan) : second_order(nan, nan, nan, nan);
-      cs.poles = cs.tf.poles();
+      cs.tf = order == 1   ? first_order(nan, nan)
+              : order == 2 ? second_order(nan, nan, nan, nan)
+                           : third_order(nan, nan, nan, nan, nan, nan);
+      cs.delay = dd;
+      cs.poles.assign(static_cast<std::size_t>(order), {nan, nan});
       cs.dc_gain = cs.bandwidth_3db = cs.fit_percent = nan;
       cs.converged = false;
       reject(cs.accepted, cs.reason, fmt::format("the fit failed: {}", e.what()));
     }
-    check_model(cs.accepted, cs.reason, cs.fit_percent, 2 * order,
-                order == 1 ? "first-order model K/(s+p)" : "second-order model", r.excitation);
+    check_model(cs.accepted, cs.reason, cs.fit_percent, 2 * order, kWhat[order], r.excitation);
   }
-  // 5b. Order selection table.
-  if (opt.fixed_delay >= 0)
-    for (const ContinuousSummary* cs : {&r.first, &r.second})
-      if (std::isfinite(cs->fit_percent)) {
-        const std::vector<double> yhat = cs->tf.simulate_zoh(u, Ts, d);
-        double sse = 0;
-        for (std::size_t k = 0; k < y.size(); ++k) sse += (y[k] - yhat[k]) * (y[k] - yhat[k]);
-        r.candidates.push_back({"continuous", cs->tf.order(), d, 2 * cs->tf.order(), sse, 0, 0});
-      }
+  // 5b. Order selection table: the final (multi-start) fit replaces its quick candidate when
+  // lower, or is the candidate (with --delay, no search ran).
+  for (int order : {1, 2, 3}) {
+    const ContinuousSummary& cs = r.continuous(order);
+    if (!std::isfinite(cs.fit_percent)) continue;
+    const std::vector<double> yhat = cs.tf.simulate_zoh(u, Ts, cs.delay);
+    double sse = 0;
+    for (std::size_t k = 0; k < y.size(); ++k) sse += (y[k] - yhat[k]) * (y[k] - yhat[k]);
+    auto it = std::find_if(r.candidates.begin(), r.candidates.end(), [&](const OrderCandidate& c) {
+      return c.family == "continuous" && c.order == order && c.delay == cs.delay;
+    });
+    if (it == r.candidates.end())
+      r.candidates.push_back({"continuous", order, cs.delay, 2 * order, sse, 0, 0});
+    else
+      it->sse = std::min(it->sse, sse);
+  }
   {
     const int lmax = opt.fir_max_taps > 0 ? opt.fir_max_taps : std::min(64, std::max(2 * (d + opt.fir_taps), 12));
     for (int L = 1; L <= lmax; ++L) {
@@ -265,6 +303,10 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
       int& best = c.family == "fir" ? r.best_fir : r.best_continuous;
       if (best < 0 || c.aic < r.candidates[static_cast<std::size_t>(best)].aic) best = static_cast<int>(i);
     }
+    // The selected model is the best candidate's order at its own dead time d_m; its final fit
+    // is at that d_m (the candidate's SSE is the minimum over d for its order, so the AIC
+    // minimum over (m, d) lies at d = d_m).
+    if (r.best_continuous >= 0) r.delay_samples = r.continuous(r.selected_order()).delay;
   }
   {
     const auto& c = r.spectrum.coherence;
@@ -277,10 +319,18 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
       r.warnings.push_back(fmt::format("{} model rejected: {}",
                                        m == &r.fir.reason ? "FIR" : m == &r.first.reason ? "first-order" : "second-order",
                                        *m));
+  // The third-order candidate is over-parameterised on most actuators (a near pole-zero
+  // cancellation, a flat valley the iterations wander along): its rejection and an unconverged
+  // fit are warnings only when it is the selected model (its JSON says so in any case).
+  const bool third_selected = r.selected_order() == 3;
+  if (third_selected && !r.third.reason.empty())
+    r.warnings.push_back(fmt::format("third-order model rejected: {}", r.third.reason));
   if (!r.first.converged)
     r.warnings.push_back("first-order fit stopped before convergence (iteration limit)");
   if (!r.second.converged)
     r.warnings.push_back("second-order fit stopped before convergence (iteration limit)");
+  if (third_selected && !r.third.converged)
+    r.warnings.push_back("third-order fit stopped before convergence (iteration limit)");
   if (opt.fixed_delay < 0 && d == opt.max_delay)
     r.warnings.push_back(fmt::format(
         "the dead time found is the largest one tried ({} samples): raise the maximum delay", d));
@@ -294,8 +344,9 @@ ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector
     throw InputError({}, "validation data: input and output must have the same, non-zero length");
   ValidationFits v;
   v.fir = r.fir.model.taps.empty() ? std::numeric_limits<double>::quiet_NaN() : fit_percent(y, r.fir.model.simulate(u));
-  v.first = fit_percent(y, r.first.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
-  v.second = fit_percent(y, r.second.tf.simulate_zoh(u, r.sample_time, r.delay_samples));
+  v.first = fit_percent(y, r.first.tf.simulate_zoh(u, r.sample_time, r.first.delay));
+  v.second = fit_percent(y, r.second.tf.simulate_zoh(u, r.sample_time, r.second.delay));
+  v.third = fit_percent(y, r.third.tf.simulate_zoh(u, r.sample_time, r.third.delay));
   return v;
 }
 
@@ -330,8 +381,9 @@ ValidationFits validate_actuator_tail(const ActuatorIdentResult& r, const std::v
   ValidationFits v;
   v.fir = r.fir.model.taps.empty() ? std::numeric_limits<double>::quiet_NaN()
                                    : fit_percent(yv, tail(r.fir.model.simulate(u)));
-  v.first = fit_percent(yv, tail(r.first.tf.simulate_zoh(u, r.sample_time, r.delay_samples)));
-  v.second = fit_percent(yv, tail(r.second.tf.simulate_zoh(u, r.sample_time, r.delay_samples)));
+  v.first = fit_percent(yv, tail(r.first.tf.simulate_zoh(u, r.sample_time, r.first.delay)));
+  v.second = fit_percent(yv, tail(r.second.tf.simulate_zoh(u, r.sample_time, r.second.delay)));
+  v.third = fit_percent(yv, tail(r.third.tf.simulate_zoh(u, r.sample_time, r.third.delay)));
   return v;
 }
 
@@ -348,7 +400,46 @@ bool reject_on_validation(ActuatorIdentResult& r, const ValidationFits& v) {
   one(r.fir.accepted, r.fir.reason, v.fir, "FIR");
   one(r.first.accepted, r.first.reason, v.first, "first-order");
   one(r.second.accepted, r.second.reason, v.second, "second-order");
+  one(r.third.accepted, r.third.reason, v.third, "third-order");
   return any;
+}
+
+int ActuatorIdentResult::selected_order() const {
+  return best_continuous >= 0 ? candidates[static_cast<std::size_t>(best_continuous)].order : 0;
+}
+const ContinuousSummary& ActuatorIdentResult::continuous(int order) const {
+  if (order == 1) return first;
+  if (order == 2) return second;
+  if (order == 3) return third;
+  throw UsageError(fmt::format("continuous model of order {}: expected 1, 2 or 3", order));
+}
+ContinuousSummary& ActuatorIdentResult::continuous(int order) {
+  return const_cast<ContinuousSummary&>(std::as_const(*this).continuous(order));
+}
+
+int select_common_order(const std::vector<const ActuatorIdentResult*>& joints) {
+  double total[4] = {0, 0, 0, 0};
+  bool have[4] = {false, !joints.empty(), !joints.empty(), !joints.empty()};
+  bool accepted[4] = {false, true, true, true};
+  for (const ActuatorIdentResult* r : joints)
+    for (int m = 1; m <= 3; ++m) {
+      double best = kInf;
+      for (const auto& c : r->candidates)
+        if (c.family == "continuous" && c.order == m) best = std::min(best, c.aic);
+      if (std::isfinite(best))
+        total[m] += best;
+      else
+        have[m] = false;  // an order some joint could not fit is not common to all
+      accepted[m] = accepted[m] && r->continuous(m).accepted;
+    }
+  auto pick = [&](bool only_accepted) {
+    int p = 0;
+    for (int m = 1; m <= 3; ++m)
+      if (have[m] && (!only_accepted || accepted[m]) && (p == 0 || total[m] < total[p])) p = m;
+    return p;
+  };
+  const int p = pick(true);
+  return p != 0 ? p : pick(false);
 }
 
 std::size_t holdout_split(std::size_t n, double fraction, std::size_t min_est, std::size_t min_val) {

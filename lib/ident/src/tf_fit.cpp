@@ -56,7 +56,7 @@ void discretise(const T* q, double Ts, Eigen::Matrix<T, N, N>& Ad, Eigen::Matrix
     M(0, 0) = -q[1] * Ts;  // A = -p
     M(0, 1) = q[0] * Ts;   // B = K
     C(0, 0) = T(1.0);
-  } else {
+  } else if constexpr (N == 2) {
     // Controllable canonical form: A = [0 1; -a0 -a1], B = [0; 1], C = [b0 b1].
     M(0, 1) = T(Ts);
     M(1, 0) = -q[3] * Ts;
@@ -64,6 +64,17 @@ void discretise(const T* q, double Ts, Eigen::Matrix<T, N, N>& Ad, Eigen::Matrix
     M(1, 2) = T(Ts);
     C(0, 0) = q[1];
     C(0, 1) = q[0];
+  } else {
+    // q = {b2, b1, b0, a2, a1, a0}: A = [0 1 0; 0 0 1; -a0 -a1 -a2], B = [0; 0; 1], C = [b0 b1 b2].
+    M(0, 1) = T(Ts);
+    M(1, 2) = T(Ts);
+    M(2, 0) = -q[5] * Ts;
+    M(2, 1) = -q[4] * Ts;
+    M(2, 2) = -q[3] * Ts;
+    M(2, 3) = T(Ts);
+    C(0, 0) = q[2];
+    C(0, 1) = q[1];
+    C(0, 2) = q[0];
   }
   const Eigen::Matrix<T, N + 1, N + 1> E = expm<T, N + 1>(M);
   Ad = E.template topLeftCorner<N, N>();
@@ -187,11 +198,96 @@ class OeCost final : public ceres::CostFunction {
 std::vector<double> params_of(const ContinuousTf& tf) {
   if (tf.order() == 1 && tf.num.size() == 1) return {tf.num[0], tf.den[1]};
   if (tf.order() == 2 && tf.num.size() == 2) return {tf.num[0], tf.num[1], tf.den[1], tf.den[2]};
-  throw UsageError("only K/(s+p) and (b1 s + b0)/(s^2 + a1 s + a0) models are supported");
+  if (tf.order() == 3 && tf.num.size() == 3) return {tf.num[0], tf.num[1], tf.num[2], tf.den[1], tf.den[2], tf.den[3]};
+  throw UsageError("only K/(s+p), (b1 s + b0)/(s^2 + a1 s + a0) and (b2 s^2 + b1 s + b0)/(s^3 + a2 s^2 + a1 s + a0) "
+                   "models are supported");
 }
 
 ContinuousTf tf_of(const std::vector<double>& q) {
-  return q.size() == 2 ? first_order(q[0], q[1]) : second_order(q[0], q[1], q[2], q[3]);
+  if (q.size() == 2) return first_order(q[0], q[1]);
+  if (q.size() == 4) return second_order(q[0], q[1], q[2], q[3]);
+  return third_order(q[0], q[1], q[2], q[3], q[4], q[5]);
+}
+
+/// Roots of a real polynomial (descending coefficients, leading != 0): eigenvalues of the
+/// companion matrix, each polished by two Newton steps on the polynomial.
+std::vector<std::complex<double>> poly_roots(const std::vector<double>& c) {
+  const int n = static_cast<int>(c.size()) - 1;
+  if (n < 1) return {};
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
+  for (int j = 0; j < n; ++j) M(0, j) = -c[static_cast<std::size_t>(j + 1)] / c[0];
+  for (int i = 1; i < n; ++i) M(i, i - 1) = 1.0;
+  Eigen::EigenSolver<Eigen::MatrixXd> es(M, false);
+  std::vector<std::complex<double>> r;
+  for (int i = 0; i < n; ++i) {
+    std::complex<double> z = es.eigenvalues()(i);
+    for (int it = 0; it < 2; ++it) {
+      std::complex<double> p = 0, dp = 0;
+      for (double a : c) {
+        dp = dp * z + p;
+        p = p * z + a;
+      }
+      if (std::abs(dp) > 0 && std::isfinite(std::abs(p / dp))) z -= p / dp;
+    }
+    r.push_back(z);
+  }
+  return r;
+}
+
+/// Order-3 output-error fit in the stable parameterisation r = {b2, b1, b0, c, a, b} with
+///   s^3 + a2 s^2 + a1 s + a0 = (s + c)(s^2 + a s + b),  c, a, b > 0,
+/// i.e. a2 = c + a, a1 = a c + b, a0 = b c. Every stable cubic has a real root (-c) and a stable
+/// quadratic factor, so the bounds c, a, b > 0 describe exactly the stable models (the
+/// coefficient bounds a_i > 0 alone do not: Routh-Hurwitz also needs a2 a1 > a0). The cost is
+/// OeCost<3> in coefficients, its Jacobian mapped by dq/dr.
+class FactoredThirdOrderCost final : public ceres::CostFunction {
+ public:
+  explicit FactoredThirdOrderCost(ceres::CostFunction* inner) : inner_(inner) {
+    set_num_residuals(inner->num_residuals());
+    mutable_parameter_block_sizes()->push_back(6);
+  }
+  bool Evaluate(double const* const* params, double* r, double** jac) const override {
+    const double* x = params[0];
+    const double c = x[3], a = x[4], b = x[5];
+    const double q[6] = {x[0], x[1], x[2], c + a, a * c + b, b * c};
+    const double* qp[] = {q};
+    if (!(jac && jac[0])) return inner_->Evaluate(qp, r, nullptr);
+    const auto m = static_cast<std::size_t>(num_residuals());
+    std::vector<double> jq(m * 6);
+    double* jqp[] = {jq.data()};
+    if (!inner_->Evaluate(qp, r, jqp)) return false;
+    // dq/dr: identity on b2, b1, b0; d(a2, a1, a0)/d(c, a, b) = [1 1 0; a c 1; b 0 c].
+    const double D[3][3] = {{1, 1, 0}, {a, c, 1}, {b, 0, c}};
+    for (std::size_t i = 0; i < m; ++i) {
+      double* out = jac[0] + i * 6;
+      const double* in = jq.data() + i * 6;
+      for (int k = 0; k < 3; ++k) out[k] = in[k];
+      for (int k = 0; k < 3; ++k) out[3 + k] = in[3] * D[0][k] + in[4] * D[1][k] + in[5] * D[2][k];
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<ceres::CostFunction> inner_;
+};
+
+/// r = {b2, b1, b0, c, a, b} of a third-order model (c: the real root with the largest
+/// magnitude, the quadratic factor by deflation). False if the model is not stable.
+bool factor_third_order(const ContinuousTf& tf, std::vector<double>& x) {
+  const std::vector<std::complex<double>> p = poly_roots(tf.den);
+  int real = -1;
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(p[static_cast<std::size_t>(i)].imag()) <= 1e-9 * std::abs(p[static_cast<std::size_t>(i)]) &&
+        (real < 0 || std::abs(p[static_cast<std::size_t>(i)]) > std::abs(p[static_cast<std::size_t>(real)])))
+      real = i;
+  if (real < 0) return false;
+  const double c = -p[static_cast<std::size_t>(real)].real();
+  const double lead = tf.den[0];
+  const double a2 = tf.den[1] / lead, a1 = tf.den[2] / lead;
+  // (s^3 + a2 s^2 + a1 s + a0) / (s + c) = s^2 + (a2 - c) s + (a1 - c (a2 - c))
+  const double a = a2 - c, b = a1 - c * a;
+  x = {tf.num[0] / lead, tf.num[1] / lead, tf.num[2] / lead, c, a, b};
+  return std::isfinite(a) && std::isfinite(b) && std::isfinite(c);
 }
 
 template <int N>
@@ -250,6 +346,9 @@ ContinuousTf first_order(double K, double p) { return {{K}, {1.0, p}}; }
 ContinuousTf second_order(double b1, double b0, double a1, double a0) {
   return {{b1, b0}, {1.0, a1, a0}};
 }
+ContinuousTf third_order(double b2, double b1, double b0, double a2, double a1, double a0) {
+  return {{b2, b1, b0}, {1.0, a2, a1, a0}};
+}
 
 std::complex<double> ContinuousTf::operator()(std::complex<double> s) const {
   std::complex<double> n = 0, d = 0;
@@ -278,7 +377,16 @@ std::vector<std::complex<double>> ContinuousTf::poles() const {
     if (r1.real() < r2.real()) std::swap(r1, r2);
     return {r1, r2};
   }
-  throw UsageError("poles: only first- and second-order models are supported");
+  if (order() == 3) {
+    std::vector<std::complex<double>> r = poly_roots(den);
+    for (auto& z : r)  // a real root is real (no rounding-level imaginary part)
+      if (std::abs(z.imag()) <= 1e-12 * std::abs(z)) z = z.real();
+    std::sort(r.begin(), r.end(), [](std::complex<double> x, std::complex<double> y) {
+      return x.imag() != y.imag() ? x.imag() > y.imag() : x.real() > y.real();
+    });
+    return r;
+  }
+  throw UsageError("poles: only models of order 1 to 3 are supported");
 }
 
 double ContinuousTf::bandwidth_3db() const {
@@ -300,16 +408,44 @@ double ContinuousTf::bandwidth_3db() const {
     const double u = (-B + std::sqrt(disc)) / (2 * A);
     return u > 0 ? std::sqrt(u) : inf;
   }
-  throw UsageError("bandwidth: only first- and second-order models are supported");
+  if (order() == 3) {
+    // With u = w^2, |N(jw)|^2 and |D(jw)|^2 are polynomials in u (N(s) N(-s) at s^2 = -u); the
+    // band edge is the smallest positive root of P(u) = (g0^2/2) |D|^2 - |N|^2, P(0) = -b0^2/2 < 0.
+    auto mag2 = [](const std::vector<double>& c) {  // coefficients of |c(jw)|^2 in u, ascending
+      const std::size_t n = c.size() - 1;
+      std::vector<double> asc(c.rbegin(), c.rend());  // asc[i]: coefficient of s^i
+      std::vector<double> out(n + 1, 0.0);
+      for (std::size_t i = 0; i <= n; ++i)
+        for (std::size_t j = 0; j <= n; ++j) {
+          if ((i + j) % 2) continue;
+          // s^i (-s)^j = (-1)^j s^(i+j) = (-1)^j (-u)^((i+j)/2)
+          const std::size_t k = (i + j) / 2;
+          const double sign = ((j + k) % 2) ? -1.0 : 1.0;
+          out[k] += sign * asc[i] * asc[j];
+        }
+      return out;
+    };
+    const std::vector<double> d2 = mag2(den), n2 = mag2(num);
+    std::vector<double> P(d2.size(), 0.0);  // ascending in u
+    for (std::size_t k = 0; k < d2.size(); ++k) P[k] = 0.5 * g0 * g0 * d2[k] - (k < n2.size() ? n2[k] : 0.0);
+    const std::vector<double> Pd(P.rbegin(), P.rend());
+    double best = inf;
+    for (std::complex<double> z : poly_roots(Pd))
+      if (std::abs(z.imag()) <= 1e-8 * std::abs(z) && z.real() > 0) best = std::min(best, z.real());
+    return std::isfinite(best) ? std::sqrt(best) : inf;
+  }
+  throw UsageError("bandwidth: only models of order 1 to 3 are supported");
 }
 
 std::vector<double> ContinuousTf::simulate_zoh(const std::vector<double>& u, double Ts,
                                                int delay) const {
+  if (order() == 3) return simulate_n<3>(*this, u, Ts, delay);
   return order() == 1 ? simulate_n<1>(*this, u, Ts, delay) : simulate_n<2>(*this, u, Ts, delay);
 }
 
 std::vector<std::complex<double>> ContinuousTf::response_zoh(const std::vector<double>& omega,
                                                              double Ts, int delay) const {
+  if (order() == 3) return response_n<3>(*this, omega, Ts, delay);
   return order() == 1 ? response_n<1>(*this, omega, Ts, delay)
                       : response_n<2>(*this, omega, Ts, delay);
 }
@@ -322,13 +458,13 @@ void OeFitOptions::validate() const {
 
 bool arx_initial_guess(const std::vector<double>& u, const std::vector<double>& y, double Ts,
                        int delay, int order, ContinuousTf& guess) {
-  if (order != 1 && order != 2) return false;
+  if (order < 1 || order > 3) return false;
   const long n = static_cast<long>(std::min(u.size(), y.size()));
   const long first = delay + order;
   if (n - first < 4L * order) return false;
   const int cols = 2 * order;
   detail::StreamingLeastSquares lsq(cols);  // O(1) memory on a long log
-  double a[4];
+  double a[6];
   for (long k = first; k < n; ++k) {
     for (int i = 1; i <= order; ++i) {
       a[i - 1] = y[static_cast<std::size_t>(k - i)];
@@ -344,6 +480,31 @@ bool arx_initial_guess(const std::vector<double>& u, const std::vector<double>& 
     if (!(alpha > 0 && alpha < 1)) return false;
     const double p = -std::log(alpha) / Ts;
     guess = first_order(beta * p / (1 - alpha), p);
+    return true;
+  }
+  if (order == 3) {
+    // Poles: roots of z^3 - c1 z^2 - c2 z - c3, each mapped by s = ln(z) / T; a real z must be in
+    // (0, 1) (a negative one has no real continuous counterpart), a complex pair inside the circle.
+    const std::vector<std::complex<double>> zs = poly_roots({1.0, -c(0), -c(1), -c(2)});
+    std::vector<std::complex<double>> ss;
+    for (std::complex<double> z : zs) {
+      if (!(std::abs(z) < 1) || std::abs(z) == 0) return false;
+      if (std::abs(z.imag()) <= 1e-12 * std::abs(z)) {
+        if (!(z.real() > 0)) return false;
+        z = z.real();
+      }
+      ss.push_back(std::log(z) / Ts);
+    }
+    // den = (s - s1)(s - s2)(s - s3), real up to rounding
+    std::complex<double> e1 = 0, e2 = 0, e3 = 1;
+    for (auto v : ss) e1 += v;
+    e2 = ss[0] * ss[1] + ss[0] * ss[2] + ss[1] * ss[2];
+    e3 = ss[0] * ss[1] * ss[2];
+    const double a2 = -e1.real(), a1 = e2.real(), a0 = -e3.real();
+    const double den = 1 - c(0) - c(1) - c(2);
+    const double g = std::abs(den) > 1e-12 ? (c(3) + c(4) + c(5)) / den : 1.0;
+    if (!std::isfinite(g) || !(a2 > 0) || !(a1 > 0) || !(a0 > 0) || !(a2 * a1 > a0)) return false;
+    guess = third_order(0.0, 0.0, g * a0, a2, a1, a0);
     return true;
   }
   // y[k] = c1 y[k-1] + c2 y[k-2] + ...: poles are roots of z^2 - c1 z - c2.
@@ -382,10 +543,16 @@ OeFitResult fit_output_error_from(const std::vector<double>& u, const std::vecto
                                  "fit a part of the log", u.size(), std::numeric_limits<int>::max()));
   std::vector<double> q = params_of(start);
   const int order = start.order();
+  if (order == 3 && !factor_third_order(start, q))
+    throw UsageError("output-error fit: the third-order starting model has no real pole");
   // Start inside the feasible (stable) region.
-  for (std::size_t i = (order == 1 ? 1 : 2); i < q.size(); ++i) q[i] = std::max(q[i], 10 * kMinRate);
+  for (std::size_t i = static_cast<std::size_t>(order); i < q.size(); ++i) q[i] = std::max(q[i], 10 * kMinRate);
   ceres::Problem problem;
-  if (order == 1) {
+  if (order == 3) {
+    problem.AddResidualBlock(
+        new FactoredThirdOrderCost(new OeCost<3>(u.data(), y.data(), u.size(), Ts, delay)), nullptr, q.data());
+    for (int i = 3; i < 6; ++i) problem.SetParameterLowerBound(q.data(), i, kMinRate);
+  } else if (order == 1) {
     problem.AddResidualBlock(new OeCost<1>(u.data(), y.data(), u.size(), Ts, delay), nullptr, q.data());
     problem.SetParameterLowerBound(q.data(), 1, kMinRate);
   } else {
@@ -410,7 +577,10 @@ OeFitResult fit_output_error_from(const std::vector<double>& u, const std::vecto
   ceres::Solve(so, &problem, &summary);
   check_interrupted();  // an interrupt ended the solve: exit 128 + signal, not a wrong result
   OeFitResult r;
-  r.tf = tf_of(q);
+  if (order == 3)
+    r.tf = third_order(q[0], q[1], q[2], q[3] + q[4], q[4] * q[3] + q[5], q[5] * q[3]);
+  else
+    r.tf = tf_of(q);
   r.sse = 2 * summary.final_cost;
   r.iterations = static_cast<int>(summary.iterations.size());
   r.converged = summary.termination_type == ceres::CONVERGENCE;
@@ -421,7 +591,7 @@ OeFitResult fit_output_error_from(const std::vector<double>& u, const std::vecto
 
 OeFitResult fit_output_error(const std::vector<double>& u, const std::vector<double>& y, double Ts,
                              int delay, int order, const OeFitOptions& opt) {
-  if (order != 1 && order != 2) throw UsageError("output-error fit: order must be 1 or 2");
+  if (order < 1 || order > 3) throw UsageError("output-error fit: order must be 1, 2 or 3");
   std::vector<ContinuousTf> starts;
   ContinuousTf g;
   double gain = 1.0;
@@ -433,8 +603,11 @@ OeFitResult fit_output_error(const std::vector<double>& u, const std::vector<dou
     const double nyq = std::numbers::pi / Ts;
     for (double f : {0.05, 0.2, 0.5}) {
       const double wn = f * nyq;
-      starts.push_back(order == 1 ? first_order(gain * wn, wn)
-                                  : second_order(0.0, gain * wn * wn, 1.6 * wn, wn * wn));
+      if (order == 3)  // (s + wn)(s^2 + 1.6 wn s + wn^2)
+        starts.push_back(third_order(0.0, 0.0, gain * wn * wn * wn, 2.6 * wn, 2.6 * wn * wn, wn * wn * wn));
+      else
+        starts.push_back(order == 1 ? first_order(gain * wn, wn)
+                                    : second_order(0.0, gain * wn * wn, 1.6 * wn, wn * wn));
     }
   }
   OeFitResult best;
@@ -476,8 +649,10 @@ std::vector<double> oe_covariance(const std::vector<double>& u, const std::vecto
   std::unique_ptr<ceres::CostFunction> cost;
   if (k == 2)
     cost = std::make_unique<OeCost<1>>(u.data(), y.data(), u.size(), Ts, delay);
-  else
+  else if (k == 4)
     cost = std::make_unique<OeCost<2>>(u.data(), y.data(), u.size(), Ts, delay);
+  else
+    cost = std::make_unique<OeCost<3>>(u.data(), y.data(), u.size(), Ts, delay);
   const int m = cost->num_residuals();
   std::vector<double> r(static_cast<std::size_t>(m)), jac(static_cast<std::size_t>(m * k));
   const double* params[] = {q.data()};
@@ -486,11 +661,19 @@ std::vector<double> oe_covariance(const std::vector<double>& u, const std::vecto
   Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jac.data(), m, k);
   double sse = 0;
   for (double v : r) sse += v * v;  // the compressed residuals keep the sum of squares
-  const Eigen::MatrixXd JtJ = J.transpose() * J;
+  // Columns scaled to unit norm before the inversion (S^-1 (J S)^T (J S) S^-1 = J^T J): the
+  // coefficients of an order-3 model span many decades (a0 ~ |p|^3), which J^T J's raw
+  // condition number would otherwise add to the problem's own.
+  Eigen::VectorXd scale = J.colwise().norm().transpose();
+  for (int i = 0; i < k; ++i)
+    if (!(scale(i) > 0) || !std::isfinite(scale(i))) return {};
+  const Eigen::MatrixXd Js = J * scale.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd JtJ = Js.transpose() * Js;
   Eigen::LDLT<Eigen::MatrixXd> ldlt(JtJ);
   if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return {};
-  const Eigen::MatrixXd C =
+  const Eigen::MatrixXd Cs =
       ldlt.solve(Eigen::MatrixXd::Identity(k, k)) * (sse / static_cast<double>(u.size() - static_cast<std::size_t>(k)));
+  const Eigen::MatrixXd C = scale.cwiseInverse().asDiagonal() * Cs * scale.cwiseInverse().asDiagonal();
   std::vector<double> out(static_cast<std::size_t>(k * k));
   for (int i = 0; i < k; ++i)
     for (int j = 0; j < k; ++j) out[static_cast<std::size_t>(i * k + j)] = C(i, j);

@@ -1,22 +1,29 @@
 #pragma once
 // Identification of the actuator input filter between the feed-forward torque tau_fw (input u)
 // and the torque applied to the motor tau (output y), thesis 6.3.1:
-//   1. dead time d (whole samples): the d in [0, max_delay] that minimises the output-error
-//      residual of the second-order ZOH model (a cross-correlation peak would be biased by the
-//      filter's own lag). The ZOH model of a strictly proper filter already lags one sample, so
-//      the thesis's one-sample read delay tau(t) = tau_fw(t - 1) appears as d = 1;
+//   1. dead time (whole samples), per continuous order m = 1, 2, 3: the d_m in [0, max_delay]
+//      that minimises the output-error residual of the order-m ZOH model (a cross-correlation
+//      peak would be biased by the filter's own lag). The ZOH model of a strictly proper filter
+//      already lags one sample, so the thesis's one-sample read delay tau(t) = tau_fw(t - 1)
+//      appears as d = 1. `delay_samples` is the dead time of the selected model (5b);
 //   2. the empirical response F = Sxy/Sxx (6.8) and coherence, Welch-averaged (spectral.hpp);
 //   3. an FIR model (6.10) by least squares (fir.hpp) over the lags 0 .. d + fir_taps - 1: from
 //      the first possible lag, so a small leading tap before the dead time d chosen for the
 //      continuous models is not cut off; its own dead time is the first lag whose tap differs
 //      from 0 at 99 % (FirSummary::delay_samples);
-//   4. K/(s+p) (6.12) and (b1 s + b0)/(s^2 + a1 s + a0) (6.11) by output error (tf_fit.hpp);
+//   4. K/(s+p) (6.12), (b1 s + b0)/(s^2 + a1 s + a0) (6.11) and a third-order model
+//      (b2 s^2 + b1 s + b0)/(s^3 + a2 s^2 + a1 s + a0), each at its own dead time d_m, by
+//      output error (tf_fit.hpp);
 //   5. fits 100 (1 - ||y - yhat|| / ||y - mean y||) % on these data and on validation data;
 //   5b. order and delay selection (OrderCandidate): AIC = N ln(SSE/N) + 2k and FPE =
 //      SSE/N (1 + k/N)/(1 - k/N) (Ljung 16.4) over FIR lengths 1..fir_max_taps from lag 0
-//      (k = taps) and continuous orders 1-2 at every dead time tried (k = 2m); the table and the
-//      AIC-best of each family are reported (the models above stay those of --fir-taps and the
-//      dead-time search);
+//      (k = taps) and continuous orders 1-3 at every dead time tried (k = 2m). The selected
+//      model is the AIC minimum over the continuous candidates (`best_continuous`, MATLAB's
+//      selstruc(V, 'aic') convention; AIC rather than FPE because AIC adds over independent logs,
+//      which the multi-joint choice of one order needs, and the two rank alike for k << N:
+//      N ln FPE = AIC + O(k^2/N)). The FIR family competes in the table (`best_fir`) but is not
+//      what a controller or simulator can use at another sample time: FIR lengths are reported,
+//      continuous models are selected;
 //   6. residual analysis of every model (residuals.hpp, MATLAB's resid);
 //   7. acceptance: a model is rejected (accepted = false, with the reason) when it fits worse
 //      than the mean (fit < 0 %), when its fit failed, when the input is not persistently
@@ -38,7 +45,7 @@
 
 namespace teletune::ident {
 
-enum class ActuatorModel { kFir, kFirstOrder, kSecondOrder };
+enum class ActuatorModel { kFir, kFirstOrder, kSecondOrder, kThirdOrder };
 
 struct ActuatorIdentOptions {
   WelchOptions welch;                ///< Hann, 256 samples, 50 % overlap
@@ -70,6 +77,7 @@ struct FirSummary {
 
 struct ContinuousSummary {
   ContinuousTf tf;
+  int delay = 0;  ///< dead time d_m in log samples beyond the ZOH step (item 1)
   std::vector<std::complex<double>> poles;  ///< rad/s
   double dc_gain = 0;
   double bandwidth_3db = 0;  ///< rad/s, -3 dB relative to the DC gain (inf if none)
@@ -79,7 +87,8 @@ struct ContinuousSummary {
   ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
   bool accepted = true;        ///< false: see reason (item 7 above)
   std::string reason;          ///< why the model is rejected (empty if accepted)
-  /// Parameter covariance (oe_covariance: {K, p} or {b1, b0, a1, a0}, row-major) and the
+  /// Parameter covariance (oe_covariance: {K, p}, {b1, b0, a1, a0} or {b2, b1, b0, a2, a1, a0},
+  /// row-major) and the
   /// standard deviations it implies (delta method); NaN where unavailable.
   std::vector<double> covariance;
   double dc_gain_std = 0, bandwidth_std = 0;
@@ -100,7 +109,7 @@ enum class IdentStatus { kOk, kWarning };
 
 struct OrderCandidate {
   std::string family;  ///< "fir" or "continuous"
-  int order = 0;       ///< FIR: taps (lags 0..order-1); continuous: 1 or 2
+  int order = 0;       ///< FIR: taps (lags 0..order-1); continuous: 1, 2 or 3
   int delay = 0;       ///< continuous: dead time in samples (beyond the ZOH step); FIR: 0
   int parameters = 0;  ///< k
   double sse = 0, aic = 0, fpe = 0;
@@ -111,18 +120,23 @@ struct ActuatorIdentResult {
   std::vector<std::string> warnings;  ///< e.g. the band where coherence is low
   double sample_time = 0;             ///< s
   std::size_t samples = 0;
-  int delay_samples = 0;
+  int delay_samples = 0;              ///< dead time of the selected model (log samples)
   std::vector<double> delay_sse;      ///< second-order output-error SSE per tried dead time
   CrossSpectrum spectrum;
   std::vector<std::pair<double, double>> low_coherence_bands;  ///< [w_lo, w_hi] rad/s
   Excitation excitation;         ///< persistence of excitation of the input (order tested: max(taps, 6))
   double coherent_fraction = 0;  ///< share of the bins above DC with coherence >= the threshold
   /// True when at least one model is accepted.
-  bool any_accepted() const { return fir.accepted || first.accepted || second.accepted; }
+  bool any_accepted() const { return fir.accepted || first.accepted || second.accepted || third.accepted; }
   FirSummary fir;
-  ContinuousSummary first, second;
+  ContinuousSummary first, second, third;
   std::vector<OrderCandidate> candidates;  ///< 5b: every FIR length and (order, dead time) tried
   int best_fir = -1, best_continuous = -1;  ///< indices into candidates of the AIC minima
+  /// The selected continuous model (5b): the order of candidates[best_continuous] (0 if none).
+  int selected_order() const;
+  /// The summary of continuous order m (1..3).
+  const ContinuousSummary& continuous(int order) const;
+  ContinuousSummary& continuous(int order);
 };
 
 /// Runs steps 1-5 on equally spaced samples. Throws InputError for unusable data (lengths,
@@ -131,8 +145,15 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
                                       double sample_time, const ActuatorIdentOptions& options = {});
 
 struct ValidationFits {
-  double fir = 0, first = 0, second = 0;  ///< fit percent of each model on the other data
+  double fir = 0, first = 0, second = 0, third = 0;  ///< fit percent of each model on the other data
 };
+
+/// The order a model file gets when none is forced (5b), one for all joints' logs: the
+/// continuous order m minimising the sum over the joints of min over d of AIC(m, d) (independent
+/// logs: the log-likelihoods add, and so do their AICs), among the orders whose model every joint
+/// accepted (item 7; if none is accepted by all, among every order); 0 if there is no continuous
+/// candidate. For one joint whose AIC-best model is accepted it is selected_order().
+int select_common_order(const std::vector<const ActuatorIdentResult*>& joints);
 /// Simulates each identified model (with its dead time) on another log.
 ValidationFits validate_actuator(const ActuatorIdentResult& r, const std::vector<double>& u,
                                  const std::vector<double>& y);
