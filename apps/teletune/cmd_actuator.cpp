@@ -195,20 +195,30 @@ Json second_json(const ContinuousSummary& s) {
               {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
 }
 
-/// A required column option `name` with a deprecated hidden alias `old` (one release, issue 16)
-/// that prints "teletune identify actuator: warning: --input is deprecated, use --input-col";
-/// giving both is a usage error.
-void add_column_option(CLI::App* app, const std::string& name, const std::string& old, std::string& value,
-                       const std::string& help) {
-  CLI::Option* now = app->add_option(name, value, help);
-  CLI::Option* dep = app->add_option(old, value, "Deprecated alias of " + name)->group("");
-  dep->each([name, old](const std::string&) {
-    std::cerr << "teletune identify actuator: warning: " << old << " is deprecated, use " << name << "\n";
-  });
-  app->parse_complete_callback([now, dep, name, old] {
-    if (now->count() + dep->count() == 0) throw CLI::RequiredError(name);
-    if (now->count() > 0 && dep->count() > 0)
-      throw CLI::ArgumentMismatch(fmt::format("give {} only ({} is its deprecated name)", name, old));
+/// Required column options `name` with deprecated hidden aliases `old` (one release, issue 16)
+/// that print "teletune identify actuator: warning: --input is deprecated, use --input-col";
+/// giving both names of one option is a usage error. One parse-complete callback checks every
+/// pair (an app has one such callback).
+struct ColumnOption {
+  std::string name, old, help;
+  std::string* value;
+};
+void add_column_options(CLI::App* app, const std::vector<ColumnOption>& cols) {
+  std::vector<std::tuple<CLI::Option*, CLI::Option*, std::string, std::string>> pairs;
+  for (const auto& c : cols) {
+    CLI::Option* now = app->add_option(c.name, *c.value, c.help);
+    CLI::Option* dep = app->add_option(c.old, *c.value, "Deprecated alias of " + c.name)->group("");
+    dep->each([name = c.name, old = c.old](const std::string&) {
+      std::cerr << "teletune identify actuator: warning: " << old << " is deprecated, use " << name << "\n";
+    });
+    pairs.emplace_back(now, dep, c.name, c.old);
+  }
+  app->parse_complete_callback([pairs] {
+    for (const auto& [now, dep, name, old] : pairs) {
+      if (now->count() + dep->count() == 0) throw CLI::RequiredError(name);
+      if (now->count() > 0 && dep->count() > 0)
+        throw CLI::ArgumentMismatch(fmt::format("give {} only ({} is its deprecated name)", name, old));
+    }
   });
 }
 
@@ -467,6 +477,7 @@ struct IdentifyActuatorCmd {
     // Standard deviations (delta method from the output-error covariance) and the 99 % Bode band.
     for (auto [key, cs] : {std::pair{"first_order", &a.first}, std::pair{"second_order", &a.second},
                            std::pair{"third_order", &a.third}}) {
+      j[key]["pole_zero_cancellation"] = cs->pole_zero_cancellation.empty() ? Json(nullptr) : Json(cs->pole_zero_cancellation);
       j[key]["delay_samples"] = cs->delay;
       j[key]["dead_time_s"] = cs->delay * a.sample_time;
       j[key]["uncertainty"] = uncertainty_json(*cs);
@@ -514,8 +525,9 @@ struct IdentifyActuatorCmd {
       }
       j["order_selection"] = {
           {"criterion", "AIC = N ln(SSE/N) + 2k; FPE = SSE/N (1 + k/N)/(1 - k/N)"},
-          {"selection", "the continuous (order, dead time) with the least AIC (MATLAB selstruc 'aic'); FIR lengths "
-                        "compete in the table (best_fir) but a model file needs a continuous filter"},
+          {"selection", "the continuous (order, dead time) with the least AIC (MATLAB selstruc 'aic') among the orders "
+                        "without a pole-zero cancellation (<model>.pole_zero_cancellation); FIR lengths compete in the "
+                        "table (best_fir) but a model file needs a continuous filter"},
           {"candidates", t},
           {"best_fir", best(a.best_fir)},
           {"best_continuous", best(a.best_continuous)},
@@ -910,10 +922,10 @@ void register_actuator_commands(CLI::App& root, Registry& reg) {
     a->add_option("--log", cmd->log_file, "Input log: CSV with a header row of column names, or MATLAB .mat (see README)")->required();
     // --input/--output: the column options' names before 0.x (they read like files, issue 16):
     // deprecated aliases for one release, with a warning.
-    add_column_option(a, "--input-col", "--input", cmd->input_col,
-                      "Input column (feed-forward torque tau_fw); may contain {i}");
-    add_column_option(a, "--output-col", "--output", cmd->output_col,
-                      "Output column (applied torque tau); may contain {i}");
+    add_column_options(a, {{"--input-col", "--input", "Input column (feed-forward torque tau_fw); may contain {i}",
+                            &cmd->input_col},
+                           {"--output-col", "--output", "Output column (applied torque tau); may contain {i}",
+                            &cmd->output_col}});
     auto* t = a->add_option("--time", cmd->time_col,
                             "Time column in s (default 'time', else 't'); must increase regularly");
     add_nan_option(a, cmd->nan);

@@ -167,7 +167,9 @@ TEST(ThirdOrder, PlantedRecoveredAndSecondOrderFailsWhiteness) {
   // The AIC of the selection is the least of every continuous candidate's, and it is order 3's.
   ASSERT_GE(r.best_continuous, 0);
   for (const auto& c : r.candidates)
-    if (c.family == "continuous") EXPECT_LE(r.candidates[static_cast<std::size_t>(r.best_continuous)].aic, c.aic);
+    if (c.family == "continuous") {
+      EXPECT_LE(r.candidates[static_cast<std::size_t>(r.best_continuous)].aic, c.aic);
+    }
   // Held-out validation of the third-order model on a fresh log of the same system.
   std::vector<double> uv, yv;
   make_log(planted(), 3000, 30, uv, yv, 12);
@@ -180,12 +182,17 @@ TEST(ThirdOrder, PlantedRecoveredAndSecondOrderFailsWhiteness) {
   EXPECT_GT(b.magnitude_std[0], 0.0);
 }
 
+// Seeds 26 (F1) and 21 (F2) are logs where the plain AIC minimum is order 3 (a lightly damped
+// pole pair with zeros 0.01 % away, a real pole with a zero 2 % away): the cancellation check
+// must bring the selection back to the planted order.
 TEST(ThirdOrder, AicSelectsThePlantedOrder) {
-  for (ThesisFilter f : {ThesisFilter::kF1, ThesisFilter::kF2}) {
+  for (auto [f, seed] : {std::pair{ThesisFilter::kF1, 5}, std::pair{ThesisFilter::kF1, 26},
+                         std::pair{ThesisFilter::kF2, 5}, std::pair{ThesisFilter::kF2, 21}}) {
+    SCOPED_TRACE(seed);
     SynthActuatorOptions s;
     s.filter = f;
     s.duration = 20;
-    s.seed = 5;
+    s.seed = static_cast<std::uint64_t>(seed);
     const SynthActuatorLog log = synth_actuator(s);
     ActuatorIdentOptions o;
     o.max_delay = 3;
@@ -194,5 +201,9 @@ TEST(ThirdOrder, AicSelectsThePlantedOrder) {
     EXPECT_EQ(r.selected_order(), planted_order);
     EXPECT_EQ(r.delay_samples, 1);
     EXPECT_EQ(select_common_order({&r}), planted_order);
+    EXPECT_TRUE(r.continuous(planted_order).pole_zero_cancellation.empty());
+    if (seed == 26 || seed == 21) {
+      EXPECT_FALSE(r.third.pole_zero_cancellation.empty());
+    }
   }
 }

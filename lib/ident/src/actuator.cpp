@@ -48,6 +48,31 @@ ContinuousSummary summarise(const OeFitResult& f, const std::vector<double>& u,
   return s;
 }
 
+/// Zeros of a numerator of degree <= 2 (descending coefficients; leading zeros dropped).
+std::vector<std::complex<double>> zeros_of(std::vector<double> n) {
+  while (!n.empty() && n.front() == 0.0) n.erase(n.begin());
+  if (n.size() == 2) return {std::complex<double>(-n[1] / n[0], 0.0)};
+  if (n.size() == 3) {
+    const std::complex<double> d = std::sqrt(std::complex<double>(n[1] * n[1] - 4 * n[0] * n[2]));
+    return {(-n[1] + d) / (2 * n[0]), (-n[1] - d) / (2 * n[0])};
+  }
+  return {};
+}
+
+/// A pole-zero cancellation: a zero within kCancellation |p| of a pole p. Such a model is not
+/// minimal: within the data it is the model of one order less (the overfits AIC lets through on
+/// seeded first- and second-order logs are of this kind: a lightly damped pair with zeros 0.01 %
+/// away, or a real pole with a zero 2 % away), so the order selection skips it.
+constexpr double kCancellation = 0.05;
+std::string cancellation(const ContinuousSummary& cs) {
+  for (std::complex<double> p : cs.poles)
+    for (std::complex<double> z : zeros_of(cs.tf.num))
+      if (std::isfinite(std::abs(p)) && std::abs(p - z) < kCancellation * std::abs(p))
+        return fmt::format("pole {:.5g}{:+.5g}j and zero {:.5g}{:+.5g}j within {:g} % of |pole|", p.real(), p.imag(),
+                           z.real(), z.imag(), 100 * kCancellation);
+  return {};
+}
+
 void reject(bool& accepted, std::string& reason, const std::string& why) {
   accepted = false;
   reason += (reason.empty() ? "" : "; ") + why;
@@ -295,14 +320,21 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
       }
     }
     const double N = static_cast<double>(y.size());
+    for (int m = 1; m <= 3; ++m) r.continuous(m).pole_zero_cancellation = cancellation(r.continuous(m));
+    int any_continuous = -1;  // the AIC minimum ignoring cancellations (used if every order has one)
     for (std::size_t i = 0; i < r.candidates.size(); ++i) {
       auto& c = r.candidates[i];
       const double V = std::max(c.sse, std::numeric_limits<double>::min()) / N, k = c.parameters;
       c.aic = N * std::log(V) + 2 * k;
       c.fpe = k < N ? V * (1 + k / N) / (1 - k / N) : std::numeric_limits<double>::infinity();
+      if (c.family == "continuous" &&
+          (any_continuous < 0 || c.aic < r.candidates[static_cast<std::size_t>(any_continuous)].aic))
+        any_continuous = static_cast<int>(i);
+      if (c.family == "continuous" && !r.continuous(c.order).pole_zero_cancellation.empty()) continue;
       int& best = c.family == "fir" ? r.best_fir : r.best_continuous;
       if (best < 0 || c.aic < r.candidates[static_cast<std::size_t>(best)].aic) best = static_cast<int>(i);
     }
+    if (r.best_continuous < 0) r.best_continuous = any_continuous;
     // The selected model is the best candidate's order at its own dead time d_m; its final fit
     // is at that d_m (the candidate's SSE is the minimum over d for its order, so the AIC
     // minimum over (m, d) lies at d = d_m).
@@ -430,7 +462,7 @@ int select_common_order(const std::vector<const ActuatorIdentResult*>& joints) {
         total[m] += best;
       else
         have[m] = false;  // an order some joint could not fit is not common to all
-      accepted[m] = accepted[m] && r->continuous(m).accepted;
+      accepted[m] = accepted[m] && r->continuous(m).accepted && r->continuous(m).pole_zero_cancellation.empty();
     }
   auto pick = [&](bool only_accepted) {
     int p = 0;

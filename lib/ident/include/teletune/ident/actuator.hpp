@@ -21,7 +21,10 @@
 //      model is the AIC minimum over the continuous candidates (`best_continuous`, MATLAB's
 //      selstruc(V, 'aic') convention; AIC rather than FPE because AIC adds over independent logs,
 //      which the multi-joint choice of one order needs, and the two rank alike for k << N:
-//      N ln FPE = AIC + O(k^2/N)). The FIR family competes in the table (`best_fir`) but is not
+//      N ln FPE = AIC + O(k^2/N)). An order whose model has a pole-zero cancellation (a zero
+//      within 5 % of a pole: not minimal) is skipped: AIC's 2 per parameter does not cover the
+//      free location of a cancelled pair (a nuisance parameter unidentified under the lower
+//      order), and on seeded logs most of its overfits are such pairs. The FIR family competes in the table (`best_fir`) but is not
 //      what a controller or simulator can use at another sample time: FIR lengths are reported,
 //      continuous models are selected;
 //   6. residual analysis of every model (residuals.hpp, MATLAB's resid);
@@ -87,6 +90,8 @@ struct ContinuousSummary {
   ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
   bool accepted = true;        ///< false: see reason (item 7 above)
   std::string reason;          ///< why the model is rejected (empty if accepted)
+  /// Non-empty: a zero within 5 % of a pole (not a minimal model); the order selection skips it.
+  std::string pole_zero_cancellation;
   /// Parameter covariance (oe_covariance: {K, p}, {b1, b0, a1, a0} or {b2, b1, b0, a2, a1, a0},
   /// row-major) and the
   /// standard deviations it implies (delta method); NaN where unavailable.
@@ -151,7 +156,7 @@ struct ValidationFits {
 /// The order a model file gets when none is forced (5b), one for all joints' logs: the
 /// continuous order m minimising the sum over the joints of min over d of AIC(m, d) (independent
 /// logs: the log-likelihoods add, and so do their AICs), among the orders whose model every joint
-/// accepted (item 7; if none is accepted by all, among every order); 0 if there is no continuous
+/// accepted (item 7) without a pole-zero cancellation (if there is none, among every order); 0 if there is no continuous
 /// candidate. For one joint whose AIC-best model is accepted it is selected_order().
 int select_common_order(const std::vector<const ActuatorIdentResult*>& joints);
 /// Simulates each identified model (with its dead time) on another log.
