@@ -177,7 +177,7 @@ TEST(TuningFile, Rejections) {
   }
   {
     Json d = good;
-    d["actuator"]["model"] = "third_order";
+    d["actuator"]["model"] = "fourth_order";
     expect_rejected(d, "/actuator/model");
   }
   {

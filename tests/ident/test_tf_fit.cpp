@@ -141,7 +141,7 @@ TEST(TfFit, DefaultsAndValidation) {
   o.max_iterations = 0;
   EXPECT_THROW(o.validate(), teletune::UsageError);
   std::vector<double> u(10, 1.0), y(9, 1.0);
-  EXPECT_THROW(fit_output_error(u, y, kT, 0, 3), teletune::UsageError);
+  EXPECT_THROW(fit_output_error(u, y, kT, 0, 4), teletune::UsageError);
 }
 
 TEST(TfFit, StartSelectionOnAPrefixGivesTheWholeLogOptimum) {
