@@ -40,4 +40,30 @@ double z_width(const HybridMatrix& h, const std::vector<double>& w) {
   return acc / (w.back() - w.front());
 }
 
+TransparencyResponse transparency_response(const HybridMatrix& h, const Environment& e, const std::vector<double>& w) {
+  TransparencyResponse r;
+  r.w = w;
+  for (double x : w) {
+    r.zt.push_back(transmitted_impedance(h, e, x));
+    r.kt.push_back(force_fidelity(h, e, x));
+    r.zt_max.push_back(zt_max(h, x));
+    r.zt_min.push_back(zt_min(h, x));
+    r.ze.push_back(e.at(x));
+  }
+  return r;
+}
+
+FrdData to_frd(const TransparencyResponse& r) {
+  FrdData d;
+  d.sample_time = 0.0;  // a continuous-time model's response
+  d.omega = r.w;
+  d.response = r.zt;
+  d.description = "Zt, transmitted impedance (4.28) [N s/m], operator force per master velocity";
+  d.extra = {{"Kt", "force fidelity (4.31) [-], the environment force per operator force", r.kt},
+             {"Zt_max", "transmitted impedance for Ze -> inf (2.2) [N s/m]", r.zt_max},
+             {"Zt_min", "transmitted impedance for Ze -> 0 (2.2) [N s/m]", r.zt_min},
+             {"Ze", "environment impedance be + ke/s [N s/m]", r.ze}};
+  return d;
+}
+
 }  // namespace teletune::network

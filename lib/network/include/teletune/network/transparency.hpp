@@ -8,6 +8,7 @@
 // converges, see the test).
 #include <vector>
 
+#include "teletune/core/frd.hpp"
 #include "teletune/network/hybrid.hpp"
 
 namespace teletune::network {
@@ -24,5 +25,16 @@ cplx zt_max(const HybridMatrix& h, double w) noexcept;
 cplx zt_min(const HybridMatrix& h, double w) noexcept;
 /// Z-width over the given grid (ascending), in decades.
 double z_width(const HybridMatrix& h, const std::vector<double>& w);
+
+/// The responses of `teletune transparency` on a grid w [rad/s]: Zt (4.28), Kt (4.31), Zt,max,
+/// Zt,min (2.2) and the environment Ze [N s/m; Kt in -].
+struct TransparencyResponse {
+  std::vector<double> w;
+  std::vector<cplx> zt, kt, zt_max, zt_min, ze;
+};
+TransparencyResponse transparency_response(const HybridMatrix& h, const Environment& e, const std::vector<double>& w);
+/// As an FRD (teletune/core/frd.hpp, continuous: sample_time 0, no coherence): the primary response
+/// Zt(jw) [N s/m, force per velocity], the named extras Kt [-], Zt_max, Zt_min and Ze [N s/m].
+FrdData to_frd(const TransparencyResponse& r);
 
 }  // namespace teletune::network
