@@ -214,7 +214,7 @@ struct StabilityCmd {
 // ---------------------------------------------------------------------------------- transparency
 struct TransparencyCmd {
   SystemOptions sys;
-  std::string hybrid_file, curve_file, plot_file;
+  std::string hybrid_file, curve_file, plot_file, frd_file;
   GridFlags grid;
   Environment env;
   bool json = false;
@@ -238,17 +238,18 @@ struct TransparencyCmd {
       throw UsageError("--be and --ke must be >= 0 and not both zero");
     std::vector<double> w = grid.grid(0.1, 1e3, 2000);
     const double zw = z_width(h, w);
+    const TransparencyResponse resp = transparency_response(h, env, w);
     std::vector<double> zt(w.size()), ztp(w.size()), zmax(w.size()), zmin(w.size()), ze(w.size()), kt(w.size()),
         ktp(w.size());
     double dev_zt = 0, dev_kt = 0;
     for (std::size_t i = 0; i < w.size(); ++i) {
-      const cplx z = transmitted_impedance(h, env, w[i]);
-      const cplx k = force_fidelity(h, env, w[i]);
+      const cplx z = resp.zt[i];
+      const cplx k = resp.kt[i];
       zt[i] = std::abs(z);
       ztp[i] = std::arg(z) * 180 / std::numbers::pi;
-      zmax[i] = std::abs(zt_max(h, w[i]));
-      zmin[i] = std::abs(zt_min(h, w[i]));
-      ze[i] = std::abs(env.at(w[i]));
+      zmax[i] = std::abs(resp.zt_max[i]);
+      zmin[i] = std::abs(resp.zt_min[i]);
+      ze[i] = std::abs(resp.ze[i]);
       kt[i] = std::abs(k);
       ktp[i] = std::arg(k) * 180 / std::numbers::pi;
       dev_zt = std::max(dev_zt, std::fabs(20 * std::log10(zt[i] / (kp * kf * ze[i]))));
@@ -294,6 +295,8 @@ struct TransparencyCmd {
                    << "\n";
       f.commit();
     }
+    // Zt(jw) and the other responses in identify actuator's --frd format (lib/core frd.hpp).
+    if (!frd_file.empty()) write_frd_file(frd_file, {to_frd(resp)}, inputs);
     if (!plot_file.empty()) {
       std::vector<double> ideal(w.size()), ktdb(w.size()), kf_db(w.size(), 20 * std::log10(kf));
       for (std::size_t i = 0; i < w.size(); ++i) {
@@ -638,6 +641,9 @@ void register_network_commands(CLI::App& root, Registry& reg) {
     a->add_option("--be", cmd->env.be, "Environment damping be [N s/m] (default 100)");
     a->add_option("--ke", cmd->env.ke, "Environment stiffness ke [N/m] (default 6e5)");
     a->add_option("--curve", cmd->curve_file, "Write |Zt|, phase, |Zt,max|, |Zt,min|, |Ze|, |Kt| against w to this CSV");
+    a->add_option("--frd", cmd->frd_file,
+                  "Write Zt(jw) (primary response) and Kt, Zt_max, Zt_min, Ze (named responses) for MATLAB frd / "
+                  "python-control: .mat (MAT5) or CSV by the extension, the format of identify actuator --frd");
     a->add_option("--plot", cmd->plot_file, "Plot |Zt| and |Kt| (PNG or SVG)");
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     cmd->grid.add(a, "analysis (default 0.1 to 1000 rad/s, 2000 points)");

@@ -24,6 +24,7 @@ using namespace haptic;
 
 struct ZWidthCmd {
   std::optional<double> mass, damping, sample_time, cutoff, cutoff_k, b_upper;
+  double quantum = 0, coulomb = 0;
   std::string tuning_path, criterion = "passivity", out_file, plot_file, cutoff_range;
   int joint = 0, compute_delay = 0, points = 41;
   bool json = false;
@@ -39,6 +40,11 @@ struct ZWidthCmd {
     dev.mass = *mass;
     dev.damping = *damping;
     dev.compute_delay = compute_delay;
+    dev.quantum = quantum;
+    dev.coulomb_friction = coulomb;
+    if (coulomb != 0 && quantum == 0)
+      std::cerr << "teletune zwidth: warning: --coulomb without --quantum changes nothing (Coulomb friction only "
+                   "pays for quantisation in the prediction)\n";
     std::string actuator_note = "none";
     if (!tuning_path.empty()) {
       // Analysis only (nothing runs on a robot): a file whose profile L fails the gate still loads.
@@ -130,7 +136,12 @@ struct ZWidthCmd {
                          {"actuator", actuator_note},
                          {"actuator_dead_time_samples", dev.actuator.dead_samples},
                          {"tuning", tuning_path.empty() ? Json(nullptr) : Json(tuning_path)},
-                         {"quantization", "not modelled (exact positions)"},
+                         {"quantum", dev.quantum},
+                         {"coulomb_friction", dev.coulomb_friction},
+                         {"quantization", dev.quantum > 0
+                                              ? "passivity: fc >= (quantum/2) ||h||_1 (sufficient; Abbott-Okamura "
+                                                "fc > K quantum/2 for a spring without delay); stability: linear pole test"
+                                              : "not modelled (exact positions)"},
                          {"points", points}};
       j["criterion"] = to_string(crit);
       j["k_max_at_b0"] = json_number(z.k_max_at_b0);
@@ -148,13 +159,18 @@ struct ZWidthCmd {
                                    {"at_range_bound", opt.at_bound}};
       j["units"] = {{"mass", "kg"}, {"damping", "N s/m"}, {"sample_time", "s"}, {"k_max_at_b0", "N/m"},
                     {"b_max_at_k0", "N s/m"}, {"boundary", "[B N s/m, K_max N/m]"},
-                    {"velocity_cutoff", "rad/s"}, {"cutoff", "rad/s"}, {"cutoff_hz", "Hz"}};
+                    {"velocity_cutoff", "rad/s"}, {"cutoff", "rad/s"}, {"cutoff_hz", "Hz"},
+                    {"quantum", "m per count"}, {"coulomb_friction", "N"}, {"b_max", "N s/m"},
+                    {"b_max_backward_difference", "N s/m"}, {"k", "N/m"}, {"range", "rad/s"}};
       std::cout << j.dump(2) << "\n";
     } else {
       fmt::print("Z-width ({}) of m = {:g} kg, b = {:g} N s/m at T = {:g} s, {}, computation delay {} samples, actuator {}\n",
                  to_string(crit), dev.mass, dev.damping, T,
                  cutoff ? fmt::format("dirty derivative {:g} rad/s", *cutoff) : "backward difference",
                  dev.compute_delay, actuator_note);
+      if (dev.quantum > 0)
+        fmt::print("  quantisation         {:g} m per count, Coulomb friction {:g} N (passivity: fc >= (quantum/2) "
+                   "||h||_1; not in the stability test)\n", dev.quantum, dev.coulomb_friction);
       fmt::print("  k_max at B = 0       {:.8g} N/m   ({} {:.8g} N/m)\n", z.k_max_at_b0, to_string(other), zo.k_max_at_b0);
       fmt::print("  b_max at K = 0       {:.8g} N s/m\n", z.b_max_at_k0);
       fmt::print("  boundary             {} points B in [0, {:.6g}] N s/m{}\n", z.boundary.size(), bu,
@@ -176,8 +192,13 @@ void register_zwidth_commands(CLI::App& root, Registry& reg) {
   a->footer(
       "Device m x'' + b x' = f_h - f_a, wall c_k = K x_k + B v_k under ZOH (Colgate and Brown 1994). Passivity\n"
       "is the exact sampled-data condition (Colgate-Schenkel, with the actuator filter's intra-sample ripple);\n"
-      "--criterion stability uses the closed-loop poles. Encoder quantisation is not modelled. With the\n"
-      "backward difference and no delay passivity is b > K T/2 + |B|. Exit 4 when no K > 0 renders at B = 0.\n"
+      "--criterion stability uses the closed-loop poles. With the backward difference and no delay passivity\n"
+      "is b > K T/2 + |B|. Encoder quantisation (--quantum DELTA in m per count, the quantisation interval\n"
+      "as in Simulink's Quantizer; N counts/m is 1/N) needs the device's Coulomb friction (--coulomb fc):\n"
+      "passive when also fc >= (DELTA/2) ||h||_1, h the impulse response from position to the averaged\n"
+      "actuator force (Abbott-Okamura 2005: fc > K DELTA/2 for a spring, (DELTA/2)(K + 2B/T) with B >= 0).\n"
+      "Quantisation does not enter --criterion stability (a linear pole test). Exit 4 when no K > 0 renders\n"
+      "at B = 0.\n"
       "Example:\n  teletune zwidth --mass 0.1 --damping 1 --sample-time 0.001 --json");
   a->add_option("--mass", cmd->mass, "Device mass m [kg]");
   a->add_option("--damping", cmd->damping, "Physical damping b [N s/m]");
@@ -189,6 +210,8 @@ void register_zwidth_commands(CLI::App& root, Registry& reg) {
                 "Dirty-derivative velocity estimate with this cut-off [rad/s] (Tustin, as the runtime's); "
                 "default backward difference");
   a->add_option("--compute-delay", cmd->compute_delay, "Computation delay [samples] (default 0)");
+  a->add_option("--quantum", cmd->quantum, "Encoder quantisation interval DELTA [m per count] (default 0: exact positions)");
+  a->add_option("--coulomb", cmd->coulomb, "Coulomb friction fc of the device [N] (default 0; with --quantum)");
   a->add_option("--points", cmd->points, "Boundary points (default 41)");
   a->add_option("--b-max", cmd->b_upper, "Largest B of the boundary [N s/m] (default: b_max at K = 0)");
   a->add_option("--cutoff-k", cmd->cutoff_k, "Stiffness K [N/m] for the best velocity cut-off (default k_max_at_b0 / 2)");

@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -254,4 +257,128 @@ TEST(ZWidth, BestVelocityCutoff) {
       EXPECT_LE(b_max(e, K, c), o.b_max * (1 + 1e-9)) << to_string(c) << " wc = " << e.velocity_cutoff;
     }
   }
+}
+
+// ---- encoder quantisation (Abbott and Okamura 2005) --------------------------------------------
+namespace {
+// x0 = Delta - eps (encoder 0, the wall at rest there), then alternately Delta +- eps: the encoder
+// reads 0 and Delta in turn, a motion across one count at the Nyquist rate (`above_first`: phase).
+std::vector<double> nyquist_cycle(double delta, double eps, int samples, bool above_first) {
+  std::vector<double> x{delta - eps};
+  for (int k = 0; k < samples; ++k) x.push_back(delta + (((k % 2 == 0) == above_first) ? eps : -eps));
+  return x;
+}
+// The Coulomb friction at which the Nyquist cycle stops extracting energy, measured by brute force:
+// without a filter the absorbed energy is exactly A eps + C eps^2 (force terms and friction linear
+// in eps, viscous quadratic), so two amplitudes give A; with fc = 0, -A / (2 * moves) is the
+// friction per unit travel that would pay for the wall's work. The larger of the two phases.
+double measured_threshold(HapticDevice d, double K, double B, int samples) {
+  d.coulomb_friction = 0;
+  double best = -1;
+  for (bool phase : {true, false}) {
+    const double e1 = 1e-4 * d.quantum, e2 = 2e-4 * d.quantum;
+    const double E1 = wall_energy(d, K, B, nyquist_cycle(d.quantum, e1, samples, phase), 1).absorbed;
+    const double E2 = wall_energy(d, K, B, nyquist_cycle(d.quantum, e2, samples, phase), 1).absorbed;
+    const double C = (E1 / e1 - E2 / e2) / (e1 - e2), A = E1 / e1 - C * e1;
+    const int moves = phase ? samples : samples - 1;
+    best = std::max(best, -A / (2.0 * moves));
+  }
+  return best;
+}
+double least_absorbed_cycle(const HapticDevice& d, double K, double B, double eps, int samples) {
+  return std::min(wall_energy(d, K, B, nyquist_cycle(d.quantum, eps, samples, true), 1).absorbed,
+                  wall_energy(d, K, B, nyquist_cycle(d.quantum, eps, samples, false), 1).absorbed);
+}
+}  // namespace
+
+TEST(ZWidthQuantisation, AbbottOkamuraClosedForm) {
+  // Backward difference, no delay: K_max(B) = min(2 (b - |B|) / T, 2 fc / Delta - 2 B / T) (B >= 0).
+  HapticDevice d = colgate();
+  d.quantum = 1e-5;
+  d.coulomb_friction = 0.008;
+  for (double B : {0.0, 0.05, 0.1, 0.3}) {
+    const double lin = 2 * (d.damping - B) / d.sample_time;
+    const double q = 2 * d.coulomb_friction / d.quantum - 2 * B / d.sample_time;
+    const double want = std::max(0.0, std::min(lin, q));
+    EXPECT_NEAR(k_max(d, B, Criterion::kPassivity), want, 1e-9 * want) << B;
+  }
+  // No Coulomb friction: no stiffness is passive with quantisation (Abbott and Okamura).
+  d.coulomb_friction = 0;
+  EXPECT_EQ(k_max(d, 0.0, Criterion::kPassivity), 0.0);
+  // The quantisation margin in newtons at a point.
+  d.coulomb_friction = 0.01;
+  EXPECT_NEAR(quantisation_margin(d, 1000, 0.2), 0.01 - 0.5e-5 * (1000 + 2 * 0.2 / 1e-3), 1e-15);
+  // Stability is the linear pole test: unchanged by quantisation.
+  HapticDevice e = colgate();
+  EXPECT_EQ(k_max(d, 0.0, Criterion::kStability), k_max(e, 0.0, Criterion::kStability));
+  d.quantum = -1;
+  EXPECT_NE(d.validate().find("quantum"), std::string::npos);
+}
+
+TEST(ZWidthQuantisation, CoulombThresholdInTheEnergySimulation) {
+  // Backward difference, no delay, B >= 0: fc >= (Delta/2)(K + 2B/T) is necessary and sufficient.
+  // The brute-force simulation's threshold matches it to 2/N (the first sample's edge: the
+  // velocity history starts at rest); below it the motion across one count extracts energy
+  // without bound; above it seeded random motions (steps from 1e-3 to 1e3 counts) absorb energy
+  // but for at most the storage K Delta^2 / 8 of the quantised spring at rest at x = 0.
+  HapticDevice d = colgate();
+  d.quantum = 1e-5;
+  const double K = 1500, B = 0.1;  // inside the linear limit 2 (b - B)/T = 1800
+  const double fstar = 0.5 * d.quantum * (K + 2 * B / d.sample_time);
+  const int N = 4000;
+  EXPECT_NEAR(measured_threshold(d, K, B, N), fstar, 2.0 / N * fstar);
+  d.coulomb_friction = 0.5 * fstar;
+  EXPECT_LT(least_absorbed_cycle(d, K, B, 1e-3 * d.quantum, 2 * N), -10 * K * d.quantum * d.quantum / 8);
+  EXPECT_FALSE(renders(d, K, B, Criterion::kPassivity));
+  d.coulomb_friction = 1.02 * fstar;
+  EXPECT_TRUE(renders(d, K, B, Criterion::kPassivity));
+  std::uint64_t s = 12345;
+  auto uniform = [&s] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(s >> 11) * 0x1.0p-53;
+  };
+  for (int run = 0; run < 40; ++run) {
+    std::vector<double> x{0.0};
+    const double scale = d.quantum * std::pow(10.0, -3 + 6 * uniform());
+    for (int k = 0; k < 3000; ++k) x.push_back(x.back() + scale * (2 * uniform() - 1));
+    EXPECT_GE(wall_energy(d, K, B, x, 1).absorbed, -K * d.quantum * d.quantum / 8 * (1 + 1e-9)) << run;
+  }
+}
+
+TEST(ZWidthQuantisation, GeneralLoopBetweenNecessaryAndSufficient) {
+  // Dirty derivative and one sample of computation delay: the prediction uses the sufficient
+  // fc >= (Delta/2) ||h||_1; the motion across one count needs fc >= (Delta/2) |Gbar(-1) C(-1)|
+  // (|Gbar(-1)| = 1 for a pure delay, V(-1) = 2 beta / (1 + a)). The simulation's threshold is the
+  // necessary one (to 1e-3: the dirty derivative's start-up transient), below the prediction.
+  HapticDevice d = colgate();
+  d.quantum = 1e-5;
+  d.velocity = VelocityEstimate::kDirtyDerivative;
+  d.velocity_cutoff = 300;
+  d.compute_delay = 1;
+  const double K = 300, B = 0.05;
+  const auto c = dirty_derivative_coefficients(d.velocity_cutoff, d.sample_time);
+  const double necessary = 0.5 * d.quantum * std::fabs(K + B * 2 * c.beta / (1 + c.a));
+  EXPECT_NEAR(measured_threshold(d, K, B, 4000), necessary, 1e-3 * necessary);
+  d.coulomb_friction = 0;
+  const double sufficient = -quantisation_margin(d, K, B);
+  EXPECT_GE(sufficient, necessary * (1 - 1e-12));
+  d.coulomb_friction = sufficient * (1 + 1e-9);
+  ASSERT_GE(passivity_margin(d, K, B), 0.0);  // the linear part holds at this (K, B)
+  EXPECT_TRUE(renders(d, K, B, Criterion::kPassivity));
+  d.coulomb_friction = sufficient * (1 - 1e-6);
+  EXPECT_FALSE(renders(d, K, B, Criterion::kPassivity));
+}
+
+TEST(ZWidthQuantisation, BoundaryGridIsDecimal) {
+  // B_i = i * step without float noise: B = 0.3 is the double nearest 0.3, not 0.30000000000000004.
+  HapticDevice d = colgate();
+  const ZWidth z = z_width(d, {Criterion::kPassivity, 41, 1.0});
+  ASSERT_EQ(z.boundary.size(), 41u);
+  for (int i = 0; i < 41; ++i) {
+    char want[40];
+    std::snprintf(want, sizeof want, "%.12g", i / 40.0);
+    EXPECT_EQ(z.boundary[static_cast<std::size_t>(i)].first, std::strtod(want, nullptr)) << i;
+  }
+  EXPECT_EQ(z.boundary[12].first, 0.3);
+  EXPECT_EQ(z.boundary.back().first, 1.0);
 }

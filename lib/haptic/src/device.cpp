@@ -33,6 +33,9 @@ std::string HapticDevice::validate() const {
     return "the dirty derivative's cut-off must be > 0 (got " + num(velocity_cutoff) + " rad/s)";
   if (compute_delay < 0 || compute_delay > 10000)
     return "computation delay must be in [0, 10000] samples (got " + std::to_string(compute_delay) + ")";
+  if (!(std::isfinite(quantum) && quantum >= 0)) return "quantum must be finite and >= 0 (got " + num(quantum) + " m)";
+  if (!(std::isfinite(coulomb_friction) && coulomb_friction >= 0))
+    return "Coulomb friction must be finite and >= 0 (got " + num(coulomb_friction) + " N)";
   const auto& a = actuator;
   if (a.dead_samples < 0 || a.dead_samples > 10000)
     return "actuator dead time must be in [0, 10000] samples (got " + std::to_string(a.dead_samples) + ")";

@@ -118,6 +118,43 @@ Actuation SampledLoop::at(double theta) const {
   return r;
 }
 
+void SampledLoop::position_impulse(std::vector<double>& gk, std::vector<double>& gb) const {
+  constexpr std::size_t kMax = 1000000;
+  // The filter's response to a unit pulse u_0 = 1, averaged over each sample.
+  std::vector<double> p;
+  if (na_ == 0) {
+    p = {1.0};
+  } else {
+    const double T = dev_.sample_time;
+    double p0 = 0.0;
+    for (std::size_t q = 0; q < gam_.size(); ++q) p0 += wq_[q] * gam_[q];
+    p.push_back(p0 / T);
+    Eigen::VectorXd xi = Gama_;
+    const double ref = std::max(std::fabs(p0 / T), xi.norm());
+    while (p.size() < kMax && xi.norm() > 1e-16 * ref) {
+      double f = 0.0;
+      for (std::size_t q = 0; q < E_.size(); ++q) f += wq_[q] * (E_[q] * xi)(0);
+      p.push_back(f / T);
+      xi = Phia_ * xi;
+    }
+  }
+  // Delay line and FIR.
+  gk.assign(g_.size() + p.size() - 1, 0.0);
+  for (std::size_t i = 0; i < g_.size(); ++i)
+    for (std::size_t j = 0; j < p.size(); ++j) gk[i + j] += g_[i] * p[j];
+  // Velocity estimate v = V(z) x: backward difference (1 - z^-1)/T, or beta (1 - z^-1)/(1 - a z^-1).
+  std::vector<double> v = {vb_};
+  for (double ai = 1.0; v.size() < kMax;) {
+    const double next = vb_ * ai * (va_ - 1.0);  // beta a^(i-1) (a - 1)
+    v.push_back(next);
+    ai *= va_;
+    if (std::fabs(ai) < 1e-16) break;
+  }
+  gb.assign(gk.size() + v.size() - 1, 0.0);
+  for (std::size_t i = 0; i < gk.size(); ++i)
+    for (std::size_t j = 0; j < v.size(); ++j) gb[i + j] += gk[i] * v[j];
+}
+
 Eigen::MatrixXd SampledLoop::closed_loop(double K, double B) const {
   const int nq = 2 + na_, M = static_cast<int>(g_.size()) - 1;
   const int n = nq + 2 + M;

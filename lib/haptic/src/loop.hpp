@@ -26,6 +26,11 @@ class SampledLoop {
   /// Closed-loop transition matrix of the state [x, x', xi (filter), x_{k-1}, v_{k-1}, c_{k-1..k-M}].
   Eigen::MatrixXd closed_loop(double K, double B) const;
   const HapticDevice& device() const { return dev_; }
+  /// Impulse responses from the controller's position input to the sample-averaged actuator force
+  /// fbar_k (delays, FIR and the filter's sample average): fbar = (K gk + B gb) * x. gb includes
+  /// the velocity estimate. Truncated where the filter's and the dirty derivative's tails fall below
+  /// 1e-16 of their first term (at most 1e6 samples).
+  void position_impulse(std::vector<double>& gk, std::vector<double>& gb) const;
 
  private:
   HapticDevice dev_;

@@ -47,13 +47,16 @@ class Controller {
   Controller(const HapticDevice& dev, double K, double B, double x_rest)
       : K_(K), B_(B), T_(dev.sample_time), bd_(dev.velocity == VelocityEstimate::kBackwardDifference),
         dd_({dev.velocity == VelocityEstimate::kDirtyDerivative ? dev.velocity_cutoff : 1.0, dev.sample_time}),
-        x_prev_(x_rest) {
-    dd_.reset(x_rest);
+        quantum_(dev.quantum), x_prev_(read(x_rest)) {
+    dd_.reset(x_prev_);
     taps_ = dev.actuator.fir_taps.empty() ? std::vector<double>{1.0} : dev.actuator.fir_taps;
     delay_ = static_cast<std::size_t>(dev.compute_delay + dev.actuator.dead_samples);
     hist_.assign(delay_ + taps_.size(), 0.0);
   }
-  double step(double x) {
+  // The encoder's position: Delta floor(x / Delta) (exact when quantum = 0).
+  double read(double x) const { return quantum_ > 0 ? quantum_ * std::floor(x / quantum_) : x; }
+  double step(double x_true) {
+    const double x = read(x_true);
     double v;
     if (bd_) {
       v = (x - x_prev_) / T_;
@@ -73,6 +76,7 @@ class Controller {
   double K_, B_, T_;
   bool bd_;
   control::DirtyDerivative dd_;
+  double quantum_;
   double x_prev_;
   std::vector<double> taps_;
   std::size_t delay_ = 0;
@@ -117,8 +121,8 @@ WallEnergy wall_energy(const HapticDevice& dev, double K, double B, const std::v
     for (int s = 0; s < substeps; ++s) {
       const double f = fa[static_cast<std::size_t>(s)];
       const double v = vbar + (fbar - f) / (2 * b);
-      E.dissipated += b * v * v * h;
-      E.absorbed += (b * v * v + f * v) * h;
+      E.dissipated += (b * v * v + dev.coulomb_friction * std::fabs(v)) * h;
+      E.absorbed += (b * v * v + dev.coulomb_friction * std::fabs(v) + f * v) * h;
     }
   }
   return E;

@@ -15,6 +15,8 @@
 #include "teletune/haptic/zwidth.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -75,6 +77,42 @@ class Passivity {
     theta_.push_back(1e-6 * kPi / static_cast<double>(n));
     for (std::size_t i = 1; i <= n; ++i) theta_.push_back(kPi * static_cast<double>(i) / static_cast<double>(n));
     for (double th : theta_) terms_.push_back(terms(th));
+    if (dev.quantum > 0) {
+      loop_.position_impulse(gk_, gb_);
+      gb_.resize(std::max(gk_.size(), gb_.size()), 0.0);
+      gk_.resize(gb_.size(), 0.0);
+    }
+  }
+  // Quantisation condition fc - (Delta/2) ||K gk + B gb||_1 >= 0 [N] (+inf without quantisation).
+  double quantisation_margin(double K, double B) const {
+    const HapticDevice& d = loop_.device();
+    if (!(d.quantum > 0)) return kInf;
+    double l1 = 0.0;
+    for (std::size_t i = 0; i < gk_.size(); ++i) l1 += std::fabs(K * gk_[i] + B * gb_[i]);
+    return d.coulomb_friction - 0.5 * d.quantum * l1;
+  }
+  // Largest t >= 0 with margin(t) >= 0 on [0, t], for margin concave in t (an interval); -1 when
+  // margin(0) < 0. Bisection to relative 1e-14 from an upper bound where the margin is negative.
+  template <class M>
+  static double quantisation_end(M margin) {
+    if (margin(0.0) < 0) return -1.0;
+    double lo = 0.0, hi = 1.0;
+    while (margin(hi) >= 0) {
+      lo = hi;
+      hi *= 2.0;
+      if (hi > 1e300) return kInf;
+    }
+    while (hi - lo > 1e-14 * hi) {
+      const double mid = 0.5 * (lo + hi);
+      (margin(mid) >= 0 ? lo : hi) = mid;
+    }
+    return lo;
+  }
+  double k_quantisation(double B) const {
+    return quantisation_end([&](double K) { return quantisation_margin(K, B); });
+  }
+  double b_quantisation(double K) const {
+    return quantisation_end([&](double B) { return quantisation_margin(K, B); });
   }
   Terms terms(double th) const {
     const Actuation a = loop_.at(th);
@@ -136,6 +174,7 @@ class Passivity {
   double b2T_;
   std::vector<double> theta_;
   std::vector<Terms> terms_;
+  std::vector<double> gk_, gb_;  // position -> sample-averaged force impulse responses (quantisation)
 };
 
 double spectral_radius(const SampledLoop& loop, double K, double B) {
@@ -182,17 +221,37 @@ double b_max_stability(const SampledLoop& loop, double K) {
   return r == -kInf ? 0.0 : r;
 }
 
+// Both conditions (linear P(theta) >= 0 and, with quantisation, the Coulomb condition) define
+// convex regions containing their end points' intervals: the bound is the smaller end.
 double k_max_passivity(const Passivity& p, double B) {
   const double hi = p.minimise([&](const Terms& t) { return p.in_k(t, B).hi; });
   const double lo = p.maximise([&](const Terms& t) { return p.in_k(t, B).lo; });
   if (!(hi >= 0) || lo > 0 || lo > hi) return 0.0;
-  return hi;
+  const double q = p.k_quantisation(B);
+  if (q < 0) return 0.0;
+  return std::min(hi, q);
 }
 double b_max_passivity(const Passivity& p, double K) {
   const double hi = p.minimise([&](const Terms& t) { return p.in_b(t, K).hi; });
   const double lo = p.maximise([&](const Terms& t) { return p.in_b(t, K).lo; });
   if (lo > 0 || !(hi >= 0) || lo > hi) return -1.0;
-  return hi;
+  const double q = p.b_quantisation(K);
+  if (q < 0) return -1.0;
+  return std::min(hi, q);
+}
+
+// B_i = i Bu' / (n - 1) printed to 12 significant digits and read back, Bu' = Bu rounded down to 6
+// significant digits: the grid prints as decimals (0.3, not 0.30000000000000004), and its end
+// stays <= Bu (so it is rendered when Bu is the criterion's b_max).
+double grid_value(double bu, int i, int n) {
+  if (i == 0 || !(bu > 0)) return 0.0;
+  const double q = std::pow(10.0, std::floor(std::log10(bu)) - 5);
+  double b6 = std::floor(bu / q) * q;
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.6g", b6);
+  b6 = std::min(bu, std::strtod(buf, nullptr));
+  std::snprintf(buf, sizeof buf, "%.12g", b6 * i / (n - 1));
+  return std::min(b6, std::strtod(buf, nullptr));
 }
 
 }  // namespace
@@ -217,8 +276,14 @@ double closed_loop_spectral_radius(const HapticDevice& dev, double K, double B) 
   return spectral_radius(SampledLoop(dev), K, B);
 }
 
+double quantisation_margin(const HapticDevice& dev, double K, double B) {
+  check(dev);
+  return Passivity(dev).quantisation_margin(K, B);
+}
+
 bool renders(const HapticDevice& dev, double K, double B, Criterion c) {
-  return c == Criterion::kPassivity ? passivity_margin(dev, K, B) >= 0 : closed_loop_spectral_radius(dev, K, B) < 1;
+  if (c == Criterion::kStability) return closed_loop_spectral_radius(dev, K, B) < 1;
+  return passivity_margin(dev, K, B) >= 0 && quantisation_margin(dev, K, B) >= 0;
 }
 
 double k_max(const HapticDevice& dev, double B, Criterion c) {
@@ -255,7 +320,7 @@ ZWidth z_width(const HapticDevice& dev, const ZWidthOptions& opt) {
   double bu = opt.b_upper;
   if (bu == 0) bu = std::isfinite(z.b_max_at_k0) && z.b_max_at_k0 > 0 ? z.b_max_at_k0 : 10.0 * dev.damping;
   for (int i = 0; i < opt.points; ++i) {
-    const double B = bu * i / (opt.points - 1);
+    const double B = grid_value(bu, i, opt.points);
     z.boundary.emplace_back(B, i == 0 ? z.k_max_at_b0 : kmax(B));
   }
   return z;

@@ -5,7 +5,11 @@
 //   actuation   f_a = F(s) [ZOH{u_k}],  u_k = sum_i g_i c_{k-i}  (g: computation delay, dead time, FIR)
 // The velocity estimate is the backward difference v_k = (x_k - x_{k-1}) / T or the runtime's
 // dirty derivative (control::DirtyDerivative, Tustin of wc s / (s + wc)). The wall is linear and
-// bilateral (no unilateral contact switch), positions are exact (no encoder quantisation).
+// bilateral (no unilateral contact switch). Positions are exact unless `quantum` > 0: then the
+// controller reads the encoder count's position q(x) = Delta floor(x / Delta) (Delta in m per count,
+// the quantisation interval, as Simulink's Quantizer block and Abbott and Okamura's Delta; a
+// counts-per-metre resolution N is Delta = 1/N), and the device has Coulomb friction fc
+// (m x'' + b x' + fc sgn x' = f_h - f_a), the friction that pays for quantisation (zwidth.hpp).
 #include <string>
 #include <vector>
 
@@ -34,6 +38,8 @@ struct HapticDevice {
   VelocityEstimate velocity = VelocityEstimate::kBackwardDifference;
   double velocity_cutoff = 0.0;  ///< wc > 0 of the dirty derivative [rad/s] (unused for backward difference)
   int compute_delay = 0;         ///< computation delay [samples], >= 0: u_k uses c_{k - n}
+  double quantum = 0.0;          ///< encoder quantisation interval Delta [m per count], >= 0; 0 = exact
+  double coulomb_friction = 0.0; ///< Coulomb friction fc of the device [N], >= 0
   ActuatorModel actuator;
 
   /// Empty when valid, else the first problem ("mass must be > 0 (got -1)").

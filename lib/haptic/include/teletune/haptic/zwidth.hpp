@@ -37,9 +37,22 @@ double passivity_function(const HapticDevice& dev, double K, double B, double th
 /// min over the theta grid (refined) of passivity_function; >= 0 means passive.
 double passivity_margin(const HapticDevice& dev, double K, double B);
 
+/// Encoder quantisation (HapticDevice::quantum = Delta > 0, Coulomb friction fc): the Coulomb
+/// condition  fc - (Delta/2) sum_i |K gk_i + B gb_i| >= 0  [N], with gk, gb the impulse responses
+/// from the position to the sample-averaged actuator force (delays, FIR, filter average; gb through
+/// the velocity estimate). Derivation (zwidth.cpp): q_k = x_k - e_k (+ a constant), |e_k| <= Delta/2;
+/// the linear part on the true positions is P(theta) >= 0, the rest per sample is fc |dx_k| -
+/// (h * e)_k dx_k >= 0 when fc >= (Delta/2) ||h||_1. Sufficient; necessary is fc >= (Delta/2)
+/// |Gbar(-1) C(-1)| (a motion across one count at the Nyquist rate); both are Abbott and Okamura's
+/// (2005) fc > K Delta / 2 for a spring (B = 0) without delay, and fc >= (Delta/2)(K + 2B/T) for the
+/// backward difference with B >= 0. +inf without quantisation.
+double quantisation_margin(const HapticDevice& dev, double K, double B);
+
 /// Spectral radius of the closed-loop sampled system with wall (K, B) [-]: stable iff < 1.
 double closed_loop_spectral_radius(const HapticDevice& dev, double K, double B);
 
+/// Passivity: passivity_margin >= 0 and quantisation_margin >= 0. Stability: the linear pole test
+/// (quantisation is not in it: the loop's poles are those of the exact-position loop).
 bool renders(const HapticDevice& dev, double K, double B, Criterion c);
 
 /// Largest K >= 0 such that every wall (K', B), 0 < K' <= K, is rendered (passive / stable);
