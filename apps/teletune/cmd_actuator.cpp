@@ -155,7 +155,8 @@ Json bode_band_json(const BodeBand& b) {
 
 Json first_json(const ContinuousSummary& s) {
   return Json{{"gain", s.tf.num[0]},
-              {"pole", s.tf.den[1]},
+              {"pole", -s.tf.den[1]},            // the pole of gain / (s + a): -a [rad/s] (issue 16)
+              {"pole_magnitude", s.tf.den[1]},   // a [rad/s]: what "pole" held before issue 16
               {"numerator", vec_json(s.tf.num)},
               {"denominator", vec_json(s.tf.den)},
               {"dc_gain", json_number(s.dc_gain)},

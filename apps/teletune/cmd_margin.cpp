@@ -42,7 +42,12 @@ struct MarginCmd {
       j["model"] = "pff";
       Json par = pff_to_json(p);
       par.erase("delay");
-      j["parameters"] = par;
+      par["band"] = band;
+      json_echo(j, par,
+                {{"delay_margin", "s"}, {"delay_margin_lower_bound", "s"}, {"early_crossing_delay", "s"},
+                 {"band", "rad/s"}, {"frequency", "rad/s"}},
+                true);
+      j["units"].erase("delay");
       j["band"] = band;
       j["delay_margin"] = none ? Json(nullptr) : Json(m.delay_margin);
       j["delay_margin_lower_bound"] = none ? Json(nullptr) : Json(m.lower_bound);
@@ -50,8 +55,6 @@ struct MarginCmd {
       j["mechanism"] = none ? Json(nullptr) : Json(to_string(m.mechanism));
       j["early_crossing_delay"] = json_number(m.early_crossing_delay);
       j["evaluations"] = m.evaluations;
-      j["units"] = {{"delay_margin", "s"}, {"delay_margin_lower_bound", "s"}, {"early_crossing_delay", "s"},
-                    {"band", "rad/s"}, {"frequency", "rad/s"}};
       std::cout << j.dump(2) << "\n";
     } else {
       fmt::print("PF-F delay margin (Llewellyn, 4.2.1) for the band [0, {:.6g}] rad/s, kp kf = {:.6g}\n", band,

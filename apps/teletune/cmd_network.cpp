@@ -59,7 +59,10 @@ struct StabilityCmd {
     if (json) {
       Json j;
       j["model"] = "pff";
-      j["parameters"] = pff_to_json(p);
+      json_echo(j, pff_to_json(p),
+                {{"w1", "rad/s"}, {"w2", "rad/s"}, {"w2_envelope", "rad/s"}, {"w_envelope_low", "rad/s"},
+                 {"band_width", "rad/s"}, {"w2_uncertainty", "rad/s"}, {"ks_bound", "N/m"}},
+                true);
       j["w1"] = json_number(b.w1);
       j["w2"] = json_number(b.w2);
       j["w2_envelope"] = json_number(b.w2_envelope);
@@ -74,7 +77,6 @@ struct StabilityCmd {
                                 "(w1 and w2 differ by less than the printed precision)", b.band_width, b.w2);
       j["ks_bound"] = json_number(b.ks_bound);
       j["early_crossing"] = b.early_crossing;
-      j["units"] = "rad/s for frequencies, N/m for ks_bound";
       std::cout << j.dump(2) << "\n";
     } else {
       fmt::print("PF-F Llewellyn analysis (thesis 4.2.1), one-way delay d = {} s, kp kf = {:.6g}\n", p.d, p.kp * p.kf);
@@ -155,6 +157,11 @@ struct StabilityCmd {
     if (json) {
       Json j;
       j["model"] = "hybrid";
+      json_echo(j, {{"hybrid", hybrid_file}, {"wmin", grid.wmin > 0 ? Json(grid.wmin) : Json(nullptr)},
+                    {"wmax", grid.wmax > 0 ? Json(grid.wmax) : Json(nullptr)}},
+                {{"w1", "rad/s"}, {"w2", "rad/s"}, {"w2_envelope", "rad/s"}, {"grid", "rad/s"}, {"wmin", "rad/s"},
+                 {"wmax", "rad/s"}},
+                false);
       j["pole_conditions"] = r.poles.ok;
       if (!r.poles.ok) j["pole_conditions_reason"] = r.poles.reason;
       j["w1"] = json_number(r.w1);
@@ -224,11 +231,13 @@ struct TransparencyCmd {
     HybridMatrix h;
     double kp = 1, kf = 1;
     std::vector<std::string> inputs;
+    PffParams pff;
     if (!hybrid_file.empty()) {
       h = load_hybrid_file(hybrid_file);
       inputs.push_back(hybrid_file);
     } else {
       PffParams p = sys.resolve({"bm", "ms", "bs", "ks", "kp", "kf"});
+      pff = p;
       h = HybridMatrix::from_pff(p);
       kp = p.kp;
       kf = p.kf;
@@ -270,6 +279,20 @@ struct TransparencyCmd {
     }
     if (json) {
       Json j;
+      j["model"] = hybrid_file.empty() ? "pff" : "hybrid";
+      Json par = hybrid_file.empty() ? pff_to_json(pff) : Json{{"hybrid", hybrid_file}};
+      if (hybrid_file.empty()) par.erase("delay");  // Zt and Kt of (4.28), (4.31) are delay-free
+      par["be"] = env.be;
+      par["ke"] = env.ke;
+      par["wmin"] = w.front();
+      par["wmax"] = w.back();
+      par["points"] = w.size();
+      par["linear"] = grid.linear;
+      json_echo(j, par,
+                {{"be", "N s/m"}, {"ke", "N/m"}, {"wmin", "rad/s"}, {"wmax", "rad/s"}, {"z_width", "decades"},
+                 {"zt_deviation_db_max", "dB"}, {"kt_deviation_db_max", "dB"}},
+                hybrid_file.empty());
+      if (!frd_file.empty()) j["frd"] = frd_file;
       j["z_width"] = zw;
       j["z_width_units"] = "decades (log10 of |Zt,max| / |Zt,min|, averaged over w)";
       j["wmin"] = w.front();
@@ -335,8 +358,9 @@ struct PassivityCmd {
 
   int run() {
     HybridMatrix h;
+    PffParams pff;
     if (!hybrid_file.empty()) h = load_hybrid_file(hybrid_file);
-    else h = HybridMatrix::from_pff(sys.resolve({"bm", "ms", "bs", "ks", "kp", "kf", "delay"}));
+    else h = HybridMatrix::from_pff(pff = sys.resolve({"bm", "ms", "bs", "ks", "kp", "kf", "delay"}));
     if (!(b0 > 0) || !std::isfinite(b0)) throw UsageError("--b0 must be > 0");
     GridOptions g;
     g.wmin = grid.wmin;
@@ -349,6 +373,15 @@ struct PassivityCmd {
                                    hybrid_file.empty() ? "--bm, --ms, --bs, --ks, --kp, --kf, --delay" : "--hybrid"));
     if (json) {
       Json j;
+      j["model"] = hybrid_file.empty() ? "pff" : "hybrid";
+      Json par = hybrid_file.empty() ? pff_to_json(pff) : Json{{"hybrid", hybrid_file}};
+      par["b0"] = b0;
+      par["wmin"] = grid.wmin > 0 ? Json(grid.wmin) : Json(nullptr);
+      par["wmax"] = grid.wmax > 0 ? Json(grid.wmax) : Json(nullptr);
+      json_echo(j, par,
+                {{"b0", "N s/m"}, {"raisbeck_worst_w", "rad/s"}, {"scattering_worst_w", "rad/s"},
+                 {"scattering_norm", "-"}, {"grid", "rad/s"}, {"wmin", "rad/s"}, {"wmax", "rad/s"}},
+                hybrid_file.empty());
       j["passive"] = r.passive;
       j["pole_conditions"] = r.poles.ok;
       if (!r.poles.ok) j["pole_conditions_reason"] = r.poles.reason;

@@ -143,8 +143,24 @@ struct TuneCmd {
     j["ms"] = r.params.ms;
     j["mm"] = o.mm;
     j["km"] = o.km;
-    j["w2"] = r.w2;
+    // w2: the end of the actual band at the optimum (the curve's first crossing, as `stability`
+    // reports); w2_envelope: the envelope's (4.22); w2_objective: the optimised objective's value
+    // (what "w2" held before issue 16: the envelope root for envelope and robust).
+    j["w2"] = json_number(r.check.w2);
     j["w2_envelope"] = json_number(r.w2_envelope);
+    j["w2_objective"] = r.w2;
+    json_echo(j,
+              {{"kp", o.kp}, {"kf", o.kf}, {"delay", o.d}, {"mm", o.mm}, {"km", o.km}, {"bm_max", o.bm_max},
+               {"ms_min", o.ms_min}, {"bs_max", o.bs_max}, {"ks_margin", o.ks_margin},
+               {"objective", to_string(o.objective)}, {"method", to_string(o.method)},
+               {"margin", o.objective == Objective::kRobust ? Json(o.margin) : Json(nullptr)},
+               {"alpha", o.method == Method::kSubstitute ? Json(o.alpha) : Json(nullptr)}, {"seed", o.seed},
+               {"band", {po.wlo, po.whi}}, {"tolerance_db", po.tolerance_db}, {"fidelity", to_string(po.fidelity)},
+               {"be", po.env.be}, {"ke", po.env.ke}, {"sample_time", sample_time}},
+              {{"w2", "rad/s"}, {"w2_envelope", "rad/s"}, {"w2_objective", "rad/s"}, {"ks_bound", "N/m"},
+               {"bm_max", "N s/m"}, {"ms_min", "kg"}, {"bs_max", "N s/m"}, {"band", "rad/s"}, {"tolerance_db", "dB"},
+               {"be", "N s/m"}, {"ke", "N/m"}, {"sample_time", "s"}, {"seconds", "s"}},
+              true);
     j["ks_bound"] = json_number(r.ks_bound);
     j["verdict"] = {{"absolutely_stable_from_zero", r.stable_from_zero}, {"message", r.verdict},
                     {"actual", band_json(r.check)},
@@ -264,14 +280,18 @@ struct TuneCmd {
         oi.d = ds[i];
         try {
           TuneResult r = tune(oi);
+          // w2 is the actual band's end as in tune --json; w2_actual (the same) is a deprecated
+          // alias kept for one release; w2_objective is what "w2" held before issue 16.
+          const std::string w2a = std::isfinite(r.check.w2) ? fmt::format("{}", r.check.w2) : "";
           if (f == "csv")
-            rows[i] = fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", ds[i], r.params.bm, r.params.bs, r.params.ks,
-                                  r.params.ms, r.w2, std::isfinite(r.w2_envelope) ? fmt::format("{}", r.w2_envelope) : "",
-                                  r.ks_bound, r.check.w2, r.stable_from_zero ? 1 : 0, r.evaluations);
+            rows[i] = fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", ds[i], r.params.bm, r.params.bs, r.params.ks,
+                                  r.params.ms, w2a, std::isfinite(r.w2_envelope) ? fmt::format("{}", r.w2_envelope) : "",
+                                  r.ks_bound, w2a, r.stable_from_zero ? 1 : 0, r.evaluations, r.w2);
           else
             rows[i] = Json{{"delay", ds[i]}, {"bm", r.params.bm}, {"bs", r.params.bs}, {"ks", r.params.ks},
-                           {"ms", r.params.ms}, {"w2", r.w2}, {"w2_envelope", json_number(r.w2_envelope)},
-                           {"ks_bound", r.ks_bound}, {"w2_actual", json_number(r.check.w2)},
+                           {"ms", r.params.ms}, {"w2", json_number(r.check.w2)},
+                           {"w2_envelope", json_number(r.w2_envelope)}, {"ks_bound", r.ks_bound},
+                           {"w2_actual", json_number(r.check.w2)}, {"w2_objective", r.w2},
                            {"stable_from_zero", r.stable_from_zero}, {"evaluations", r.evaluations}}
                           .dump() + "\n";
         } catch (const std::exception& e) {
@@ -298,7 +318,7 @@ struct TuneCmd {
       file = std::make_unique<AtomicOutputFile>(out_file);
       os = &file->stream();
     }
-    if (f == "csv") *os << "delay,bm,bs,ks,ms,w2,w2_envelope,ks_bound,w2_actual,stable_from_zero,evaluations\n";
+    if (f == "csv") *os << "delay,bm,bs,ks,ms,w2,w2_envelope,ks_bound,w2_actual,stable_from_zero,evaluations,w2_objective\n";
     for (const auto& r : rows) *os << r;
     os->flush();
     if (file) file->commit();

@@ -150,4 +150,13 @@ std::vector<double> GridFlags::grid(double dwmin, double dwmax, int dpoints) con
   return linear ? linspace(a, b, static_cast<std::size_t>(n)) : logspace(a, b, static_cast<std::size_t>(n));
 }
 
+void json_echo(Json& j, Json parameters, Json units, bool pff) {
+  j["parameters"] = std::move(parameters);
+  if (pff)
+    for (auto [k, u] : {std::pair{"mm", "kg"}, {"bm", "N s/m"}, {"km", "N/m"}, {"ms", "kg"}, {"bs", "N s/m"},
+                        {"ks", "N/m"}, {"kp", "-"}, {"kf", "-"}, {"delay", "s"}})
+      if (!units.contains(k)) units[k] = u;
+  j["units"] = std::move(units);
+}
+
 }  // namespace teletune::cli

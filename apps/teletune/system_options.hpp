@@ -32,6 +32,10 @@ network::HybridMatrix load_hybrid_file(const std::string& path);
 
 /// JSON object of the PF-F parameters (keys mm, bm, km, ms, bs, ks, kp, kf, delay).
 Json pff_to_json(const network::PffParams& p);
+/// The JSON echo of the network commands (issue 16): j["parameters"] = the inputs as used,
+/// j["units"] = {field: unit} for the dimensioned parameters and results (the PF-F parameters'
+/// units included when `pff`).
+void json_echo(Json& j, Json parameters, Json units, bool pff);
 
 /// The output file option of every command, -o/--out FILE. `deprecated` (e.g. "--output", the old
 /// long name) stays a hidden alias that sets the same file and prints

@@ -48,7 +48,8 @@ expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f1_joint1.csv" -
 import json, sys
 j = json.load(open("out.txt"))["joints"][0]
 assert j["delay_samples"] == 1
-assert abs(j["first_order"]["pole"] - 72.9) / 72.9 < 0.01, j["first_order"]["pole"]'
+assert abs(j["first_order"]["pole"] + 72.9) / 72.9 < 0.01, j["first_order"]["pole"]
+assert j["first_order"]["pole_magnitude"] == -j["first_order"]["pole"]'
 
 # --- human summary and multi-joint expansion
 expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_7joints.csv" --joints 1..3 \

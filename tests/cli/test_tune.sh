@@ -1,6 +1,7 @@
 # CLI: tune, profiles, tuning file, check-config, --delays table.
 expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --bm-max 4 --ms-min 1 --objective envelope --json
-expect_grep '"w2": 14.0501396' out.txt
+expect_grep '"w2_objective": 14.0501396' out.txt
+expect_grep '"w2_envelope": 14.0501396' out.txt
 expect_grep '"absolutely_stable_from_zero": true' out.txt
 expect_grep 'GN_ISRES' out.txt
 expect_grep 'LN_COBYLA' out.txt

@@ -346,18 +346,19 @@ TEST(ZWidthQuantisation, CoulombThresholdInTheEnergySimulation) {
 }
 
 TEST(ZWidthQuantisation, GeneralLoopBetweenNecessaryAndSufficient) {
-  // Dirty derivative and one sample of computation delay: the prediction uses the sufficient
-  // fc >= (Delta/2) ||h||_1; the motion across one count needs fc >= (Delta/2) |Gbar(-1) C(-1)|
-  // (|Gbar(-1)| = 1 for a pure delay, V(-1) = 2 beta / (1 + a)). The simulation's threshold is the
-  // necessary one (to 1e-3: the dirty derivative's start-up transient), below the prediction.
+  // Dirty derivative and two samples of computation delay: the prediction uses the sufficient
+  // fc >= (Delta/2) ||h||_1; the motion across one count needs fc >= (Delta/2) Gbar(-1) C(-1)
+  // (Gbar(-1) = (-1)^n = 1 for n = 2 samples of delay, V(-1) = 2 beta / (1 + a); for odd n it is
+  // negative and that motion absorbs energy). The simulation's threshold is the necessary one (to
+  // 1e-3: the dirty derivative's start-up transient), below the prediction.
   HapticDevice d = colgate();
   d.quantum = 1e-5;
   d.velocity = VelocityEstimate::kDirtyDerivative;
   d.velocity_cutoff = 300;
-  d.compute_delay = 1;
-  const double K = 300, B = 0.05;
+  d.compute_delay = 2;
+  const double K = 250, B = 0.02;
   const auto c = dirty_derivative_coefficients(d.velocity_cutoff, d.sample_time);
-  const double necessary = 0.5 * d.quantum * std::fabs(K + B * 2 * c.beta / (1 + c.a));
+  const double necessary = 0.5 * d.quantum * (K + B * 2 * c.beta / (1 + c.a));
   EXPECT_NEAR(measured_threshold(d, K, B, 4000), necessary, 1e-3 * necessary);
   d.coulomb_friction = 0;
   const double sufficient = -quantisation_margin(d, K, B);

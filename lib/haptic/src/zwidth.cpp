@@ -12,6 +12,18 @@
 //      2(1 - cos theta), conj(z - 1) = -(1 - e^{-j theta})) P(theta) >= 0 of zwidth.hpp.
 //   With Gbar = 1, rho = 0, C = K + B (1 - z^-1)/T: Re{C (1 - e^{-j theta})} = (1 - cos theta)
 //   (K - 2 (B/T) cos theta), so b >= K T/2 - B cos theta for all theta: b >= K T/2 + |B|.
+//
+// Quantisation (after Abbott and Okamura 2005). The controller reads q_k = Delta floor(x_k/Delta)
+// = x_k - Delta/2 - e_k with |e_k| <= Delta/2, and the device has Coulomb friction fc, so a sample
+// absorbs at least b dx_k^2/T + fc |dx_k| + fbar_k dx_k (the ripple term as above). fbar =
+// h * (x - Delta/2 - e) with h = K gk + B gb (position to averaged force; a constant offset only
+// shifts the storage, e.g. K (x - Delta/2)^2 / 2 for the spring). The linear part in x is the
+// condition above; the rest is sum_k [fc |dx_k| - (h * e)_k dx_k] >= 0 for every motion when
+// fc >= sup |(h * e)_k| = (Delta/2) ||h||_1: the Coulomb condition (sufficient). Necessary: x
+// alternating across one count at the Nyquist rate, dx_k -> 0 (viscous loss O(dx^2)), gives
+// e_k = +-Delta/2 alternately and extracts (Delta/2) H(-1) - fc per unit travel, H = Gbar C:
+// fc >= (Delta/2) Gbar(-1) C(-1). For the backward difference without delay, h = (K + B/T, -B/T)
+// and both are fc >= (Delta/2)(K + 2B/T) for B >= 0; with B = 0, Abbott and Okamura's fc > K Delta/2.
 #include "teletune/haptic/zwidth.hpp"
 
 #include <algorithm>
@@ -102,7 +114,7 @@ class Passivity {
       hi *= 2.0;
       if (hi > 1e300) return kInf;
     }
-    while (hi - lo > 1e-14 * hi) {
+    for (int it = 0; it < 200 && hi - lo > 1e-14 * hi; ++it) {  // lo may stay 0 (an empty interval)
       const double mid = 0.5 * (lo + hi);
       (margin(mid) >= 0 ? lo : hi) = mid;
     }
@@ -246,7 +258,7 @@ double b_max_passivity(const Passivity& p, double K) {
 double grid_value(double bu, int i, int n) {
   if (i == 0 || !(bu > 0)) return 0.0;
   const double q = std::pow(10.0, std::floor(std::log10(bu)) - 5);
-  double b6 = std::floor(bu / q) * q;
+  double b6 = std::floor(bu / q * (1 + 1e-12)) * q;  // 1.0 / 1e-5 is 99999.99999999999
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.6g", b6);
   b6 = std::min(bu, std::strtod(buf, nullptr));

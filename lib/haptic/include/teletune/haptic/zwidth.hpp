@@ -43,7 +43,7 @@ double passivity_margin(const HapticDevice& dev, double K, double B);
 /// the velocity estimate). Derivation (zwidth.cpp): q_k = x_k - e_k (+ a constant), |e_k| <= Delta/2;
 /// the linear part on the true positions is P(theta) >= 0, the rest per sample is fc |dx_k| -
 /// (h * e)_k dx_k >= 0 when fc >= (Delta/2) ||h||_1. Sufficient; necessary is fc >= (Delta/2)
-/// |Gbar(-1) C(-1)| (a motion across one count at the Nyquist rate); both are Abbott and Okamura's
+/// Gbar(-1) C(-1) (a motion across one count at the Nyquist rate); both are Abbott and Okamura's
 /// (2005) fc > K Delta / 2 for a spring (B = 0) without delay, and fc >= (Delta/2)(K + 2B/T) for the
 /// backward difference with B >= 0. +inf without quantisation.
 double quantisation_margin(const HapticDevice& dev, double K, double B);
