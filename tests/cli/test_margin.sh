@@ -6,7 +6,7 @@ sys=(--bm 4 --ms 1 --bs 10 --ks 20 --kp 1 --kf 0.3)
 # W = 0: d* = sqrt(bm bs / (kp kf)) / ks = sqrt(40 / 0.3) / 20, lost by an early crossing at w = 0
 expect_exit 0 "$TT" margin "${sys[@]}" --json
 want=$(awk 'BEGIN { printf "%.9f", sqrt(40 / 0.3) / 20 }')
-got=$(sed -n 's/.*"delay_margin": \([0-9.e+-]*\).*/\1/p' out.txt)
+got=$(sed -n 's/.*"delay_margin": \([0-9][0-9.e+-]*\).*/\1/p' out.txt)
 awk -v g="$got" -v w="$want" 'BEGIN { exit !(g > 0 && (g - w) / w < 1e-9 && (w - g) / w < 1e-9) }' ||
   { echo "FAIL: delay_margin $got, closed form $want"; exit 1; }
 expect_grep '"mechanism": "early_crossing"' out.txt
@@ -18,14 +18,14 @@ expect_grep '"kf": 0.3' out.txt
 # W = 10 rad/s: below d* the band from 0 covers W (stability exits 0, w2 >= 10); just above, not
 expect_exit 0 "$TT" margin "${sys[@]}" --band 10 --json
 expect_grep '"mechanism": "band_end"' out.txt
-ds=$(sed -n 's/.*"delay_margin": \([0-9.e+-]*\).*/\1/p' out.txt)
+ds=$(sed -n 's/.*"delay_margin": \([0-9][0-9.e+-]*\).*/\1/p' out.txt)
 below=$(awk -v d="$ds" 'BEGIN { printf "%.12g", d * (1 - 1e-6) }')
 above=$(awk -v d="$ds" 'BEGIN { printf "%.12g", d * (1 + 1e-4) }')
 expect_exit 0 "$TT" stability "${sys[@]}" --delay "$below" --json
-w2=$(sed -n 's/.*"w2": \([0-9.e+-]*\).*/\1/p' out.txt)
+w2=$(sed -n 's/.*"w2": \([0-9][0-9.e+-]*\).*/\1/p' out.txt)
 awk -v w="$w2" 'BEGIN { exit !(w >= 10) }' || { echo "FAIL: w2 = $w2 < 10 below d*"; exit 1; }
 set +e; "$TT" stability "${sys[@]}" --delay "$above" --json > out.txt; rc=$?; set -e
-w2=$(sed -n 's/.*"w2": \([0-9.e+-]*\).*/\1/p' out.txt)
+w2=$(sed -n 's/.*"w2": \([0-9][0-9.e+-]*\).*/\1/p' out.txt)
 awk -v w="$w2" -v rc="$rc" 'BEGIN { exit !(rc == 4 || w < 10) }' || { echo "FAIL: w2 = $w2 >= 10 above d*"; exit 1; }
 
 # the system file works like in `stability` (its delay is not an input here)
