@@ -63,7 +63,10 @@ struct StabilityCmd {
     if (json) {
       Json j;
       j["model"] = "pff";
-      j["parameters"] = pff_to_json(p);
+      json_echo(j, pff_to_json(p),
+                {{"w1", "rad/s"}, {"w2", "rad/s"}, {"w2_envelope", "rad/s"}, {"w_envelope_low", "rad/s"},
+                 {"band_width", "rad/s"}, {"w2_uncertainty", "rad/s"}, {"ks_bound", "N/m"}},
+                true);
       j["w1"] = json_number(b.w1);
       j["w2"] = json_number(b.w2);
       j["w2_envelope"] = json_number(b.w2_envelope);
@@ -78,7 +81,6 @@ struct StabilityCmd {
                                 "(w1 and w2 differ by less than the printed precision)", b.band_width, b.w2);
       j["ks_bound"] = json_number(b.ks_bound);
       j["early_crossing"] = b.early_crossing;
-      j["units"] = "rad/s for frequencies, N/m for ks_bound";
       std::cout << j.dump(2) << "\n";
     } else {
       fmt::print("PF-F Llewellyn analysis (thesis 4.2.1), one-way delay d = {} s, kp kf = {:.6g}\n", p.d, p.kp * p.kf);
@@ -181,6 +183,11 @@ struct StabilityCmd {
     if (json) {
       Json j;
       j["model"] = "hybrid";
+      json_echo(j, {{"hybrid", hybrid_file}, {"wmin", grid.wmin > 0 ? Json(grid.wmin) : Json(nullptr)},
+                    {"wmax", grid.wmax > 0 ? Json(grid.wmax) : Json(nullptr)}},
+                {{"w1", "rad/s"}, {"w2", "rad/s"}, {"w2_envelope", "rad/s"}, {"grid", "rad/s"}, {"wmin", "rad/s"},
+                 {"wmax", "rad/s"}},
+                false);
       j["pole_conditions"] = r.poles.ok;
       if (!r.poles.ok) j["pole_conditions_reason"] = r.poles.reason;
       j["w1"] = json_number(r.w1);
@@ -240,7 +247,7 @@ struct StabilityCmd {
 // ---------------------------------------------------------------------------------- transparency
 struct TransparencyCmd {
   SystemOptions sys;
-  std::string hybrid_file, curve_file, plot_file;
+  std::string hybrid_file, curve_file, plot_file, frd_file;
   GridFlags grid;
   Environment env;
   bool json = false;
@@ -250,11 +257,13 @@ struct TransparencyCmd {
     HybridMatrix h;
     double kp = 1, kf = 1;
     std::vector<std::string> inputs;
+    PffParams pff;
     if (!hybrid_file.empty()) {
       h = load_hybrid_file(hybrid_file);
       inputs.push_back(hybrid_file);
     } else {
       PffParams p = sys.resolve({"bm", "ms", "bs", "ks", "kp", "kf"});
+      pff = p;
       h = HybridMatrix::from_pff(p);
       kp = p.kp;
       kf = p.kf;
@@ -264,17 +273,18 @@ struct TransparencyCmd {
       throw UsageError("--be and --ke must be >= 0 and not both zero");
     std::vector<double> w = grid.grid(0.1, 1e3, 2000);
     const double zw = z_width(h, w);
+    const TransparencyResponse resp = transparency_response(h, env, w);
     std::vector<double> zt(w.size()), ztp(w.size()), zmax(w.size()), zmin(w.size()), ze(w.size()), kt(w.size()),
         ktp(w.size());
     double dev_zt = 0, dev_kt = 0;
     for (std::size_t i = 0; i < w.size(); ++i) {
-      const cplx z = transmitted_impedance(h, env, w[i]);
-      const cplx k = force_fidelity(h, env, w[i]);
+      const cplx z = resp.zt[i];
+      const cplx k = resp.kt[i];
       zt[i] = std::abs(z);
       ztp[i] = std::arg(z) * 180 / std::numbers::pi;
-      zmax[i] = std::abs(zt_max(h, w[i]));
-      zmin[i] = std::abs(zt_min(h, w[i]));
-      ze[i] = std::abs(env.at(w[i]));
+      zmax[i] = std::abs(resp.zt_max[i]);
+      zmin[i] = std::abs(resp.zt_min[i]);
+      ze[i] = std::abs(resp.ze[i]);
       kt[i] = std::abs(k);
       ktp[i] = std::arg(k) * 180 / std::numbers::pi;
       dev_zt = std::max(dev_zt, std::fabs(20 * std::log10(zt[i] / (kp * kf * ze[i]))));
@@ -295,6 +305,20 @@ struct TransparencyCmd {
     }
     if (json) {
       Json j;
+      j["model"] = hybrid_file.empty() ? "pff" : "hybrid";
+      Json par = hybrid_file.empty() ? pff_to_json(pff) : Json{{"hybrid", hybrid_file}};
+      if (hybrid_file.empty()) par.erase("delay");  // Zt and Kt of (4.28), (4.31) are delay-free
+      par["be"] = env.be;
+      par["ke"] = env.ke;
+      par["wmin"] = w.front();
+      par["wmax"] = w.back();
+      par["points"] = w.size();
+      par["linear"] = grid.linear;
+      json_echo(j, par,
+                {{"be", "N s/m"}, {"ke", "N/m"}, {"wmin", "rad/s"}, {"wmax", "rad/s"}, {"z_width", "decades"},
+                 {"zt_deviation_db_max", "dB"}, {"kt_deviation_db_max", "dB"}},
+                hybrid_file.empty());
+      if (!frd_file.empty()) j["frd"] = frd_file;
       j["z_width"] = zw;
       j["z_width_units"] = "decades (log10 of |Zt,max| / |Zt,min|, averaged over w)";
       j["wmin"] = w.front();
@@ -320,6 +344,8 @@ struct TransparencyCmd {
                    << "\n";
       f.commit();
     }
+    // Zt(jw) and the other responses in identify actuator's --frd format (lib/core frd.hpp).
+    if (!frd_file.empty()) write_frd_file(frd_file, {to_frd(resp)}, inputs);
     if (!plot_file.empty()) {
       std::vector<double> ideal(w.size()), ktdb(w.size()), kf_db(w.size(), 20 * std::log10(kf));
       for (std::size_t i = 0; i < w.size(); ++i) {
@@ -397,8 +423,9 @@ struct PassivityCmd {
 
   int run() {
     HybridMatrix h;
+    PffParams pff;
     if (!hybrid_file.empty()) h = load_hybrid_file(hybrid_file);
-    else h = HybridMatrix::from_pff(sys.resolve({"bm", "ms", "bs", "ks", "kp", "kf", "delay"}));
+    else h = HybridMatrix::from_pff(pff = sys.resolve({"bm", "ms", "bs", "ks", "kp", "kf", "delay"}));
     if (!(b0 > 0) || !std::isfinite(b0)) throw UsageError("--b0 must be > 0");
     GridOptions g;
     g.wmin = grid.wmin;
@@ -411,6 +438,15 @@ struct PassivityCmd {
                                    hybrid_file.empty() ? "--bm, --ms, --bs, --ks, --kp, --kf, --delay" : "--hybrid"));
     if (json) {
       Json j;
+      j["model"] = hybrid_file.empty() ? "pff" : "hybrid";
+      Json par = hybrid_file.empty() ? pff_to_json(pff) : Json{{"hybrid", hybrid_file}};
+      par["b0"] = b0;
+      par["wmin"] = grid.wmin > 0 ? Json(grid.wmin) : Json(nullptr);
+      par["wmax"] = grid.wmax > 0 ? Json(grid.wmax) : Json(nullptr);
+      json_echo(j, par,
+                {{"b0", "N s/m"}, {"raisbeck_worst_w", "rad/s"}, {"scattering_worst_w", "rad/s"},
+                 {"scattering_norm", "-"}, {"grid", "rad/s"}, {"wmin", "rad/s"}, {"wmax", "rad/s"}},
+                hybrid_file.empty());
       j["passive"] = r.passive;
       j["pole_conditions"] = r.poles.ok;
       if (!r.poles.ok) j["pole_conditions_reason"] = r.poles.reason;
@@ -741,7 +777,10 @@ void register_network_commands(CLI::App& root, Registry& reg) {
     a->add_option("--be", cmd->env.be, "Environment damping be [N s/m] (default 100)");
     a->add_option("--ke", cmd->env.ke, "Environment stiffness ke [N/m] (default 6e5)");
     a->add_option("--curve", cmd->curve_file, "Write |Zt|, phase, |Zt,max|, |Zt,min|, |Ze|, |Kt| against w to this CSV");
-    a->add_option("--plot", cmd->plot_file, "Plot |Zt| and |Kt| (PNG, SVG or PDF)");
+    a->add_option("--frd", cmd->frd_file,
+                  "Write Zt(jw) (primary response) and Kt, Zt_max, Zt_min, Ze (named responses) for MATLAB frd / "
+                  "python-control: .mat (MAT5) or CSV by the extension, the format of identify actuator --frd");
+    a->add_option("--plot", cmd->plot_file, "Plot |Zt| and |Kt| and the Nyquist plot of Zt (PNG, SVG or PDF)");
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     cmd->grid.add(a, "analysis (default 0.1 to 1000 rad/s, 2000 points)");
     reg.push_back({a, [cmd] { return cmd->run(); }});
