@@ -480,6 +480,7 @@ struct IdentifyActuatorCmd {
     for (auto [key, cs] : {std::pair{"first_order", &a.first}, std::pair{"second_order", &a.second},
                            std::pair{"third_order", &a.third}}) {
       j[key]["pole_zero_cancellation"] = cs->pole_zero_cancellation.empty() ? Json(nullptr) : Json(cs->pole_zero_cancellation);
+      j[key]["pole_beyond_nyquist"] = cs->pole_beyond_nyquist.empty() ? Json(nullptr) : Json(cs->pole_beyond_nyquist);
       j[key]["delay_samples"] = cs->delay;
       j[key]["dead_time_s"] = cs->delay * a.sample_time;
       j[key]["uncertainty"] = uncertainty_json(*cs);
@@ -528,7 +529,8 @@ struct IdentifyActuatorCmd {
       j["order_selection"] = {
           {"criterion", "AIC = N ln(SSE/N) + 2k; FPE = SSE/N (1 + k/N)/(1 - k/N)"},
           {"selection", "the continuous (order, dead time) with the least AIC (MATLAB selstruc 'aic') among the orders "
-                        "without a pole-zero cancellation (<model>.pole_zero_cancellation); FIR lengths compete in the "
+                        "without a pole-zero cancellation (<model>.pole_zero_cancellation) or a pole faster than the "
+                        "Nyquist frequency (<model>.pole_beyond_nyquist); FIR lengths compete in the "
                         "table (best_fir) but a model file needs a continuous filter"},
           {"candidates", t},
           {"best_fir", best(a.best_fir)},

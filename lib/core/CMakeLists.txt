@@ -8,7 +8,7 @@ teletune_library(core DEPS fmt::fmt nlohmann_json::nlohmann_json PRIVATE_DEPS Op
 target_include_directories(teletune_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/teletune/core/version.hpp
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/teletune/core)
-# mat_log.cpp opens matio on first use, by its SONAME (issue 17, fast start: libmatio brings HDF5,
+# matio_lazy.cpp opens matio on first use (for mat_log.cpp and frd.cpp), by its SONAME (issue 17, fast start: libmatio brings HDF5,
 # curl and Kerberos); matio stays a private dependency for its header.
 find_library(TELETUNE_MATIO_LIBRARY NAMES matio HINTS ${MATIO_LIBRARY_DIRS})
 set(_matio_soname "")
@@ -21,5 +21,5 @@ endif()
 if(NOT _matio_soname)
   message(FATAL_ERROR "teletune: cannot read the SONAME of matio (${TELETUNE_MATIO_LIBRARY}) with objdump")
 endif()
-set_property(SOURCE src/mat_log.cpp APPEND PROPERTY COMPILE_DEFINITIONS TELETUNE_MATIO_SONAME="${_matio_soname}")
+set_property(SOURCE src/matio_lazy.cpp APPEND PROPERTY COMPILE_DEFINITIONS TELETUNE_MATIO_SONAME="${_matio_soname}")
 target_link_libraries(teletune_core PRIVATE ${CMAKE_DL_LIBS})

@@ -177,7 +177,7 @@ def _with_log(command, log, kwargs):
 
 def identify_actuator(log, **kwargs):
     """``teletune identify actuator --json``; ``log`` is a CSV/.mat path or a dict of numpy columns
-    (e.g. ``{"t": t, "tau_fw": u, "tau": y}`` with ``input="tau_fw", output="tau"``)."""
+    (e.g. ``{"t": t, "tau_fw": u, "tau": y}`` with ``input_col="tau_fw", output_col="tau"``)."""
     return _with_log(["identify", "actuator"], log, kwargs)
 
 

@@ -53,17 +53,17 @@ PY
 # --- actuator: Dynamixel XL330 on a pendulum, goal_position -> position, time stamps jittered
 # (median 5.3 ms): refused without --resample, identified on a 5 ms grid.
 B=$R/bam_xl330
-expect_exit 3 $TT identify actuator --log $B/kp800_chirp.csv --input goal_position --output position
+expect_exit 3 $TT identify actuator --log $B/kp800_chirp.csv --input-col goal_position --output-col position
 expect_grep "irregular sampling" err.txt
 expect_grep "\-\-resample" err.txt
 for kp in 400 800; do
   for T in 0.005 0.01; do
-    expect_exit 0 $TT identify actuator --log $B/kp${kp}_chirp.csv --input goal_position --output position \
+    expect_exit 0 $TT identify actuator --log $B/kp${kp}_chirp.csv --input-col goal_position --output-col position \
       --validate $B/kp${kp}_sin_sin.csv --resample $T --json
     cp out.txt chirp_${kp}_$T.json
   done
   # Estimated on the sum of sines (three frequencies), validated on the chirp.
-  expect_exit 0 $TT identify actuator --log $B/kp${kp}_sin_sin.csv --input goal_position --output position \
+  expect_exit 0 $TT identify actuator --log $B/kp${kp}_sin_sin.csv --input-col goal_position --output-col position \
     --validate $B/kp${kp}_chirp.csv --resample 0.005 --json
   cp out.txt sinsin_${kp}.json
 done
@@ -83,7 +83,13 @@ for kp in (400, 800):
         j = json.load(open(f"chirp_{kp}_{T}.json"))["joints"][0]
         s = j["second_order"]
         assert s["accepted"] and s["converged"], (kp, T, s["reason"])
-        assert j["order_selection"]["best_continuous"]["order"] == 2, (kp, T, j["order_selection"]["best_continuous"])
+        # The model written is the second order: the third order's AIC may be lower on this
+        # nonlinear servo, but it is then rejected (the chirp excites order 4 only) or has a pole
+        # beyond the Nyquist frequency, and the selection uses neither.
+        assert j["order_selection"]["used"] == {"model": "second_order", "by": "auto"}, (kp, T, j["order_selection"]["used"])
+        if j["order_selection"]["best_continuous"]["order"] == 3:
+            t3 = j["third_order"]
+            assert not t3["accepted"] or t3["pole_beyond_nyquist"], (kp, T, t3["reason"], t3["pole_beyond_nyquist"])
         # The dynamic model must predict the held-out log better than perfect tracking and than
         # the best static gain (an oracle fitted on that log), and better than the first order.
         assert s["validation_fit_percent"] > baseline, (kp, T, s["validation_fit_percent"], baseline)

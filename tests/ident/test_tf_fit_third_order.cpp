@@ -207,3 +207,32 @@ TEST(ThirdOrder, AicSelectsThePlantedOrder) {
     }
   }
 }
+
+// A pole faster than the Nyquist frequency pi/T cannot be resolved from samples at T: a planted
+// second-order filter (wn = 30 rad/s, zeta = 0.4) in series with a real pole at 5000 rad/s
+// (Nyquist at T = 4 ms: 785 rad/s). Whatever the third-order fit returns, the flag is set exactly
+// when one of its poles is beyond pi/T, a flagged order is never selected, and the selection is
+// the planted second order.
+TEST(ThirdOrder, PoleBeyondNyquistIsFlaggedAndNotSelected) {
+  const double wn = 30, zeta = 0.4, pf = 5000;
+  const double a = 2 * zeta * wn, b = wn * wn;
+  const ContinuousTf g = third_order(0.0, 0.0, pf * b, pf + a, pf * a + b, pf * b);
+  for (std::uint64_t seed : {7u, 8u, 9u}) {
+    SCOPED_TRACE(seed);
+    std::vector<double> u, y;
+    make_log(g, 6000, 30, u, y, seed);
+    ActuatorIdentOptions o;
+    o.max_delay = 3;
+    const ActuatorIdentResult r = identify_actuator(u, y, kT, o);
+    for (int m = 1; m <= 3; ++m) {
+      bool beyond = false;
+      for (auto p : r.continuous(m).poles) beyond = beyond || std::abs(p) > std::numbers::pi / kT;
+      EXPECT_EQ(!r.continuous(m).pole_beyond_nyquist.empty(), beyond) << "order " << m;
+      if (beyond) {
+        EXPECT_NE(r.selected_order(), m);
+      }
+    }
+    EXPECT_EQ(r.selected_order(), 2);
+    EXPECT_EQ(select_common_order({&r}), 2);
+  }
+}

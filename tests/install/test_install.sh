@@ -13,11 +13,13 @@ P=$work/prefix
 cmake --install "$build" --prefix "$P" > "$work/install.log"
 fail() { echo "FAIL: $*"; exit 1; }
 [ -x "$P/bin/teletune" ] || fail "no bin/teletune installed"
-"$P/bin/teletune" --version | grep -q "teletune" || fail "installed teletune --version"
+# (outputs go to files first: `cmd | grep -q` under pipefail fails when grep closes the pipe early)
+"$P/bin/teletune" --version > "$work/version.txt" && grep -q "teletune" "$work/version.txt" || fail "installed teletune --version"
 # The plug-ins (the commands, plotting) are found relative to the installed executable.
 [ -f "$P/lib/teletune/teletune-commands.so" ] || ls "$P"/lib*/teletune/teletune-commands.so > /dev/null \
   || fail "no teletune-commands.so installed"
-"$P/bin/teletune" tune --help | grep -q -- "--ks-margin" || fail "installed teletune tune (the plug-in)"
+"$P/bin/teletune" tune --help > "$work/tune-help.txt" && grep -q -- "--ks-margin" "$work/tune-help.txt" \
+  || fail "installed teletune tune (the plug-in)"
 "$P/bin/teletune" stability --bm 4 --ms 1 --bs 10 --ks 20 --kp 1 --kf 0.3 --delay 0.1 --plot "$work/st.png" > /dev/null \
   && [ -s "$work/st.png" ] || fail "installed teletune stability --plot (the plotting plug-in)"
 for lib in control control_io core network; do

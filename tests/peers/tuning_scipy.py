@@ -133,7 +133,7 @@ def run(teletune, a):
         for extra in a.variants:
             t = min((run_teletune(teletune, a, d, extra) for _ in range(a.repeat)), key=lambda v: v["wall"])
             j = t["j"]
-            w_tt = j["w2"]
+            w_tt = j.get("w2_objective", j["w2"])  # the objective (4.22) scipy solves; "w2" is the actual band end
             slack_tt = a.ks_margin * pr.ks_bound(j["bm"], j["bs"]) - j["ks"]
             rel = (w_tt - w_sp) / w_tt
             x = dict(

@@ -197,7 +197,12 @@ def main():
            if HAVE_SCIPY else "pure-Python re-implementation of scipy.signal.csd (scipy NOT available)")
     ok = all(v <= args.tolerance for v in worst.values())
     lines = [
-        "# Peer check: Welch frequency response against scipy.signal",
+        "# Peer check: Welch frequency response against scipy.signal (recovery of planted models)",
+        "",
+        "The log is synthetic: data/actuator/f2_joint1.csv is the thesis's F2 (6.11) planted by",
+        "`teletune synth actuator --filter f2 --seed 1` (data/actuator/README.md). This page checks the",
+        "estimator against scipy on that log: a recovery of planted models, not a result on robot logs",
+        "(those are in reports/real_logs.md).",
         "",
         f"Command: `/usr/bin/python3 tests/peers/welch_scipy.py --teletune <build>/bin/teletune"
         f"{' --csv ' + args.csv if args.csv else ''}{' --bench <build>/bin/bench_ident_actuator' if args.bench else ''}"

@@ -87,7 +87,7 @@ def read_log(path):
 
 def test_identify_actuator_file_and_arrays_equal_cli(src):
     log = os.path.join(src, "data", "actuator", "f1_joint1.csv")
-    kw = dict(input="tau_fw", output="tau")
+    kw = dict(input_col="tau_fw", output_col="tau")
     rc, expected = cli_json("identify", "actuator", "--log", log, *argv(kw))
     assert rc == 0
     assert teletune.identify_actuator(log, **kw) == expected

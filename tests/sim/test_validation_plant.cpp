@@ -170,6 +170,50 @@ TEST(Actuator, SecondOrderStepResponseMatchesClosedForm) {
   EXPECT_THROW(validate(s), std::invalid_argument);
 }
 
+// A third-order actuator (what identify actuator's AIC selection may write): F3 = K p wn^2 (1 + s/z)
+// / ((s + p)(s^2 + 2 zeta wn s + wn^2)) with p = 60, wn = 150, zeta = 0.5, z = 400, behind a 4 ms
+// dead time: the applied force's step response against the residue closed form
+// y(t) = N(0)/D(0) + sum_i N(p_i) / (p_i D'(p_i)) e^{p_i t} over its three poles.
+TEST(Actuator, ThirdOrderStepResponseMatchesClosedForm) {
+  TeleopScenario s = master_alone(0.0, 0.5);  // e^{-60 t} has decayed to 1e-13 at the end
+  s.master.m = 1e9;
+  s.master.controller.estimate = {2.0, 2.0};  // f_m = F
+  s.op.amplitude = 1.0;
+  const double K = 0.9, pr = 60.0, wn = 150.0, zeta = 0.5, z = 400.0;
+  const double k0 = K * pr * wn * wn;
+  // D = (s + p)(s^2 + 2 zeta wn s + wn^2), N = k0 (s / z + 1)
+  const std::vector<double> D = {1.0, pr + 2 * zeta * wn, wn * wn + 2 * zeta * wn * pr, pr * wn * wn};
+  const std::vector<double> N = {k0 / z, k0};
+  s.master.actuator.numerator = N;
+  s.master.actuator.denominator = D;
+  s.master.actuator.delay = 0.004;
+  const TeleopResult r = simulate_teleop(s);
+  ASSERT_EQ(r.verdict, Verdict::kStable) << r.verdict_reason;
+  const auto& t = r.trace["t"];
+  const auto& um = r.trace["um"];
+  const std::complex<double> wd = wn * std::sqrt(std::complex<double>(zeta * zeta - 1.0));
+  const std::complex<double> p[3] = {-pr, -zeta * wn + wd, -zeta * wn - wd};
+  auto Nf = [&](std::complex<double> x) { return N[0] * x + N[1]; };
+  auto dD = [&](std::complex<double> x) { return 3.0 * x * x + 2.0 * D[1] * x + D[2]; };
+  auto step = [&](double tt) {
+    if (tt < 0) return 0.0;
+    std::complex<double> y = N[1] / D[3];
+    for (const auto& pi : p) y += Nf(pi) / (pi * dD(pi)) * std::exp(pi * tt);
+    return y.real();
+  };
+  double worst = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) worst = std::max(worst, std::fabs(um[i] - step(t[i] - 0.004)));
+  EXPECT_NEAR(um.back(), K, 1e-6);  // the DC gain
+  EXPECT_LT(worst, 1e-6);           // RK4 at h = 0.1 ms on |p| <= 150 rad/s
+  // Routh-Hurwitz: positive coefficients with a2 a1 <= a0 is unstable and refused
+  s.master.actuator.denominator = {1.0, 1.0, 1.0, 2.0};
+  s.master.actuator.numerator = {2.0};
+  EXPECT_THROW(validate(s), std::invalid_argument);
+  // degree 4 is refused
+  s.master.actuator.denominator = {1.0, 4.0, 6.0, 4.0, 1.0};
+  EXPECT_THROW(validate(s), std::invalid_argument);
+}
+
 // The legacy first-order lag gain/(1 + s/w_c) and the same filter as N/D = gain w_c/(s + w_c)
 // give the same applied force.
 TEST(Actuator, FirstOrderTransferFunctionEqualsTheLag) {

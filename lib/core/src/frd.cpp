@@ -13,6 +13,8 @@
 #include <fmt/format.h>
 #include <matio.h>
 
+#include "matio_lazy.hpp"
+
 #include "teletune/core/atomic_file.hpp"
 #include "teletune/core/csv.hpp"
 #include "teletune/core/error.hpp"
@@ -41,22 +43,22 @@ std::vector<double> parse_list(const std::string& s, const std::string& path) {
 std::string suffix(const FrdData& c) { return c.joint ? fmt::format("_{}", c.joint) : std::string(); }
 
 struct MatCloser {
-  void operator()(mat_t* m) const { Mat_Close(m); }
+  void operator()(mat_t* m) const { detail::matio().Close(m); }
 };
 struct VarFree {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+  void operator()(matvar_t* v) const { detail::matio().VarFree(v); }
 };
 
 void put(mat_t* mat, const std::string& path, const std::string& name, const std::vector<double>& v) {
   std::size_t dims[2] = {v.size(), 1};
   std::vector<double> copy = v;
   if (copy.empty()) dims[0] = 0;
-  matvar_t* var = Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), 0);
-  if (!var || Mat_VarWrite(mat, var, MAT_COMPRESSION_NONE) != 0) {
-    if (var) Mat_VarFree(var);
+  matvar_t* var = detail::matio().VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), 0);
+  if (!var || detail::matio().VarWrite(mat, var, MAT_COMPRESSION_NONE) != 0) {
+    if (var) detail::matio().VarFree(var);
     throw Error(ExitCode::kComputationFailure, fmt::format("{}: cannot write variable {}", path, name));
   }
-  Mat_VarFree(var);
+  detail::matio().VarFree(var);
 }
 
 void put_complex(mat_t* mat, const std::string& path, const std::string& name,
@@ -65,12 +67,12 @@ void put_complex(mat_t* mat, const std::string& path, const std::string& name,
   for (std::size_t k = 0; k < z.size(); ++k) re[k] = z[k].real(), im[k] = z[k].imag();
   mat_complex_split_t split{re.data(), im.data()};
   std::size_t dims[2] = {z.size(), 1};
-  matvar_t* var = Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &split, MAT_F_COMPLEX);
-  if (!var || Mat_VarWrite(mat, var, MAT_COMPRESSION_NONE) != 0) {
-    if (var) Mat_VarFree(var);
+  matvar_t* var = detail::matio().VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &split, MAT_F_COMPLEX);
+  if (!var || detail::matio().VarWrite(mat, var, MAT_COMPRESSION_NONE) != 0) {
+    if (var) detail::matio().VarFree(var);
     throw Error(ExitCode::kComputationFailure, fmt::format("{}: cannot write variable {}", path, name));
   }
-  Mat_VarFree(var);
+  detail::matio().VarFree(var);
 }
 
 /// Finite bins only (Sxx = 0 gives NaN).
@@ -147,7 +149,7 @@ void write_frd_csv(std::ostream& os, const std::vector<FrdData>& channels) {
 
 void write_frd_mat(const std::string& path, const std::vector<FrdData>& channels) {
   check_channels(channels);
-  std::unique_ptr<mat_t, MatCloser> mat(Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5));
+  std::unique_ptr<mat_t, MatCloser> mat(detail::matio().CreateVer(path.c_str(), nullptr, MAT_FT_MAT5));
   if (!mat) throw Error(ExitCode::kComputationFailure, fmt::format("{}: cannot create the MAT-file", path));
   for (const auto& c : channels) {
     const std::string s = suffix(c);
@@ -181,12 +183,12 @@ void write_frd_mat(const std::string& path, const std::vector<FrdData>& channels
       auto row = [&](const std::string& name, const std::vector<double>& v) {
         std::size_t dims[2] = {1, v.size()};
         std::vector<double> copy = v;
-        matvar_t* var = Mat_VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), 0);
-        if (!var || Mat_VarWrite(mat.get(), var, MAT_COMPRESSION_NONE) != 0) {
-          if (var) Mat_VarFree(var);
+        matvar_t* var = detail::matio().VarCreate(name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, copy.data(), 0);
+        if (!var || detail::matio().VarWrite(mat.get(), var, MAT_COMPRESSION_NONE) != 0) {
+          if (var) detail::matio().VarFree(var);
           throw Error(ExitCode::kComputationFailure, fmt::format("{}: cannot write variable {}", path, name));
         }
-        Mat_VarFree(var);
+        detail::matio().VarFree(var);
       };
       row(m.name + "_num" + s, m.num);
       row(m.name + "_den" + s, m.den);
@@ -209,7 +211,7 @@ void write_frd_file(const std::string& path, const std::vector<FrdData>& channel
 std::vector<FrdData> read_frd(const std::string& path) {
   std::vector<FrdData> out;
   if (is_mat_path(path)) {
-    std::unique_ptr<mat_t, MatCloser> mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+    std::unique_ptr<mat_t, MatCloser> mat(detail::matio().Open(path.c_str(), MAT_ACC_RDONLY));
     if (!mat) throw InputError(InputLocation(path), "cannot open the MAT-file");
     struct Var {
       std::vector<double> re, im;
@@ -218,7 +220,7 @@ std::vector<FrdData> read_frd(const std::string& path) {
     std::map<std::string, Var> vars;
     std::vector<std::string> order;  // file order: the extra responses come back in it
     for (;;) {
-      std::unique_ptr<matvar_t, VarFree> v(Mat_VarReadNext(mat.get()));
+      std::unique_ptr<matvar_t, VarFree> v(detail::matio().VarReadNext(mat.get()));
       if (!v) break;
       if (v->class_type != MAT_C_DOUBLE || !v->name) continue;
       const std::size_t n = v->rank == 2 ? v->dims[0] * v->dims[1] : 0;

@@ -12,50 +12,16 @@
 #include <optional>
 #include <unordered_map>
 
-#include <dlfcn.h>
 #include <sys/stat.h>
 
 #include <fmt/format.h>
 #include <matio.h>
 
+#include "matio_lazy.hpp"
 #include "teletune/core/error.hpp"
 
 namespace teletune::detail {
 namespace {
-
-// matio is opened on first use (issue 17, fast start): libmatio brings HDF5, curl and Kerberos, about
-// 20 libraries that a program reading no .mat file (the CLI's network commands) should not load.
-// TELETUNE_MATIO_SONAME is the SONAME of the libmatio found at configure time (lib/core/CMakeLists.txt).
-struct Matio {
-#define TELETUNE_MATIO_FN(f) decltype(&::Mat_##f) f = nullptr;
-  TELETUNE_MATIO_FN(LogInitFunc) TELETUNE_MATIO_FN(Close) TELETUNE_MATIO_FN(VarFree) TELETUNE_MATIO_FN(VarGetCell)
-  TELETUNE_MATIO_FN(VarGetStructFieldByName) TELETUNE_MATIO_FN(VarGetStructFieldnames)
-  TELETUNE_MATIO_FN(VarGetNumberOfFields) TELETUNE_MATIO_FN(Open) TELETUNE_MATIO_FN(VarReadNext)
-#undef TELETUNE_MATIO_FN
-};
-const Matio& matio() {
-  static const Matio m = [] {
-    Matio t;
-    void* h = ::dlopen(TELETUNE_MATIO_SONAME, RTLD_NOW | RTLD_GLOBAL);
-    const char* why = h ? nullptr : ::dlerror();
-    auto sym = [&](const char* name) {
-      void* p = h ? ::dlsym(h, name) : nullptr;
-      if (!p)
-        throw Error(static_cast<ExitCode>(127),  // the CLI's "incomplete installation"
-                    fmt::format("reading a .mat file needs the matio library {}, which cannot be loaded ({}); install "
-                                "libmatio (Debian: libmatio11)",
-                                TELETUNE_MATIO_SONAME, why ? std::string(why) : fmt::format("no {} in it", name)));
-      return p;
-    };
-#define TELETUNE_MATIO_FN(f) t.f = reinterpret_cast<decltype(t.f)>(sym("Mat_" #f));
-    TELETUNE_MATIO_FN(LogInitFunc) TELETUNE_MATIO_FN(Close) TELETUNE_MATIO_FN(VarFree) TELETUNE_MATIO_FN(VarGetCell)
-    TELETUNE_MATIO_FN(VarGetStructFieldByName) TELETUNE_MATIO_FN(VarGetStructFieldnames)
-    TELETUNE_MATIO_FN(VarGetNumberOfFields) TELETUNE_MATIO_FN(Open) TELETUNE_MATIO_FN(VarReadNext)
-#undef TELETUNE_MATIO_FN
-    return t;
-  }();
-  return m;
-}
 
 // matio reports problems through a global log function (stderr by default). Library code never
 // prints: the last error or warning is kept and added to the InputError (matio 1.5.23 reports a

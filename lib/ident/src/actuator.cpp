@@ -320,7 +320,17 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
       }
     }
     const double N = static_cast<double>(y.size());
-    for (int m = 1; m <= 3; ++m) r.continuous(m).pole_zero_cancellation = cancellation(r.continuous(m));
+    for (int m = 1; m <= 3; ++m) {
+      ContinuousSummary& cs = r.continuous(m);
+      cs.pole_zero_cancellation = cancellation(cs);
+      const double nyquist = std::numbers::pi / r.sample_time;
+      for (std::complex<double> p : cs.poles)
+        if (std::isfinite(std::abs(p)) && std::abs(p) > nyquist) {
+          cs.pole_beyond_nyquist = fmt::format("pole {:.5g}{:+.5g}j faster than the Nyquist frequency {:.5g} rad/s",
+                                               p.real(), p.imag(), nyquist);
+          break;
+        }
+    }
     int any_continuous = -1;  // the AIC minimum ignoring cancellations (used if every order has one)
     for (std::size_t i = 0; i < r.candidates.size(); ++i) {
       auto& c = r.candidates[i];
@@ -330,7 +340,7 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
       if (c.family == "continuous" &&
           (any_continuous < 0 || c.aic < r.candidates[static_cast<std::size_t>(any_continuous)].aic))
         any_continuous = static_cast<int>(i);
-      if (c.family == "continuous" && !r.continuous(c.order).pole_zero_cancellation.empty()) continue;
+      if (c.family == "continuous" && r.continuous(c.order).skipped_by_selection()) continue;
       int& best = c.family == "fir" ? r.best_fir : r.best_continuous;
       if (best < 0 || c.aic < r.candidates[static_cast<std::size_t>(best)].aic) best = static_cast<int>(i);
     }
@@ -462,7 +472,7 @@ int select_common_order(const std::vector<const ActuatorIdentResult*>& joints) {
         total[m] += best;
       else
         have[m] = false;  // an order some joint could not fit is not common to all
-      accepted[m] = accepted[m] && r->continuous(m).accepted && r->continuous(m).pole_zero_cancellation.empty();
+      accepted[m] = accepted[m] && r->continuous(m).accepted && !r->continuous(m).skipped_by_selection();
     }
   auto pick = [&](bool only_accepted) {
     int p = 0;

@@ -308,25 +308,12 @@ void solve_fused(FitState& s, const FrictionFitOptions& opt, const StatusArray& 
 
 }  // namespace
 
-void solve_friction(FitState& s, const FrictionFitOptions& opt, FrictionFitResult& res) {
-  if (!opt.refine) {
-    res.status = FitStatus::kInitialGuessOnly;
-    res.message = "refinement skipped (initial guess only)";
-    return;
-  }
-  // q_o free is rank-deficient: keep it constant in the solve (the diagnosis reports it).
-  if (opt.solver == FrictionSolver::kFused) {
-    auto st_solve = s.status;
-    if (opt.free_q_o) st_solve[kQo] = Identifiability::kFixed;
-    solve_fused(s, opt, st_solve, res);
-    return;
-  }
+namespace {
+// Ceres' LM on the residual chunks (FrictionSolver::kCeres), from s.p.
+void solve_ceres(FitState& s, const FrictionFitOptions& opt, const StatusArray& st_solve, FrictionFitResult& res) {
   ceres::Problem::Options po;
   po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem prob(po);
-  // q_o free is rank-deficient: keep it constant in the solve (the diagnosis reports it).
-  auto st_solve = s.status;
-  if (opt.free_q_o) st_solve[kQo] = Identifiability::kFixed;
   add_friction_residuals(prob, s, s.p, opt.loss, st_solve);
   ceres::Solver::Options so;
   // 10 parameters: the normal equations are 10 x 10 whatever the number of samples.
@@ -349,6 +336,34 @@ void solve_friction(FitState& s, const FrictionFitOptions& opt, FrictionFitResul
     res.status = FitStatus::kNoConvergence;
   else
     throw ComputationError("friction refinement failed: " + sum.message);
+}
+}  // namespace
+
+void solve_friction(FitState& s, const FrictionFitOptions& opt, FrictionFitResult& res) {
+  if (!opt.refine) {
+    res.status = FitStatus::kInitialGuessOnly;
+    res.message = "refinement skipped (initial guess only)";
+    return;
+  }
+  // q_o free is rank-deficient: keep it constant in the solve (the diagnosis reports it).
+  auto st_solve = s.status;
+  if (opt.free_q_o) st_solve[kQo] = Identifiability::kFixed;
+  if (opt.solver == FrictionSolver::kFused) {
+    solve_fused(s, opt, st_solve, res);
+    if (res.status != FitStatus::kNoConvergence) return;
+    // The one-pass LM can crawl with parameters on their bounds (seen on a real log, TIAGo arm_1:
+    // 200 iterations for a 1e-6 relative cost change). Ceres' LM goes on from its end point, so the
+    // result is never worse than the one-pass LM's, and the message says what ran.
+    const double initial = res.initial_cost;
+    const int fused_iterations = res.iterations;
+    const std::string fused_message = res.message;
+    solve_ceres(s, opt, st_solve, res);
+    res.initial_cost = initial;
+    res.iterations += fused_iterations;
+    res.message = fmt::format("{}; then Ceres from its end point: {}", fused_message, res.message);
+    return;
+  }
+  solve_ceres(s, opt, st_solve, res);
 }
 
 }  // namespace teletune::ident::detail

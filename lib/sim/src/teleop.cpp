@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
 #include "controllers.hpp"
@@ -159,6 +160,14 @@ bool fin(double x) { return std::isfinite(x); }
 double actuator_pole_magnitude(const ActuatorSpec& a) {
   const auto& D = a.denominator;
   if (D.size() == 2) return std::fabs(D[1] / D[0]);
+  if (D.size() == 4) {  // the largest root of the monic cubic: eigenvalues of its companion matrix
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    C(0, 1) = C(1, 2) = 1.0;
+    C(2, 0) = -D[3] / D[0];
+    C(2, 1) = -D[2] / D[0];
+    C(2, 2) = -D[1] / D[0];
+    return C.eigenvalues().cwiseAbs().maxCoeff();
+  }
   const double a1 = D[1] / D[0], a0 = D[2] / D[0];
   const double disc = a1 * a1 - 4.0 * a0;
   if (disc < 0) return std::sqrt(std::fabs(a0));
@@ -209,15 +218,16 @@ void validate_device(const DeviceSpec& d, const std::string& who, double T, int 
   if (a.has_transfer_function()) {
     const auto& D = a.denominator;
     const auto& N = a.numerator;
-    require(D.size() == 2 || D.size() == 3, who + ".actuator.denominator", "of degree 1 or 2 (2 or 3 coefficients)");
+    require(D.size() >= 2 && D.size() <= 4, who + ".actuator.denominator", "of degree 1, 2 or 3 (2 to 4 coefficients)");
     require(!N.empty() && N.size() < D.size(), who + ".actuator.numerator",
             "non-empty and of lower degree than the denominator (a strictly proper filter)");
     for (double c : D) require(fin(c), who + ".actuator.denominator", "finite");
     for (double c : N) require(fin(c), who + ".actuator.numerator", "finite");
     require(D[0] != 0.0, who + ".actuator.denominator", "with a non-zero leading coefficient");
-    // stable poles: monic a1, a0 > 0 (Routh-Hurwitz for degree <= 2)
+    // stable poles (Routh-Hurwitz): all monic coefficients > 0, and for degree 3 also a2 a1 > a0
     bool stable = true;
     for (std::size_t i = 1; i < D.size(); ++i) stable = stable && D[i] / D[0] > 0.0;
+    if (D.size() == 4) stable = stable && (D[1] / D[0]) * (D[2] / D[0]) > D[3] / D[0];
     require(stable, who + ".actuator.denominator", "with its poles in the open left half-plane");
     const double pole = actuator_pole_magnitude(a);
     require(pole * T / substeps <= 2.0, who + ".actuator transfer function",
@@ -330,9 +340,9 @@ void validate(const TeleopScenario& s) {
 
 namespace {
 
-// Continuous state of the world. UM1/UM2 (US1/US2) are the master's (slave's) actuator filter
+// Continuous state of the world. UM1..UM3 (US1..US3) are the master's (slave's) actuator filter
 // states; FW the work of the slave's plant friction.
-enum : int { XM, VM, XS, VS, UM1, UM2, US1, US2, EH, EE, XI, VI, FE, FW, kStates };
+enum : int { XM, VM, XS, VS, UM1, UM2, US1, US2, EH, EE, XI, VI, FE, FW, UM3, US3, kStates };
 using State = std::array<double, kStates>;
 
 struct Inputs {  // held over one integrator substep
@@ -340,25 +350,29 @@ struct Inputs {  // held over one integrator substep
   double fe_d = 0;              // held f_e^d of the master (drives the ideal model)
 };
 
-/// An actuator filter of order 0..2 in controllable canonical form:
+/// An actuator filter of order 0..3 in controllable canonical form:
+///   order 3: z1' = z2, z2' = z3, z3' = -a0 z1 - a1 z2 - a2 z3 + u, y = c0 z1 + c1 z2 + c2 z3
+///            (N/D = (c2 s^2 + c1 s + c0)/(s^3 + a2 s^2 + a1 s + a0))
 ///   order 2: z1' = z2, z2' = -a0 z1 - a1 z2 + u, y = c0 z1 + c1 z2  (N/D = (c1 s + c0)/(s^2 + a1 s + a0))
 ///   order 1: z1' = a0 (k u - z1), y = z1                              (N/D = k a0/(s + a0))
 ///   order 0: y = d u (no filter: the gain alone)
 struct Filter {
   int order = 0;
-  double a0 = 0, a1 = 0, c0 = 0, c1 = 0, d = 1;
+  double a0 = 0, a1 = 0, a2 = 0, c0 = 0, c1 = 0, c2 = 0, d = 1;
   static Filter of(const ActuatorSpec& a) {
     Filter f;
     if (a.has_transfer_function()) {
       const auto& D = a.denominator;
       const double lead = D[0];
       f.order = static_cast<int>(D.size()) - 1;
-      std::array<double, 2> n{0.0, 0.0};  // coefficients of s^0, s^1
+      std::array<double, 3> n{0.0, 0.0, 0.0};  // coefficients of s^0, s^1, s^2
       for (std::size_t i = 0; i < a.numerator.size(); ++i) n[a.numerator.size() - 1 - i] = a.numerator[i] / lead;
       f.a0 = D.back() / lead;
-      f.a1 = f.order == 2 ? D[1] / lead : 0.0;
-      f.c0 = f.order == 2 ? n[0] : n[0] / f.a0;  // order 1: k = DC gain
+      f.a1 = f.order >= 2 ? D[D.size() - 2] / lead : 0.0;
+      f.a2 = f.order == 3 ? D[1] / lead : 0.0;
+      f.c0 = f.order >= 2 ? n[0] : n[0] / f.a0;  // order 1: k = DC gain
       f.c1 = n[1];
+      f.c2 = n[2];
       f.d = 0.0;
     } else if (std::isfinite(a.bandwidth)) {  // gain / (1 + s / w_c)
       f.order = 1;
@@ -371,10 +385,17 @@ struct Filter {
     return f;
   }
   // output from the states (order >= 1: strictly proper, no feedthrough)
-  double output(double z1, double z2) const { return order == 0 ? 0.0 : order == 1 ? z1 : c0 * z1 + c1 * z2; }
-  double applied(double z1, double z2, double u) const { return order == 0 ? d * u : output(z1, z2); }
-  void deriv(double z1, double z2, double u, double& dz1, double& dz2) const {
-    if (order == 2) {
+  double output(double z1, double z2, double z3) const {
+    return order == 0 ? 0.0 : order == 1 ? z1 : order == 2 ? c0 * z1 + c1 * z2 : c0 * z1 + c1 * z2 + c2 * z3;
+  }
+  double applied(double z1, double z2, double z3, double u) const { return order == 0 ? d * u : output(z1, z2, z3); }
+  void deriv(double z1, double z2, double z3, double u, double& dz1, double& dz2, double& dz3) const {
+    dz3 = 0.0;
+    if (order == 3) {
+      dz1 = z2;
+      dz2 = z3;
+      dz3 = -a0 * z1 - a1 * z2 - a2 * z3 + u;
+    } else if (order == 2) {
       dz1 = z2;
       dz2 = -a0 * z1 - a1 * z2 + u;
     } else if (order == 1) {
@@ -393,7 +414,7 @@ struct World {
   // Master acceleration at the measurement instant: the actuator force of a filter state (a
   // filter-less actuator's new command is not applied yet: 0).
   double acc_master(const State& x, double t, double& fh) const {
-    return acc_master_u(x, t, fh, fm.output(x[UM1], x[UM2]));
+    return acc_master_u(x, t, fh, fm.output(x[UM1], x[UM2], x[UM3]));
   }
   double acc_master_u(const State& x, double t, double& fh, double um) const {
     const OperatorSpec& o = s.op;
@@ -405,14 +426,14 @@ struct World {
     return a;
   }
   void deriv(const State& x, double t, const Inputs& in, State& dx) const {
-    const double um = fm.applied(x[UM1], x[UM2], in.cmd_m);
-    const double us = fs.applied(x[US1], x[US2], in.cmd_s);
+    const double um = fm.applied(x[UM1], x[UM2], x[UM3], in.cmd_m);
+    const double us = fs.applied(x[US1], x[US2], x[US3], in.cmd_s);
     double fh = 0;
     const double am = acc_master_u(x, t, fh, um);
     dx[XM] = x[VM];
     dx[VM] = am;
     dx[EH] = fh * x[VM];
-    fm.deriv(x[UM1], x[UM2], in.cmd_m, dx[UM1], dx[UM2]);
+    fm.deriv(x[UM1], x[UM2], x[UM3], in.cmd_m, dx[UM1], dx[UM2], dx[UM3]);
     if (s.slave_enabled) {
       const double fe = wall_force(s.wall, x[XS], x[VS]);
       const double ffr = friction_force(s.slave.friction, x[XS], x[VS]);
@@ -420,10 +441,10 @@ struct World {
       dx[VS] = (us - fe - s.slave.b * x[VS] - ffr) / s.slave.m;
       dx[EE] = fe * x[VS];
       dx[FW] = ffr * x[VS];
-      fs.deriv(x[US1], x[US2], in.cmd_s, dx[US1], dx[US2]);
+      fs.deriv(x[US1], x[US2], x[US3], in.cmd_s, dx[US1], dx[US2], dx[US3]);
       dx[FE] = std::isfinite(wf) ? wf * (fe - x[FE]) : 0.0;
     } else {
-      dx[XS] = dx[VS] = dx[EE] = dx[FW] = dx[US1] = dx[US2] = dx[FE] = 0.0;
+      dx[XS] = dx[VS] = dx[EE] = dx[FW] = dx[US1] = dx[US2] = dx[US3] = dx[FE] = 0.0;
     }
     // ideal master impedance driven by the same operator force and held f_e^d
     const auto& tm = s.master.controller.target;
@@ -968,8 +989,9 @@ TeleopResult simulate_teleop(const TeleopScenario& s) {
         const long j = static_cast<long>(std::floor((t - delay) / T + 1e-9));
         return j >= 0 ? cmd[static_cast<std::size_t>(std::min(j, k))] : 0.0;
       };
-      col(24).push_back(w.fm.applied(x[UM1], x[UM2], held(cmd_m, s.master.actuator.delay)));
-      col(25).push_back(s.slave_enabled ? w.fs.applied(x[US1], x[US2], held(cmd_s, s.slave.actuator.delay)) : 0.0);
+      col(24).push_back(w.fm.applied(x[UM1], x[UM2], x[UM3], held(cmd_m, s.master.actuator.delay)));
+      col(25).push_back(s.slave_enabled ? w.fs.applied(x[US1], x[US2], x[US3], held(cmd_s, s.slave.actuator.delay))
+                                        : 0.0);
     }
 
     // --- bounds: a non-finite state, a velocity or a force beyond its bound is a divergence (the

@@ -22,7 +22,8 @@
 //      selstruc(V, 'aic') convention; AIC rather than FPE because AIC adds over independent logs,
 //      which the multi-joint choice of one order needs, and the two rank alike for k << N:
 //      N ln FPE = AIC + O(k^2/N)). An order whose model has a pole-zero cancellation (a zero
-//      within 5 % of a pole: not minimal) is skipped: AIC's 2 per parameter does not cover the
+//      within 5 % of a pole: not minimal), or a pole faster than the Nyquist frequency pi/T (not
+//      resolvable from the samples), is skipped: AIC's 2 per parameter does not cover the
 //      free location of a cancelled pair (a nuisance parameter unidentified under the lower
 //      order), and on seeded logs most of its overfits are such pairs. The FIR family competes in the table (`best_fir`) but is not
 //      what a controller or simulator can use at another sample time: FIR lengths are reported,
@@ -92,6 +93,12 @@ struct ContinuousSummary {
   std::string reason;          ///< why the model is rejected (empty if accepted)
   /// Non-empty: a zero within 5 % of a pole (not a minimal model); the order selection skips it.
   std::string pole_zero_cancellation;
+  /// Non-empty: a pole faster than the Nyquist frequency pi/T of the log. Sampled data cannot
+  /// resolve it (within the data it is a fraction of a sample of dead time: a lower order with
+  /// another delay), so the order selection skips it as well.
+  std::string pole_beyond_nyquist;
+  /// The order selection skips this model (not minimal or not resolvable from the samples).
+  bool skipped_by_selection() const { return !pole_zero_cancellation.empty() || !pole_beyond_nyquist.empty(); }
   /// Parameter covariance (oe_covariance: {K, p}, {b1, b0, a1, a0} or {b2, b1, b0, a2, a1, a0},
   /// row-major) and the
   /// standard deviations it implies (delta method); NaN where unavailable.

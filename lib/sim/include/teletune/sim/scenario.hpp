@@ -86,7 +86,7 @@ struct IdentifiedPlantMap {
 
 /// Puts what a tuning file identified into the scenario's plant (not its controllers):
 /// - actuator (first joint of the "actuator" section): the continuous model N(s)/D(s) as the
-///   device's ActuatorSpec transfer function (first- or second-order, exact), and its dead time in
+///   device's ActuatorSpec transfer function (order 1, 2 or 3, exact), and its dead time in
 ///   seconds, delay_samples x sample_time, as ActuatorSpec::delay. An FIR model is refused (no
 ///   continuous filter to simulate: identify with --model first or second).
 /// - friction (first joint of the "friction" section): the full model (B.4)/(B.7) as the device's

@@ -14,7 +14,7 @@
 //                  a unilateral wall cannot pull)
 //   actuators:     u = F(s) applied to the command delayed by `delay` [s]: the first-order lag
 //                  F = gain/(1 + s/w_c) of 6.3.1 (F1 = 74.93/(s + 72.9) is gain 1.028,
-//                  w_c = 72.9 rad/s), or an identified strictly proper N(s)/D(s) of order 1 or 2
+//                  w_c = 72.9 rad/s), or an identified strictly proper N(s)/D(s) of order 1, 2 or 3
 //                  (F2 = (-24.42 s + 24860)/(s^2 + 304.3 s + 24860) of (6.11)), simulated exactly
 //                  in controllable canonical form on the integrator grid
 // Controllers run every T with zero-order hold of their force command. The channel (2.9)
@@ -88,7 +88,7 @@ struct ActuatorSpec {
   double delay = 0.0;        ///< input dead time [s] (resolved on the integrator grid), >= 0
   double bandwidth = kInf;   ///< first-order lag pole w_c [rad/s]; inf = no filter
   double gain = 1.0;         ///< DC gain of the filter [-]
-  /// Identified filter N(s)/D(s) (descending powers of s; D of degree 1 or 2 with a non-zero
+  /// Identified filter N(s)/D(s) (descending powers of s; D of degree 1, 2 or 3 with a non-zero
   /// leading coefficient, deg N < deg D, all poles in the open left half-plane). When set it
   /// replaces bandwidth/gain. Dimensionless: a torque-to-torque filter is the same
   /// force-to-force filter behind a transmission.
