@@ -705,7 +705,23 @@ struct SweepCmd {
     if (show) std::cerr << "\r" << std::string(60, ' ') << "\r";
     os->flush();
     if (file) file->commit();
-    if (!plot_file.empty()) write_heat_map(axes[map_axes[0]], axes[map_axes[1]], names, map_w2, map_stable);
+    if (!plot_file.empty()) {
+      // The title names every parameter held fixed (not on the map's two axes), with its unit
+      // (mm and km only when not 0).
+      const double* f[9] = {&base.mm, &base.bm, &base.km, &base.ms, &base.bs, &base.ks, &base.kp, &base.kf, &base.d};
+      static const char* const units[9] = {"kg", "N s/m", "N/m", "kg", "N s/m", "N/m", "", "", "s"};
+      std::string fixed;
+      for (int i = 0; i < 9; ++i) {
+        if (i == axes[map_axes[0]].index || i == axes[map_axes[1]].index) continue;
+        double v = *f[i];
+        for (const auto& ax : axes)
+          if (ax.index == i) v = ax.values.front();  // a --vary axis of one value
+        if (v == 0.0 && (i == 0 || i == 2)) continue;  // mm, km = 0: not in the model (their default)
+        fixed += fmt::format("{}{} = {}{}{}", fixed.empty() ? "" : ", ", names[static_cast<std::size_t>(i)],
+                             plot::format_number(v), *units[i] ? " " : "", units[i]);
+      }
+      write_heat_map(axes[map_axes[0]], axes[map_axes[1]], names, map_w2, map_stable, fixed);
+    }
     if (!quiet) {
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::cerr << fmt::format("sweep: {} points (shard {}/{} of {}), {} threads, {:.3g} s\n", last - first, K, N,
@@ -722,7 +738,7 @@ struct SweepCmd {
 
   template <class Axis>
   void write_heat_map(const Axis& ax, const Axis& ay, const std::vector<std::string>& names,
-                      const std::vector<double>& w2, const std::vector<char>& stable) const {
+                      const std::vector<double>& w2, const std::vector<char>& stable, const std::string& fixed) const {
     static const std::map<std::string, std::string> unit{{"mm", "kg"},     {"bm", "N s/m"}, {"km", "N/m"},
                                                          {"ms", "kg"},     {"bs", "N s/m"}, {"ks", "N/m"},
                                                          {"kp", "-"},      {"kf", "-"},     {"delay", "s"}};
@@ -735,7 +751,7 @@ struct SweepCmd {
     h.xlabel = fmt::format("{} [{}]", nx, unit.at(nx));
     h.ylabel = fmt::format("{} [{}]", ny, unit.at(ny));
     h.zlabel = "w2 [rad/s]";
-    h.title = "End w2 of the first stable band (white: unbounded band)";
+    h.title = fmt::format("w2, white: unbounded; {}", fixed);  // short: the title must fit over the map
     h.z = w2;  // the only varied axes, first slowest: index i * ny + j
     plot::Series marked{"not stable from w = 0", {}, {}, true};
     marked.color = 1;
