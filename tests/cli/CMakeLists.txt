@@ -21,6 +21,16 @@ endif()
 # Signal latencies (SIGINT/SIGTERM within LIMIT_MS, no partial outputs): timing, and the same
 # clean-up code paths that every other CLI test runs under the sanitizers.
 set_tests_properties(cli_test_signals PROPERTIES LABELS "cli;release-only")
+# The identification scripts run dozens of whole identify actuator fits (orders 1-3 at every dead
+# time): ~2 min each under ASan, past the 900 s timeout. The sanitizer pass skips them
+# (`-LE "release-only|sanitizer-slow"`); the identification code itself stays under the sanitizers
+# through tests/ident and the other CLI scripts (issue 17: CI budget).
+foreach(_t cli_test_identify_actuator cli_test_mat_logs cli_test_pipeline cli_test_real_logs
+           cli_test_actuator_validation cli_test_real_log_reading)
+  if(TEST ${_t})
+    set_tests_properties(${_t} PROPERTIES LABELS "cli;sanitizer-slow")
+  endif()
+endforeach()
 # Issue 17: the lean executable's table of plug-in commands against their registration.
 teletune_test(cli_test_command_table SOURCES test_command_table.cpp ${PROJECT_SOURCE_DIR}/apps/teletune/command_table.cpp
               LIBS teletune::cli)
