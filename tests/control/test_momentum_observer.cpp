@@ -58,7 +58,7 @@ TEST(MomentumObserver, ConfigValidation) {
 TEST(MomentumObserver, OneDofTracksExternalTorque) {
   const double m = 2.0, bv = 0.5, T = 0.001, k = 40.0;
   tc::MomentumObserver1Dof obs({k, T});
-  double q = 0, qd = 0.3, r_ref = 0, worst = 0;
+  double qd = 0.3, r_ref = 0, worst = 0;
   for (int i = 0; i < 5000; ++i) {
     const double t = i * T, tau = std::sin(t), text = t >= 1.0 ? 1.5 : 0.0;
     ASSERT_EQ(obs.step(m, 0.0, qd, tau, 0.0, bv * qd), tc::StepStatus::kOk);
@@ -66,8 +66,7 @@ TEST(MomentumObserver, OneDofTracksExternalTorque) {
     // plant: exact for a constant input over T (first order in qd)
     const double a = (tau + text - bv * qd) / m;
     const double qd_new = qd + a * T;  // fine enough with T = 1 ms vs time constant m/bv = 4 s
-    q += 0.5 * (qd + qd_new) * T;
-    qd = qd_new;
+    qd = qd_new;  // (q does not enter the 1-DOF observer: no gravity, no configuration-dependent M)
     r_ref = filtered(r_ref, k, T, text);
   }
   EXPECT_NEAR(obs.residual(), 1.5, 1e-3);
