@@ -142,6 +142,22 @@ Json residual_json(const ResidualAnalysis& a) {
               {"cross_correlation", vec_json(a.cross_correlation)}};
 }
 
+// The taps-explode check (fir_gain_check): gain_ratio is the number tested against gain_ratio_limit.
+Json gain_check_json(const FirSummary& f) {
+  const FirGainCheck& g = f.gain_check;
+  Json band = Json::array();
+  for (auto [lo, hi] : g.excited_band) band.push_back(Json::array({lo, hi}));
+  return Json{{"l1_norm", json_number(g.l1_norm)},
+              {"l1_over_dc", json_number(g.l1_norm / std::abs(f.dc_gain))},
+              {"peak_gain", json_number(g.peak_gain)},
+              {"peak_omega", json_number(g.peak_omega)},
+              {"excited_gain", json_number(g.excited_gain)},
+              {"excited_omega", json_number(g.excited_omega)},
+              {"excited_band", band},
+              {"excited_power_fraction", json_number(g.power_fraction)},
+              {"gain_ratio", json_number(g.ratio)}};
+}
+
 Json fir_json(const FirSummary& f, double Ts) {
   return Json{{"taps", vec_json(f.model.taps)}, {"dc_gain", json_number(f.dc_gain)},
               {"first_lag", f.model.delay},
@@ -149,7 +165,8 @@ Json fir_json(const FirSummary& f, double Ts) {
               {"delay_samples", f.delay_samples},
               {"dead_time_s", f.delay_samples * Ts},
               {"fit_percent", json_number(f.fit_percent)}, {"residual_analysis", residual_json(f.residuals)},
-              {"accepted", f.accepted}, {"reason", f.accepted ? Json(nullptr) : Json(f.reason)}};
+              {"accepted", f.accepted}, {"reason", f.accepted ? Json(nullptr) : Json(f.reason)},
+              {"gain_check", gain_check_json(f)}};
 }
 Json uncertainty_json(const ContinuousSummary& s) {
   Json pole_std = Json::array();
@@ -473,6 +490,8 @@ struct IdentifyActuatorCmd {
         "fir.delay_samples: the FIR's own, the first lag (from 0, ZOH step included) whose tap differs from 0 "
         "at 99 %";
     j["fir"] = fir_json(a.fir, a.sample_time);
+    j["fir"]["gain_check"]["band_power"] = opt.fir_band_power;
+    j["fir"]["gain_check"]["gain_ratio_limit"] = opt.fir_gain_ratio_limit;
     j["first_order"] = first_json(a.first);
     j["second_order"] = second_json(a.second);
     j["third_order"] = second_json(a.third);

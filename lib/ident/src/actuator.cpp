@@ -78,12 +78,6 @@ void reject(bool& accepted, std::string& reason, const std::string& why) {
   reason += (reason.empty() ? "" : "; ") + why;
 }
 
-double rms(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x * x;
-  return v.empty() ? 0.0 : std::sqrt(s / static_cast<double>(v.size()));
-}
-
 /// The rejections common to every model: fit below the mean's, parameters the input cannot excite.
 void check_model(bool& accepted, std::string& reason, double fit, int params, const std::string& what,
                  const Excitation& ex) {
@@ -131,7 +125,10 @@ void ActuatorIdentOptions::validate() const {
   if (fixed_delay > 1000) throw UsageError(fmt::format("--delay {} must be at most 1000", fixed_delay));
   if (!(pe_rank_tolerance > 0 && pe_rank_tolerance < 1))
     throw UsageError(fmt::format("excitation rank tolerance {} must be in (0, 1)", pe_rank_tolerance));
-  if (!(explode_ratio > 1)) throw UsageError(fmt::format("explode ratio {} must be > 1", explode_ratio));
+  if (!(fir_band_power > 0 && fir_band_power <= 1))
+    throw UsageError(fmt::format("FIR band power fraction {} must be in (0, 1]", fir_band_power));
+  if (!(fir_gain_ratio_limit >= 1) || !std::isfinite(fir_gain_ratio_limit))
+    throw UsageError(fmt::format("FIR gain ratio limit {} must be finite and >= 1", fir_gain_ratio_limit));
   if (!(coherence_threshold >= 0 && coherence_threshold <= 1))
     throw UsageError(fmt::format("coherence threshold {} must be in [0, 1]", coherence_threshold));
 }
@@ -236,13 +233,37 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
     reject(r.fir.accepted, r.fir.reason, fmt::format("the fit failed: {}", e.what()));
   }
   if (r.fir.accepted) {
-    double l1 = 0;
-    for (double h : r.fir.model.taps) l1 += std::abs(h);
-    const double ru = rms(u), ry = rms(y);
-    if (!(l1 * ru <= opt.explode_ratio * ry))
+    // Item 7, taps that explode: the FIR's peak gain against its gain where the input has power.
+    // The FIR has no intercept, so the input's mean excites its DC gain too: with the Welch
+    // segments detrended, that power (mean^2, as a density over one bin: mean^2 / df) goes back
+    // into the DC bin, and sum Sxx df is then the mean square the regressors see.
+    std::vector<double> Suu = r.spectrum.Sxx;
+    if (opt.welch.detrend_mean && Suu.size() > 1) {
+      double mean = 0;
+      for (double v : u) mean += v;
+      mean /= static_cast<double>(u.size());
+      const double df = (r.spectrum.omega[1] - r.spectrum.omega[0]) / (2 * std::numbers::pi);
+      Suu[0] += mean * mean / df;
+    }
+    const FirGainCheck& g = r.fir.gain_check =
+        fir_gain_check(r.fir.model, r.spectrum.omega, Suu, Ts, opt.fir_band_power);
+    if (!(g.ratio <= opt.fir_gain_ratio_limit)) {
+      std::string taps, band;
+      const auto& h = r.fir.model.taps;
+      for (std::size_t i = 0; i < h.size() && i < 8; ++i) taps += fmt::format("{}{:.3g}", i ? ", " : "", h[i]);
+      if (h.size() > 8) taps += ", ...";
+      for (std::size_t i = 0; i < g.excited_band.size() && i < 3; ++i)
+        band += fmt::format("{}{:.3g}-{:.3g}", i ? ", " : "", g.excited_band[i].first, g.excited_band[i].second);
+      if (g.excited_band.size() > 3) band += ", ...";
       reject(r.fir.accepted, r.fir.reason,
-             fmt::format("the taps explode: sum |h| rms(u) = {:.3g} is more than {:g} times rms(y) = {:.3g}",
-                         l1 * ru, opt.explode_ratio, ry));
+             fmt::format("the taps explode (ill-conditioned: taps [{}], sum |h| = {:.3g} for a DC gain of {:.3g}): "
+                         "the FIR's gain reaches {:.3g} at {:.4g} rad/s, {:.3g} times its largest gain {:.3g} over "
+                         "the band that holds {:g} % of the input's power ({} rad/s), where the data determine it; "
+                         "expected at most {:g} times (excite the frequencies where it peaks, or use a continuous "
+                         "model)",
+                         taps, g.l1_norm, r.fir.dc_gain, g.peak_gain, g.peak_omega, g.ratio, g.excited_gain,
+                         100 * opt.fir_band_power, band, opt.fir_gain_ratio_limit));
+    }
   }
   check_model(r.fir.accepted, r.fir.reason, r.fir.fit_percent, d + opt.fir_taps,
               fmt::format("{}-tap FIR", d + opt.fir_taps), r.excitation);

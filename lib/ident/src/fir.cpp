@@ -1,7 +1,9 @@
 #include "teletune/ident/fir.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
@@ -88,6 +90,72 @@ int FirModel::first_significant_lag(double z) const {
   for (std::size_t i = 0; i < taps.size() && i < tap_std.size(); ++i)
     if (std::abs(taps[i]) > z * tap_std[i]) return delay + static_cast<int>(i);
   return -1;
+}
+
+FirGainCheck fir_gain_check(const FirModel& m, const std::vector<double>& omega,
+                            const std::vector<double>& Sxx, double Ts, double power_fraction) {
+  if (omega.size() != Sxx.size() || omega.size() < 2)
+    throw UsageError(fmt::format("FIR gain check: {} frequencies and {} densities (expected the same number, >= 2)",
+                                 omega.size(), Sxx.size()));
+  if (!(power_fraction > 0 && power_fraction <= 1))
+    throw UsageError(fmt::format("FIR gain check: power fraction {} must be in (0, 1]", power_fraction));
+  if (!(Ts > 0) || !std::isfinite(Ts)) throw UsageError(fmt::format("sample time {} s must be positive", Ts));
+  for (double v : Sxx)
+    if (!(v >= 0) || !std::isfinite(v))
+      throw UsageError(fmt::format("FIR gain check: input density {} is not a finite non-negative number", v));
+  const std::size_t bins = omega.size(), nb = bins - 1;
+  // The excited band: the largest bins first (ties by frequency) until they hold the fraction.
+  // The total is summed in the same order, so power_fraction = 1 reaches it exactly.
+  std::vector<std::size_t> order(bins);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return Sxx[a] > Sxx[b]; });
+  double total = 0;
+  for (std::size_t k : order) total += Sxx[k];
+  if (!(total > 0)) throw UsageError("FIR gain check: the input density has no power");
+  FirGainCheck c;
+  std::vector<char> in_band(bins, 0);
+  double acc = 0;
+  for (std::size_t k : order) {
+    in_band[k] = 1;
+    acc += Sxx[k];
+    if (acc >= power_fraction * total) break;
+  }
+  c.power_fraction = acc / total;
+  const double dw = (omega.back() - omega.front()) / static_cast<double>(nb);
+  for (std::size_t k = 0; k < bins; ++k) {
+    if (!in_band[k]) continue;
+    const double lo = std::max(omega.front(), omega[k] - dw / 2), hi = std::min(omega.back(), omega[k] + dw / 2);
+    if (k > 0 && in_band[k - 1])
+      c.excited_band.back().second = hi;
+    else
+      c.excited_band.emplace_back(lo, hi);
+  }
+  for (double h : m.taps) c.l1_norm += std::abs(h);
+  // |H| on the grid: s points per bin interval, (n - 1) delta / 2 <= 0.02 with delta = dw T / s.
+  const double n1 = m.taps.empty() ? 0.0 : static_cast<double>(m.taps.size() - 1);
+  const auto s = static_cast<std::size_t>(std::max(16.0, std::ceil(n1 * dw * Ts / 0.04)));
+  for (std::size_t j = 0; j <= nb * s; ++j) {
+    const double w = omega.front() + dw * static_cast<double>(j) / static_cast<double>(s);
+    const std::complex<double> z = std::polar(1.0, -w * Ts);
+    std::complex<double> H = 0;  // Horner: sum_i h_i z^i
+    for (std::size_t i = m.taps.size(); i-- > 0;) H = H * z + m.taps[i];
+    const double g = std::abs(H);
+    // The point lies in bin round(j / s)'s interval, on a boundary (j = (k + 1/2) s) in both.
+    const std::size_t k = j / s, r = j % s;
+    const bool band = (2 * r <= s && in_band[k]) || (2 * r >= s && k + 1 < bins && in_band[k + 1]);
+    if (g > c.peak_gain) {
+      c.peak_gain = g;
+      c.peak_omega = w;
+    }
+    if (band && g > c.excited_gain) {
+      c.excited_gain = g;
+      c.excited_omega = w;
+    }
+  }
+  c.ratio = c.excited_gain > 0 ? c.peak_gain / c.excited_gain
+            : c.peak_gain > 0  ? std::numeric_limits<double>::infinity()
+                               : 1.0;
+  return c;
 }
 
 double fit_percent(const std::vector<double>& y, const std::vector<double>& yhat) {

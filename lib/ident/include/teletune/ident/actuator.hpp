@@ -32,8 +32,16 @@
 //   7. acceptance: a model is rejected (accepted = false, with the reason) when it fits worse
 //      than the mean (fit < 0 %), when its fit failed, when the input is not persistently
 //      exciting of the order its parameters need (excitation.hpp: n taps for an FIR, 2m for a
-//      continuous model of order m), or when the FIR's taps explode (sum |h_i| rms(u) larger
-//      than `explode_ratio` rms(y): an output that large is nowhere in the data).
+//      continuous model of order m), or when the FIR's taps explode: its gain somewhere in
+//      [0, pi/T] is more than `fir_gain_ratio_limit` (10) times its largest gain over the band
+//      holding 99 % of the input's power (fir_gain_check, fir.hpp; the Welch density with the
+//      input's mean back in the DC bin, as the FIR has no intercept). Inside that band the data
+//      determine the taps' response; beyond it an FIR gain larger than anything in the band is
+//      no property of the actuator but of ill-conditioned taps (a slow, oversampled excitation:
+//      large alternating taps, sum |h| >> |DC gain|). The limit 10 = 1/(2 zeta) at zeta = 0.05:
+//      an FIR may rise beyond the excited band as far as a resonance of damping 0.05 rises above
+//      its DC gain, and a resonance the data excite has its peak inside the band (ratio ~1,
+//      however large sum |h| / |DC| is). The ill-conditioned fits seen have ratios of 50-500.
 #include <cstddef>
 #include <functional>
 #include <string>
@@ -60,7 +68,8 @@ struct ActuatorIdentOptions {
   OeFitOptions fit;                  ///< Ceres settings of the output-error fits
   ResidualOptions residuals;         ///< lags (25) and level (99 %) of the residual analysis
   double pe_rank_tolerance = 1e-8;   ///< excitation.hpp: eigenvalue ratio counted as singular
-  double explode_ratio = 1e3;        ///< FIR rejected if sum |h| rms(u) > this rms(y)
+  double fir_band_power = 0.99;      ///< share of the input power whose band the FIR's gain is checked against
+  double fir_gain_ratio_limit = 10;  ///< FIR rejected if max |H| > this max |H| over that band (item 7)
   int fir_max_taps = 0;              ///< FIR lengths tried by AIC: 1..this (0: max(2 (d + fir_taps), 12), <= 64)
   /// Called before each step ("dead-time search: d = 3 (4 of 11)", "Welch estimate", ...) so a
   /// caller can show progress on a long log; may be empty. Library code never prints.
@@ -75,6 +84,8 @@ struct FirSummary {
   double dc_gain = 0;
   double fit_percent = 0;
   ResidualAnalysis residuals;  ///< of y - yhat on the estimation data
+  /// The taps' gain beyond the excited band (item 7; zero-initialised if the fit failed).
+  FirGainCheck gain_check;
   bool accepted = true;        ///< false: see reason (item 7 above)
   std::string reason;          ///< why the model is rejected (empty if accepted)
 };
