@@ -92,8 +92,9 @@ TEST(Excitation, OutputUnrelatedToTheInputRejectsEveryModel) {
 TEST(Excitation, ExplodingTapsAreRejected) {
   // A sine plus a trace (1e-7) of white noise, the excitation check switched off (tolerance
   // 1e-15): the FIR regression is full rank but so ill-conditioned that 30 dB of output noise
-  // drives the taps to sum |h| rms(u) thousands of times rms(y). The same with the check on is
-  // rejected for the excitation instead; with a white input everything is accepted.
+  // drives the taps to a gain far beyond the sine's band (fir_gain_check: the ratio of the peak
+  // gain to the gain over the band holding 99 % of the input power is above 10). The same with
+  // the check on is rejected for the excitation too; with a white input everything is accepted.
   const double Ts = 0.004;
   std::vector<double> u = sines(5000, {2 * kPi * 3 * Ts});
   const auto w = test::white(u.size(), 5);
@@ -107,8 +108,9 @@ TEST(Excitation, ExplodingTapsAreRejected) {
   const ActuatorIdentResult r = identify_actuator(u, y, Ts, o);
   double l1 = 0;
   for (double h : r.fir.model.taps) l1 += std::abs(h);
-  std::printf("sum |h| = %.3g, fit %.4g %%\n", l1, r.fir.fit_percent);
+  std::printf("sum |h| = %.3g, fit %.4g %%, gain ratio %.3g\n", l1, r.fir.fit_percent, r.fir.gain_check.ratio);
   EXPECT_FALSE(r.fir.accepted);
+  EXPECT_GT(r.fir.gain_check.ratio, 10.0);
   EXPECT_NE(r.fir.reason.find("taps explode"), std::string::npos) << r.fir.reason;
   o.pe_rank_tolerance = 1e-8;
   const ActuatorIdentResult r1 = identify_actuator(u, y, Ts, o);
