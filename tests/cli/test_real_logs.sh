@@ -96,6 +96,23 @@ for kp in (400, 800):
         assert s["validation_fit_percent"] > j["first_order"]["validation_fit_percent"], (kp, T)
         assert s["fit_percent"] > j["first_order"]["fit_percent"], (kp, T)
         poles[(kp, T)] = (complex(*s["poles"][0]), complex(*s["uncertainty"]["pole_std"][0]))
+        # The 5-tap FIR on this slow chirp (to 12 rad/s, sampled at 628 rad/s Nyquist) is ill-conditioned:
+        # large alternating taps, sum |h| >> |DC|, a gain far beyond the chirp's band. It must be
+        # rejected as "taps explode", and the ratio the rule tests must be what the taps give: the peak
+        # of |H| over [0, pi/T] (a dense direct evaluation here) over its maximum on the excited band.
+        f = j["fir"]; g = f["gain_check"]
+        assert not f["accepted"] and "the taps explode" in f["reason"], (kp, T, f["reason"])
+        h = f["taps"]; Ts = j["sample_time"]
+        H = lambda w: abs(sum(c * complex(math.cos(w * Ts * i), -math.sin(w * Ts * i)) for i, c in enumerate(h)))
+        W = [math.pi / Ts * i / 4000 for i in range(4001)]
+        peak = max(H(w) for w in W)
+        inband = max(H(w) for w in W if any(lo <= w <= hi for lo, hi in g["excited_band"]))
+        assert abs(g["peak_gain"] - peak) <= 0.02 * peak, (kp, T, g["peak_gain"], peak)
+        assert abs(g["gain_ratio"] - peak / inband) <= 0.03 * peak / inband, (kp, T, g["gain_ratio"], peak / inband)
+        assert g["gain_ratio"] > g["gain_ratio_limit"] == 10, (kp, T, g)
+        assert abs(g["l1_norm"] - sum(map(abs, h))) <= 1e-9 * g["l1_norm"] and g["l1_norm"] >= peak * 0.999
+        # The excited band is the chirp's: below 30 rad/s (its instantaneous frequency 2t < 12 rad/s).
+        assert g["excited_band"][-1][1] < 30, (kp, T, g["excited_band"])
     # The same servo identified on a 5 ms and a 10 ms grid: the poles agree within 3 standard deviations.
     (p1, s1), (p2, s2) = poles[(kp, "0.005")], poles[(kp, "0.01")]
     assert abs(p1.real - p2.real) <= 3 * math.hypot(s1.real, s2.real), (kp, p1, p2, s1, s2)
