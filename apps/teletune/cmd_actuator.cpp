@@ -10,6 +10,7 @@
 #include <numbers>
 #include <optional>
 #include <tuple>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -186,31 +187,32 @@ Json bode_band_json(const BodeBand& b) {
               {"phase_std_deg", vec_json(b.phase_std_deg)}};
 }
 
+/// The keys every continuous model writes, in this order: `head` (the model's own leading keys),
+/// numerator, denominator, `middle`, dc_gain, bandwidth_3db, fit_percent, converged,
+/// residual_analysis, accepted, reason.
+Json continuous_json(const ContinuousSummary& s, Json head, const Json& middle) {
+  Json j = std::move(head);
+  j["numerator"] = vec_json(s.tf.num);
+  j["denominator"] = vec_json(s.tf.den);
+  for (const auto& [k, v] : middle.items()) j[k] = v;
+  j["dc_gain"] = json_number(s.dc_gain);
+  j["bandwidth_3db"] = json_number(s.bandwidth_3db);
+  j["fit_percent"] = json_number(s.fit_percent);
+  j["converged"] = s.converged;
+  j["residual_analysis"] = residual_json(s.residuals);
+  j["accepted"] = s.accepted;
+  j["reason"] = s.accepted ? Json(nullptr) : Json(s.reason);
+  return j;
+}
 Json first_json(const ContinuousSummary& s) {
-  return Json{{"gain", s.tf.num[0]},
-              {"pole", -s.tf.den[1]},            // the pole of gain / (s + a): -a [rad/s] (issue 16)
-              {"pole_magnitude", s.tf.den[1]},   // a [rad/s]: what "pole" held before issue 16
-              {"numerator", vec_json(s.tf.num)},
-              {"denominator", vec_json(s.tf.den)},
-              {"dc_gain", json_number(s.dc_gain)},
-              {"bandwidth_3db", json_number(s.bandwidth_3db)},
-              {"fit_percent", json_number(s.fit_percent)},
-              {"converged", s.converged},
-              {"residual_analysis", residual_json(s.residuals)},
-              {"accepted", s.accepted},
-              {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
+  return continuous_json(s,
+                         Json{{"gain", s.tf.num[0]},
+                              {"pole", -s.tf.den[1]},            // the pole of gain / (s + a): -a [rad/s] (issue 16)
+                              {"pole_magnitude", s.tf.den[1]}},  // a [rad/s]: what "pole" held before issue 16
+                         Json::object());
 }
 Json second_json(const ContinuousSummary& s) {
-  return Json{{"numerator", vec_json(s.tf.num)},
-              {"denominator", vec_json(s.tf.den)},
-              {"poles", poles_json(s.poles)},
-              {"dc_gain", json_number(s.dc_gain)},
-              {"bandwidth_3db", json_number(s.bandwidth_3db)},
-              {"fit_percent", json_number(s.fit_percent)},
-              {"converged", s.converged},
-              {"residual_analysis", residual_json(s.residuals)},
-              {"accepted", s.accepted},
-              {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
+  return continuous_json(s, Json::object(), Json{{"poles", poles_json(s.poles)}});
 }
 
 /// Required column options `name` with deprecated hidden aliases `old` (one release, issue 16)
@@ -642,18 +644,14 @@ struct IdentifyActuatorCmd {
                  fmt_poly(a.first.tf.num), fmt_poly(a.first.tf.den), fmt_pole(a.first.poles[0]),
                  a.first.dc_gain, fmt_w(a.first.bandwidth_3db), a.first.fit_percent,
                  vfit(r.validation ? r.validation->first : 0), own_delay(a.first));
-      std::string ps;
-      for (auto p : a.second.poles) ps += (ps.empty() ? "" : ", ") + fmt_pole(p);
-      fmt::print("  second order  ({}) / ({}): poles {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}{}\n",
-                 fmt_poly(a.second.tf.num), fmt_poly(a.second.tf.den), ps, a.second.dc_gain,
-                 fmt_w(a.second.bandwidth_3db), a.second.fit_percent,
-                 vfit(r.validation ? r.validation->second : 0), own_delay(a.second));
-      std::string ps3;
-      for (auto p : a.third.poles) ps3 += (ps3.empty() ? "" : ", ") + fmt_pole(p);
-      fmt::print("  third order   ({}) / ({}): poles {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}{}\n",
-                 fmt_poly(a.third.tf.num), fmt_poly(a.third.tf.den), ps3, a.third.dc_gain,
-                 fmt_w(a.third.bandwidth_3db), a.third.fit_percent,
-                 vfit(r.validation ? r.validation->third : 0), own_delay(a.third));
+      for (auto [label, cs, v] : {std::tuple{"second order ", &a.second, r.validation ? r.validation->second : 0},
+                                  std::tuple{"third order  ", &a.third, r.validation ? r.validation->third : 0}}) {
+        std::string ps;
+        for (auto p : cs->poles) ps += (ps.empty() ? "" : ", ") + fmt_pole(p);
+        fmt::print("  {} ({}) / ({}): poles {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}{}\n", label,
+                   fmt_poly(cs->tf.num), fmt_poly(cs->tf.den), ps, cs->dc_gain, fmt_w(cs->bandwidth_3db),
+                   cs->fit_percent, vfit(v), own_delay(*cs));
+      }
       fmt::print("  excitation    persistently exciting of order {}{} (tested up to {}); {:.0f} % of the bins with "
                  "coherence >= {:g}\n",
                  a.excitation.pe_order, a.excitation.pe_order == a.excitation.tested ? " or more" : "",
