@@ -41,6 +41,25 @@ void make_log(const ContinuousTf& g, std::size_t n, double snr_db, std::vector<d
   for (std::size_t k = 0; k < n; ++k) y[k] += sd * e[k];
 }
 
+/// Brute-force -3 dB bandwidth: the first w (from 0.01 rad/s, steps of 0.1 %, below w_max) where
+/// |G(jw)| falls below |G(0)|/sqrt(2), refined by 100 bisections; 0 if there is none.
+double bandwidth_by_scan(const ContinuousTf& g, double w_max) {
+  const double target = std::abs(g.dc_gain()) / std::sqrt(2.0);
+  double lo = 0, hi = 0;
+  for (double w = 0.01; w < w_max; w *= 1.001)
+    if (std::abs(g(cd(0, w))) < target) {
+      hi = w;
+      lo = w / 1.001;
+      break;
+    }
+  if (hi == 0) return 0;
+  for (int i = 0; i < 100; ++i) {
+    const double m = 0.5 * (lo + hi);
+    (std::abs(g(cd(0, m))) < target ? hi : lo) = m;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace
 
 TEST(ThirdOrder, PolesAndBandwidthAgainstBruteForce) {
@@ -55,36 +74,14 @@ TEST(ThirdOrder, PolesAndBandwidthAgainstBruteForce) {
   EXPECT_NEAR(p[2].imag(), -wd, 1e-9 * kWn);
   EXPECT_NEAR(g.dc_gain(), kK, 1e-12);
   // -3 dB: the first w where |G(jw)| falls below |G(0)|/sqrt(2), by a dense scan and bisection.
-  const double target = std::abs(g.dc_gain()) / std::sqrt(2.0);
-  double lo = 0, hi = 0;
-  for (double w = 0.01; w < 1e4; w *= 1.001)
-    if (std::abs(g(cd(0, w))) < target) {
-      hi = w;
-      lo = w / 1.001;
-      break;
-    }
-  ASSERT_GT(hi, 0);
-  for (int i = 0; i < 100; ++i) {
-    const double m = 0.5 * (lo + hi);
-    (std::abs(g(cd(0, m))) < target ? hi : lo) = m;
-  }
-  EXPECT_NEAR(g.bandwidth_3db(), 0.5 * (lo + hi), 1e-9 * hi);
+  const double bw = bandwidth_by_scan(g, 1e4);
+  ASSERT_GT(bw, 0);
+  EXPECT_NEAR(g.bandwidth_3db(), bw, 1e-9 * bw);
   // A zero in the numerator: the closed-form bandwidth matches the scan too.
   const ContinuousTf gz = third_order(2.0, -30.0, 5e5, 300, 4e4, 1.5e6);
-  lo = hi = 0;
-  const double tz = std::abs(gz.dc_gain()) / std::sqrt(2.0);
-  for (double w = 0.01; w < 1e5; w *= 1.001)
-    if (std::abs(gz(cd(0, w))) < tz) {
-      hi = w;
-      lo = w / 1.001;
-      break;
-    }
-  ASSERT_GT(hi, 0);
-  for (int i = 0; i < 100; ++i) {
-    const double m = 0.5 * (lo + hi);
-    (std::abs(gz(cd(0, m))) < tz ? hi : lo) = m;
-  }
-  EXPECT_NEAR(gz.bandwidth_3db(), 0.5 * (lo + hi), 1e-9 * hi);
+  const double bwz = bandwidth_by_scan(gz, 1e5);
+  ASSERT_GT(bwz, 0);
+  EXPECT_NEAR(gz.bandwidth_3db(), bwz, 1e-9 * bwz);
 }
 
 TEST(ThirdOrder, ZohSimulationAndResponseAgainstBruteForce) {
