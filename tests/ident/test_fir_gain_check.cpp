@@ -8,6 +8,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <numeric>
 #include <random>
@@ -111,6 +112,16 @@ TEST(FirGainCheck, AverageClosedForm) {
   EXPECT_NEAR(mid.excited_band[1].first, w[16] - dw / 2, 1e-9);
   EXPECT_NEAR(mid.excited_band[1].second, w[20] + dw / 2, 1e-9);
   EXPECT_NEAR(mid.ratio, 1 / std::cos((w[10] - dw / 2) * Ts / 2), 1e-12);
+  // The input's mean as a density: the DC bin joins the band when it is at least the weakest
+  // density the band holds (1.10 at bin 10), and the peak at DC is then in the band.
+  const FirGainCheck mean_in = fir_gain_check(taps({0.5, 0.5}), w, S, Ts, 1.0, 1.10);
+  EXPECT_NEAR(mean_in.ratio, 1.0, 1e-12);
+  ASSERT_EQ(mean_in.excited_band.size(), 3u);
+  EXPECT_DOUBLE_EQ(mean_in.excited_band[0].first, 0.0);
+  EXPECT_NEAR(mean_in.excited_band[0].second, dw / 2, 1e-9);
+  EXPECT_DOUBLE_EQ(mean_in.power_fraction, 1.0);  // the mean does not count towards the fraction
+  EXPECT_NEAR(fir_gain_check(taps({0.5, 0.5}), w, S, Ts, 1.0, 1.09).ratio, mid.ratio, 1e-15);
+  EXPECT_THROW(fir_gain_check(taps({1}), w, S, Ts, 0.99, -1.0), teletune::UsageError);
   // Bad arguments.
   EXPECT_THROW(fir_gain_check(taps({1}), w, std::vector<double>(3, 1.0), Ts, 0.99), teletune::UsageError);
   EXPECT_THROW(fir_gain_check(taps({1}), w, S, Ts, 0.0), teletune::UsageError);
@@ -204,6 +215,50 @@ TEST(FirGainCheck, PlantedResonantFirIsAccepted) {
   // The peak is the resonance's: near wn, about 1/(2 zeta) = 10 times the DC gain.
   EXPECT_NEAR(g.peak_omega, wn, 5.0);
   EXPECT_NEAR(g.peak_gain / std::abs(r.fir.dc_gain), 1 / (2 * zeta), 1.0);
+}
+
+TEST(FirGainCheck, AnInputOffsetDoesNotShrinkTheBand) {
+  // The planted resonant FIR of the test above (shorter) driven by 10 + white noise: the offset
+  // holds 99 % of the input's mean square, but the band is that of the variation (all of
+  // 0..pi/T) with the DC bin added, so the resonance the noise excites is in it: accepted.
+  const double Ts = 0.004;
+  const FirModel truth = taps(resonant_taps(0.05, 125, Ts, 60));
+  std::vector<double> u = test::white(6000, 21);
+  for (double& v : u) v += 10;
+  std::vector<double> y = truth.simulate(u);
+  const auto e = test::white(y.size(), 22);
+  for (std::size_t k = 0; k < y.size(); ++k) y[k] += 0.05 * e[k];
+  ActuatorIdentOptions o;
+  o.fixed_delay = 0;
+  o.fir_taps = 60;
+  o.fir_max_taps = 4;
+  const ActuatorIdentResult r = identify_actuator(u, y, Ts, o);
+  const FirGainCheck& g = r.fir.gain_check;
+  double covered = 0;
+  for (auto [lo, hi] : g.excited_band) covered += hi - lo;
+  std::printf("offset 10 + white: band covers %.3g of 0..pi/T from %.3g rad/s, ratio %.4g\n", covered / (kPi / Ts),
+              g.excited_band.front().first, g.ratio);
+  EXPECT_TRUE(r.fir.accepted) << r.fir.reason;
+  EXPECT_DOUBLE_EQ(g.excited_band.front().first, 0.0);
+  EXPECT_GT(covered, 0.9 * kPi / Ts);
+  EXPECT_LT(g.ratio, 1.05);
+}
+
+TEST(FirGainCheck, OptionsAreValidated) {
+  ActuatorIdentOptions o;
+  EXPECT_NO_THROW(o.validate());  // the defaults
+  EXPECT_DOUBLE_EQ(o.fir_band_power, 0.99);
+  EXPECT_DOUBLE_EQ(o.fir_gain_ratio_limit, 10.0);
+  for (double f : {0.0, -0.5, 1.01}) {
+    ActuatorIdentOptions b;
+    b.fir_band_power = f;
+    EXPECT_THROW(b.validate(), teletune::UsageError) << f;
+  }
+  for (double l : {0.5, std::numeric_limits<double>::infinity(), std::nan("")}) {
+    ActuatorIdentOptions b;
+    b.fir_gain_ratio_limit = l;
+    EXPECT_THROW(b.validate(), teletune::UsageError) << l;
+  }
 }
 
 TEST(FirGainCheck, IllConditionedFirOnSlowOversampledExcitationIsRejected) {

@@ -234,19 +234,18 @@ ActuatorIdentResult identify_actuator(const std::vector<double>& u, const std::v
   }
   if (r.fir.accepted) {
     // Item 7, taps that explode: the FIR's peak gain against its gain where the input has power.
-    // The FIR has no intercept, so the input's mean excites its DC gain too: with the Welch
-    // segments detrended, that power (mean^2, as a density over one bin: mean^2 / df) goes back
-    // into the DC bin, and sum Sxx df is then the mean square the regressors see.
-    std::vector<double> Suu = r.spectrum.Sxx;
-    if (opt.welch.detrend_mean && Suu.size() > 1) {
+    // The FIR has no intercept, so the input's mean excites its DC gain too; the Welch segments
+    // are detrended, so its power (mean^2 over one bin: mean^2 / df) is passed on its own.
+    double mean_density = 0;
+    if (opt.welch.detrend_mean && r.spectrum.omega.size() > 1) {
       double mean = 0;
       for (double v : u) mean += v;
       mean /= static_cast<double>(u.size());
       const double df = (r.spectrum.omega[1] - r.spectrum.omega[0]) / (2 * std::numbers::pi);
-      Suu[0] += mean * mean / df;
+      mean_density = mean * mean / df;
     }
     const FirGainCheck& g = r.fir.gain_check =
-        fir_gain_check(r.fir.model, r.spectrum.omega, Suu, Ts, opt.fir_band_power);
+        fir_gain_check(r.fir.model, r.spectrum.omega, r.spectrum.Sxx, Ts, opt.fir_band_power, mean_density);
     if (!(g.ratio <= opt.fir_gain_ratio_limit)) {
       std::string taps, band;
       const auto& h = r.fir.model.taps;

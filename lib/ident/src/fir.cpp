@@ -93,13 +93,16 @@ int FirModel::first_significant_lag(double z) const {
 }
 
 FirGainCheck fir_gain_check(const FirModel& m, const std::vector<double>& omega,
-                            const std::vector<double>& Sxx, double Ts, double power_fraction) {
+                            const std::vector<double>& Sxx, double Ts, double power_fraction,
+                            double mean_density) {
   if (omega.size() != Sxx.size() || omega.size() < 2)
     throw UsageError(fmt::format("FIR gain check: {} frequencies and {} densities (expected the same number, >= 2)",
                                  omega.size(), Sxx.size()));
   if (!(power_fraction > 0 && power_fraction <= 1))
     throw UsageError(fmt::format("FIR gain check: power fraction {} must be in (0, 1]", power_fraction));
   if (!(Ts > 0) || !std::isfinite(Ts)) throw UsageError(fmt::format("sample time {} s must be positive", Ts));
+  if (!(mean_density >= 0) || !std::isfinite(mean_density))
+    throw UsageError(fmt::format("FIR gain check: mean density {} is not a finite non-negative number", mean_density));
   for (double v : Sxx)
     if (!(v >= 0) || !std::isfinite(v))
       throw UsageError(fmt::format("FIR gain check: input density {} is not a finite non-negative number", v));
@@ -114,13 +117,15 @@ FirGainCheck fir_gain_check(const FirModel& m, const std::vector<double>& omega,
   if (!(total > 0)) throw UsageError("FIR gain check: the input density has no power");
   FirGainCheck c;
   std::vector<char> in_band(bins, 0);
-  double acc = 0;
+  double acc = 0, weakest = 0;
   for (std::size_t k : order) {
     in_band[k] = 1;
     acc += Sxx[k];
+    weakest = Sxx[k];
     if (acc >= power_fraction * total) break;
   }
   c.power_fraction = acc / total;
+  if (mean_density > 0 && mean_density >= weakest) in_band[0] = 1;  // the mean excites the DC gain
   const double dw = (omega.back() - omega.front()) / static_cast<double>(nb);
   for (std::size_t k = 0; k < bins; ++k) {
     if (!in_band[k]) continue;

@@ -34,8 +34,8 @@
 //      exciting of the order its parameters need (excitation.hpp: n taps for an FIR, 2m for a
 //      continuous model of order m), or when the FIR's taps explode: its gain somewhere in
 //      [0, pi/T] is more than `fir_gain_ratio_limit` (10) times its largest gain over the band
-//      holding 99 % of the input's power (fir_gain_check, fir.hpp; the Welch density with the
-//      input's mean back in the DC bin, as the FIR has no intercept). Inside that band the data
+//      holding 99 % of the input's power (fir_gain_check, fir.hpp; with the DC bin when the
+//      input's mean excites it, as the FIR has no intercept). Inside that band the data
 //      determine the taps' response; beyond it an FIR gain larger than anything in the band is
 //      no property of the actuator but of ill-conditioned taps (a slow, oversampled excitation:
 //      large alternating taps, sum |h| >> |DC gain|). The limit 10 = 1/(2 zeta) at zeta = 0.05:

@@ -39,7 +39,12 @@ FirModel fit_fir(const std::vector<double>& u, const std::vector<double>& y, int
 /// XL330 chirp: taps [-25.6, 9.4, 8.6, 51.5, -43.1], DC gain 0.74, gain 121 at Nyquist).
 ///   excited band  B = the fewest bins of the input's Welch density Sxx that hold `power_fraction`
 ///                 of its power (largest first; 0.99: the 99 % "occupied bandwidth" of ITU-R
-///                 SM.328), each bin standing for [w_k - dw/2, w_k + dw/2];
+///                 SM.328), each bin standing for [w_k - dw/2, w_k + dw/2], and the DC bin when
+///                 the input's mean, as a density mean^2 / df over one bin (`mean_density`; the
+///                 Welch segments are detrended, the FIR has no intercept), is at least the
+///                 smallest density B holds: the mean then excites the DC gain as well as B's
+///                 weakest bin excites its frequency. The mean does not count towards the fraction,
+///                 so a large offset does not shrink the band of the input's variation;
 ///   peak_gain     = max over [0, pi/T] of |H(e^{jwT})| (the H-inf norm; <= l1_norm = sum |h_i|);
 ///   excited_gain  = max of |H| over B;       ratio = peak_gain / excited_gain (>= 1).
 /// The maxima are taken on a grid of spacing delta (in wT) with (n - 1) delta / 2 <= 0.02, so by
@@ -60,9 +65,10 @@ struct FirGainCheck {
 /// The check above for the taps of m (its delay does not change |H|), from the input's Welch
 /// density Sxx on the uniform grid omega = 0 .. pi/T (CrossSpectrum::omega, Sxx). Throws
 /// UsageError if omega and Sxx differ in length or have fewer than 2 bins, if power_fraction is
-/// not in (0, 1], or if Sxx has no power.
+/// not in (0, 1], if Sxx has no power or mean_density is negative.
 FirGainCheck fir_gain_check(const FirModel& m, const std::vector<double>& omega,
-                            const std::vector<double>& Sxx, double sample_time, double power_fraction);
+                            const std::vector<double>& Sxx, double sample_time, double power_fraction,
+                            double mean_density = 0);
 
 /// Fit as MATLAB reports it: 100 (1 - ||y - yhat|| / ||y - mean(y)||) percent.
 double fit_percent(const std::vector<double>& y, const std::vector<double>& yhat);
