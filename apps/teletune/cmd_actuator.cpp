@@ -10,6 +10,7 @@
 #include <numbers>
 #include <optional>
 #include <tuple>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -142,6 +143,22 @@ Json residual_json(const ResidualAnalysis& a) {
               {"cross_correlation", vec_json(a.cross_correlation)}};
 }
 
+// The taps-explode check (fir_gain_check): gain_ratio is the number tested against gain_ratio_limit.
+Json gain_check_json(const FirSummary& f) {
+  const FirGainCheck& g = f.gain_check;
+  Json band = Json::array();
+  for (auto [lo, hi] : g.excited_band) band.push_back(Json::array({lo, hi}));
+  return Json{{"l1_norm", json_number(g.l1_norm)},
+              {"l1_over_dc", json_number(g.l1_norm / std::abs(f.dc_gain))},
+              {"peak_gain", json_number(g.peak_gain)},
+              {"peak_omega", json_number(g.peak_omega)},
+              {"excited_gain", json_number(g.excited_gain)},
+              {"excited_omega", json_number(g.excited_omega)},
+              {"excited_band", band},
+              {"excited_power_fraction", json_number(g.power_fraction)},
+              {"gain_ratio", json_number(g.ratio)}};
+}
+
 Json fir_json(const FirSummary& f, double Ts) {
   return Json{{"taps", vec_json(f.model.taps)}, {"dc_gain", json_number(f.dc_gain)},
               {"first_lag", f.model.delay},
@@ -149,7 +166,8 @@ Json fir_json(const FirSummary& f, double Ts) {
               {"delay_samples", f.delay_samples},
               {"dead_time_s", f.delay_samples * Ts},
               {"fit_percent", json_number(f.fit_percent)}, {"residual_analysis", residual_json(f.residuals)},
-              {"accepted", f.accepted}, {"reason", f.accepted ? Json(nullptr) : Json(f.reason)}};
+              {"accepted", f.accepted}, {"reason", f.accepted ? Json(nullptr) : Json(f.reason)},
+              {"gain_check", gain_check_json(f)}};
 }
 Json uncertainty_json(const ContinuousSummary& s) {
   Json pole_std = Json::array();
@@ -169,31 +187,32 @@ Json bode_band_json(const BodeBand& b) {
               {"phase_std_deg", vec_json(b.phase_std_deg)}};
 }
 
+/// The keys every continuous model writes, in this order: `head` (the model's own leading keys),
+/// numerator, denominator, `middle`, dc_gain, bandwidth_3db, fit_percent, converged,
+/// residual_analysis, accepted, reason.
+Json continuous_json(const ContinuousSummary& s, Json head, const Json& middle) {
+  Json j = std::move(head);
+  j["numerator"] = vec_json(s.tf.num);
+  j["denominator"] = vec_json(s.tf.den);
+  for (const auto& [k, v] : middle.items()) j[k] = v;
+  j["dc_gain"] = json_number(s.dc_gain);
+  j["bandwidth_3db"] = json_number(s.bandwidth_3db);
+  j["fit_percent"] = json_number(s.fit_percent);
+  j["converged"] = s.converged;
+  j["residual_analysis"] = residual_json(s.residuals);
+  j["accepted"] = s.accepted;
+  j["reason"] = s.accepted ? Json(nullptr) : Json(s.reason);
+  return j;
+}
 Json first_json(const ContinuousSummary& s) {
-  return Json{{"gain", s.tf.num[0]},
-              {"pole", -s.tf.den[1]},            // the pole of gain / (s + a): -a [rad/s] (issue 16)
-              {"pole_magnitude", s.tf.den[1]},   // a [rad/s]: what "pole" held before issue 16
-              {"numerator", vec_json(s.tf.num)},
-              {"denominator", vec_json(s.tf.den)},
-              {"dc_gain", json_number(s.dc_gain)},
-              {"bandwidth_3db", json_number(s.bandwidth_3db)},
-              {"fit_percent", json_number(s.fit_percent)},
-              {"converged", s.converged},
-              {"residual_analysis", residual_json(s.residuals)},
-              {"accepted", s.accepted},
-              {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
+  return continuous_json(s,
+                         Json{{"gain", s.tf.num[0]},
+                              {"pole", -s.tf.den[1]},            // the pole of gain / (s + a): -a [rad/s] (issue 16)
+                              {"pole_magnitude", s.tf.den[1]}},  // a [rad/s]: what "pole" held before issue 16
+                         Json::object());
 }
 Json second_json(const ContinuousSummary& s) {
-  return Json{{"numerator", vec_json(s.tf.num)},
-              {"denominator", vec_json(s.tf.den)},
-              {"poles", poles_json(s.poles)},
-              {"dc_gain", json_number(s.dc_gain)},
-              {"bandwidth_3db", json_number(s.bandwidth_3db)},
-              {"fit_percent", json_number(s.fit_percent)},
-              {"converged", s.converged},
-              {"residual_analysis", residual_json(s.residuals)},
-              {"accepted", s.accepted},
-              {"reason", s.accepted ? Json(nullptr) : Json(s.reason)}};
+  return continuous_json(s, Json::object(), Json{{"poles", poles_json(s.poles)}});
 }
 
 /// Required column options `name` with deprecated hidden aliases `old` (one release, issue 16)
@@ -473,6 +492,8 @@ struct IdentifyActuatorCmd {
         "fir.delay_samples: the FIR's own, the first lag (from 0, ZOH step included) whose tap differs from 0 "
         "at 99 %";
     j["fir"] = fir_json(a.fir, a.sample_time);
+    j["fir"]["gain_check"]["band_power"] = opt.fir_band_power;
+    j["fir"]["gain_check"]["gain_ratio_limit"] = opt.fir_gain_ratio_limit;
     j["first_order"] = first_json(a.first);
     j["second_order"] = second_json(a.second);
     j["third_order"] = second_json(a.third);
@@ -623,18 +644,14 @@ struct IdentifyActuatorCmd {
                  fmt_poly(a.first.tf.num), fmt_poly(a.first.tf.den), fmt_pole(a.first.poles[0]),
                  a.first.dc_gain, fmt_w(a.first.bandwidth_3db), a.first.fit_percent,
                  vfit(r.validation ? r.validation->first : 0), own_delay(a.first));
-      std::string ps;
-      for (auto p : a.second.poles) ps += (ps.empty() ? "" : ", ") + fmt_pole(p);
-      fmt::print("  second order  ({}) / ({}): poles {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}{}\n",
-                 fmt_poly(a.second.tf.num), fmt_poly(a.second.tf.den), ps, a.second.dc_gain,
-                 fmt_w(a.second.bandwidth_3db), a.second.fit_percent,
-                 vfit(r.validation ? r.validation->second : 0), own_delay(a.second));
-      std::string ps3;
-      for (auto p : a.third.poles) ps3 += (ps3.empty() ? "" : ", ") + fmt_pole(p);
-      fmt::print("  third order   ({}) / ({}): poles {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}{}\n",
-                 fmt_poly(a.third.tf.num), fmt_poly(a.third.tf.den), ps3, a.third.dc_gain,
-                 fmt_w(a.third.bandwidth_3db), a.third.fit_percent,
-                 vfit(r.validation ? r.validation->third : 0), own_delay(a.third));
+      for (auto [label, cs, v] : {std::tuple{"second order ", &a.second, r.validation ? r.validation->second : 0},
+                                  std::tuple{"third order  ", &a.third, r.validation ? r.validation->third : 0}}) {
+        std::string ps;
+        for (auto p : cs->poles) ps += (ps.empty() ? "" : ", ") + fmt_pole(p);
+        fmt::print("  {} ({}) / ({}): poles {} rad/s, DC gain {:.4g}, -3 dB {}, fit {:.2f} %{}{}\n", label,
+                   fmt_poly(cs->tf.num), fmt_poly(cs->tf.den), ps, cs->dc_gain, fmt_w(cs->bandwidth_3db),
+                   cs->fit_percent, vfit(v), own_delay(*cs));
+      }
       fmt::print("  excitation    persistently exciting of order {}{} (tested up to {}); {:.0f} % of the bins with "
                  "coherence >= {:g}\n",
                  a.excitation.pe_order, a.excitation.pe_order == a.excitation.tested ? " or more" : "",
