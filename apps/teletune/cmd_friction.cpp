@@ -21,6 +21,7 @@
 #include "teletune/core/json.hpp"
 #include "teletune/ident/friction_fit.hpp"
 #include "teletune/ident/friction_joint.hpp"
+#include "teletune/ident/friction_position.hpp"
 #include "teletune/ident/friction_select.hpp"
 #include "teletune/ident/lugre.hpp"
 #include "teletune/ident/presliding.hpp"
@@ -125,6 +126,8 @@ struct IdentifyFrictionCmd {
   LugreParams lugre_start;
   MaxwellSlipFitOptions gms_opt;
   std::string curve_file, plot_file, tuning_in, out_file;
+  std::string position_model = "off";  // --position-model: a rigid-body-model error term (opt-in)
+  PositionModelSpec position;
   CLI::App* app = nullptr;
 
   struct Log {
@@ -147,6 +150,7 @@ struct IdentifyFrictionCmd {
     std::optional<FrictionModelSelection> selection;
     std::optional<FrictionConsistency> consistency;
     std::optional<JointFrictionFit> lugre_joint, gms_joint;
+    std::vector<PositionFrictionFit> position;       // --position-model: the models with the term
     std::optional<FrictionHoldout> split;             // automatic held-out split (no --validate)
     std::optional<FrictionModelSelection> estimation;  // the models scored on the estimation samples
     std::size_t estimation_samples = 0;
@@ -303,6 +307,11 @@ struct IdentifyFrictionCmd {
     } catch (const std::invalid_argument& e) {
       throw UsageError(std::string("--loss/--differentiate: ") + e.what());
     }
+    try {
+      position = parse_position_model(position_model);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--position-model: ") + e.what());
+    }
     if (sample_time && !(*sample_time > 0 && std::isfinite(*sample_time)))
       throw UsageError(fmt::format("--sample-time {} must be positive", *sample_time));
     // 0 means "derive from the data" for both; a negative or non-finite value is an error.
@@ -397,11 +406,24 @@ struct IdentifyFrictionCmd {
       if (r.gms) dyn.maxwell_slip = &r.gms->model;
       if (r.lugre_joint) dyn.lugre_joint = &*r.lugre_joint;
       if (r.gms_joint) dyn.maxwell_slip_joint = &*r.gms_joint;
+      if (position.enabled()) {
+        PositionFitOptions po;
+        po.spec = position, po.friction = opt, po.dt = log.dt, po.joint_options = jo;
+        po.lugre_options.start = lugre_start, po.maxwell_slip_options = gms_opt;
+        po.static_fit = &r.fit;  // the models without the term are the starts (not refitted)
+        po.lugre_joint = r.lugre_joint ? &*r.lugre_joint : nullptr;
+        po.maxwell_slip_joint = r.gms_joint ? &*r.gms_joint : nullptr;
+        po.lugre_staged = r.lugre ? &*r.lugre : nullptr;
+        r.position = fit_friction_with_position(est, po);
+        r.fit.warnings.push_back(std::string("--position-model ") + position.name() + ": " + kPositionTermNote);
+      }
       if (val) {
         // In-sample scores too (fit % and RMS on the estimation samples), beside the held-out ones.
         r.estimation = select_friction_model(r.fit, est, dyn);
+        add_position_scores(*r.estimation, r.position, est, log.dt, r.fit.model.qd_threshold);
         dyn.dt = val_dt;
         r.selection = select_friction_model(r.fit, *val, dyn);
+        add_position_scores(*r.selection, r.position, *val, val_dt, r.fit.model.qd_threshold);
         if (val_part || validate_file != log_file) {
           // Cross-log consistency: the same fit on the validation log (or the held-out part),
           // parameter by parameter.
@@ -587,8 +609,36 @@ struct IdentifyFrictionCmd {
         j["maxwell_slip"]["joint"] = jj;
       }
     }
+    if (!r.position.empty()) j["position_model"] = position_json(r);
     j["warnings"] = f.warnings;
     return j;
+  }
+
+  // --position-model: per model with the term, its coefficients and, on the validation data, the
+  // RMS with and without it (helps_validation: lower with; held out when validation.held_out).
+  Json position_json(const JointRun& r) const {
+    Json fits = Json::array();
+    auto rms_of = [&](const std::string& name) {
+      if (r.selection)
+        for (const auto& m : r.selection->models)
+          if (m.name == name) return json_number(m.rms);
+      return Json(nullptr);
+    };
+    for (const auto& p : r.position) {
+      Json c = Json::object(), sd = Json::object();
+      for (std::size_t k = 0; k < p.term.coef.size(); ++k)
+        c[p.term.names[k]] = json_number(p.term.coef[k]), sd[p.term.names[k]] = json_number(p.term.std[k]);
+      Json fj = {{"name", p.name()}, {"base", p.base}, {"coefficients", c}, {"std", sd},
+                 {"iterations", p.iterations}, {"parameters", p.parameters}, {"rms_fit", json_number(p.rms)},
+                 {"validation_rms", rms_of(p.name())}, {"validation_rms_without", rms_of(p.base)}};
+      const Json a = fj["validation_rms"], b = fj["validation_rms_without"];
+      fj["helps_validation"] = a.is_number() && b.is_number() ? Json(a.get<double>() < b.get<double>()) : Json(nullptr);
+      fits.push_back(fj);
+    }
+    return {{"model", position.name()},
+            {"basis", position.kind == PositionModelKind::kGravity ? "a1 sin q + b1 cos q"
+                                                                   : "sum_k a_k sin(k q) + b_k cos(k q)"},
+            {"units", "N m"}, {"note", kPositionTermNote}, {"fits", fits}};
   }
 
   bool dynamic() const { return fit_lugre || fit_gms || fit_dynamic; }
@@ -991,6 +1041,9 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
                 "Also fit a generalized Maxwell-slip presliding model (static part fixed, position-driven)");
     a->add_option("--gms-elements", cmd->gms_opt.elements, "Maxwell-slip elements (default 4)");
     a->add_flag("--dynamic", cmd->fit_dynamic, "Fit both dynamic models (--lugre --maxwell-slip)");
+    a->add_option("--position-model", cmd->position_model,
+                  "Opt-in term for a RIGID-BODY-MODEL error (not friction), fitted jointly with each model: "
+                  "off (default), gravity (a sin q + b cos q) or fourier:N; scored as <model>+<term>");
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     a->add_option("--curve", cmd->curve_file, "CSV: qd, q, measured friction, model (B.7), simplified (6.13)");
     a->add_option("--plot", cmd->plot_file, "Friction-velocity (Fig. B.11) and friction-position maps (PNG, SVG or PDF)");

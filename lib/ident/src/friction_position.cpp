@@ -1,0 +1,288 @@
+// Opt-in position term (a rigid-body-model error) fitted jointly with the friction models:
+// friction_position.hpp.
+#include "teletune/ident/friction_position.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include "teletune/control/friction_ff.hpp"
+#include "teletune/core/error.hpp"
+
+namespace teletune::ident {
+
+const char* const kPositionTermNote =
+    "the position term models a RIGID-BODY-MODEL ERROR (gravity, payload or inertia mismatch left in "
+    "tau - J qdd - g), NOT friction: fix the rigid-body model; the friction parameters fitted with it "
+    "hold only for this arm configuration";
+
+std::size_t PositionModelSpec::size() const { return enabled() ? static_cast<std::size_t>(2 * order) : 0; }
+
+std::string PositionModelSpec::name() const {
+  switch (kind) {
+    case PositionModelKind::kGravity: return "gravity";
+    case PositionModelKind::kFourier: return fmt::format("fourier{}", order);
+    case PositionModelKind::kNone: break;
+  }
+  return "off";
+}
+
+PositionModelSpec parse_position_model(const std::string& s) {
+  PositionModelSpec p;
+  if (s.empty() || s == "off" || s == "none") return p;
+  if (s == "gravity") {
+    p.kind = PositionModelKind::kGravity, p.order = 1;
+    return p;
+  }
+  const std::string pre = "fourier:";
+  if (s.rfind(pre, 0) == 0) {
+    const std::string n = s.substr(pre.size());
+    if (n.size() == 1 && n[0] >= '1' && n[0] <= '8') {
+      p.kind = PositionModelKind::kFourier, p.order = n[0] - '0';
+      return p;
+    }
+  }
+  throw std::invalid_argument(
+      fmt::format("position model '{}': expected off, gravity (a sin q + b cos q) or fourier:N with N = 1..8", s));
+}
+
+void position_basis(const PositionModelSpec& spec, double q, double* row) {
+  for (int k = 1; k <= (spec.enabled() ? spec.order : 0); ++k) {
+    row[2 * (k - 1)] = std::sin(k * q);
+    row[2 * (k - 1) + 1] = std::cos(k * q);
+  }
+}
+
+double position_torque(const PositionTerm& t, double q) {
+  double row[16];
+  position_basis(t.spec, q, row);
+  double s = 0;
+  for (std::size_t k = 0; k < t.coef.size(); ++k) s += t.coef[k] * row[k];
+  return s;
+}
+
+std::vector<double> position_torque(const PositionTerm& t, const std::vector<double>& q) {
+  std::vector<double> p(q.size());
+  for (std::size_t i = 0; i < q.size(); ++i) p[i] = position_torque(t, q[i]);
+  return p;
+}
+
+namespace {
+// Least squares on the rows where `use` is true (all when empty).
+PositionTerm fit_rows(const PositionModelSpec& spec, const std::vector<double>& q, const std::vector<double>& r,
+                      const std::vector<char>& use) {
+  if (!spec.enabled()) throw std::invalid_argument("fit_position_term: the position model is off");
+  if (q.size() != r.size() || (!use.empty() && use.size() != q.size()))
+    throw std::invalid_argument("fit_position_term: sizes differ");
+  const auto m = static_cast<Eigen::Index>(spec.size());
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) n += use.empty() || use[i];
+  if (n <= spec.size()) throw std::invalid_argument("fit_position_term: fewer samples than coefficients");
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(n), m);
+  Eigen::VectorXd b(static_cast<Eigen::Index>(n));
+  Eigen::Index row = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    if (!use.empty() && !use[i]) continue;
+    Eigen::VectorXd tmp(m);
+    position_basis(spec, q[i], tmp.data());
+    A.row(row) = tmp.transpose();
+    b(row++) = r[i];
+  }
+  // Column scaling: over a short range of q the columns are nearly collinear.
+  const Eigen::VectorXd scale = A.colwise().norm().transpose().cwiseMax(1e-300);
+  const Eigen::MatrixXd As = A * scale.cwiseInverse().asDiagonal();
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(As);
+  qr.setThreshold(1e-12);
+  const Eigen::VectorXd xs = qr.solve(b);
+  const Eigen::VectorXd x = xs.cwiseQuotient(scale);
+  const Eigen::VectorXd e = b - A * x;
+  PositionTerm t;
+  t.spec = spec;
+  t.coef.assign(x.data(), x.data() + m);
+  const double N = static_cast<double>(n);
+  t.rms_before = std::sqrt(b.squaredNorm() / N);
+  t.rms_after = std::sqrt(e.squaredNorm() / N);
+  t.std.assign(static_cast<std::size_t>(m), std::numeric_limits<double>::quiet_NaN());
+  if (qr.rank() == m) {
+    const double s2 = e.squaredNorm() / (N - static_cast<double>(m));
+    const Eigen::MatrixXd cov = (As.transpose() * As).inverse() * s2;
+    for (Eigen::Index k = 0; k < m; ++k) t.std[static_cast<std::size_t>(k)] = std::sqrt(cov(k, k)) / scale(k);
+  }
+  for (int k = 1; k <= spec.order; ++k) t.names.push_back(fmt::format("a{}", k)), t.names.push_back(fmt::format("b{}", k));
+  return t;
+}
+
+std::size_t free_static(const FrictionFitResult& fit) {
+  std::size_t k = 0;
+  for (const auto& p : fit.params)
+    if (p.status != Identifiability::kFixed && p.status != Identifiability::kNoData &&
+        p.status != Identifiability::kRankDeficient)
+      ++k;
+  return k;
+}
+
+std::vector<double> base_prediction(const std::string& base, const FrictionFitResult& fit,
+                                    const std::optional<JointFrictionFit>& joint, const FrictionData& d, double dt) {
+  if (base == "lugre_joint") return lugre_friction_position(joint->model, joint->lugre, d, dt);
+  if (base == "maxwell_slip_joint") return maxwell_slip_friction(joint->model, joint->maxwell_slip, d);
+  std::vector<double> p(d.size());
+  for (std::size_t i = 0; i < d.size(); ++i) p[i] = control::friction_torque(fit.model, d.q[i], d.qd[i]);
+  return p;
+}
+}  // namespace
+
+PositionTerm fit_position_term(const PositionModelSpec& spec, const std::vector<double>& q,
+                               const std::vector<double>& residual) {
+  return fit_rows(spec, q, residual, {});
+}
+
+FrictionData subtract_position_term(const FrictionData& d, const PositionTerm& t) {
+  FrictionData c = d;
+  for (std::size_t i = 0; i < c.tau_f.size() && i < c.q.size(); ++i) c.tau_f[i] -= position_torque(t, c.q[i]);
+  return c;
+}
+
+std::vector<double> predict_with_position(const PositionFrictionFit& f, const FrictionData& d, double dt) {
+  std::vector<double> p = base_prediction(f.base, f.fit, f.joint, d, dt);
+  for (std::size_t i = 0; i < p.size(); ++i) p[i] += position_torque(f.term, d.q[i]);
+  return p;
+}
+
+std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& d, const PositionFitOptions& o) {
+  if (!o.spec.enabled()) throw std::invalid_argument("fit_friction_with_position: the position model is off");
+  if (d.q.size() != d.size() || d.qd.size() != d.size() || d.tau_f.size() != d.size())
+    throw std::invalid_argument("fit_friction_with_position: sizes differ");
+  std::vector<PositionFrictionFit> out;
+
+  // Static (B.4): the term is fitted on the samples the static fit uses (moving, |qd| >= min_speed),
+  // since (B.7) does not predict stiction; block descent with a warm start.
+  std::vector<char> moving(d.size());
+  for (std::size_t i = 0; i < d.size(); ++i) moving[i] = std::abs(d.qd[i]) >= o.friction.min_speed;
+  PositionFrictionFit s;
+  s.base = "static_b4";
+  FrictionFitOptions fo = o.friction;
+  const FrictionFitResult base_fit = o.static_fit ? *o.static_fit : fit_friction(d, nullptr, fo);
+  s.fit = base_fit;
+  auto static_rms = [&](const FrictionFitResult& fit, const PositionTerm* t) {
+    double ss = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      if (!moving[i]) continue;
+      const double e = d.tau_f[i] - control::friction_torque(fit.model, d.q[i], d.qd[i]) -
+                       (t ? position_torque(*t, d.q[i]) : 0.0);
+      ss += e * e, ++n;
+    }
+    return std::sqrt(ss / static_cast<double>(std::max<std::size_t>(1, n)));
+  };
+  const double rms0 = static_rms(s.fit, nullptr);
+  double last = rms0;
+  std::vector<double> r(d.size());
+  for (int it = 0; it < std::max(1, o.max_iterations); ++it) {
+    for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - control::friction_torque(s.fit.model, d.q[i], d.qd[i]);
+    s.term = fit_rows(o.spec, d.q, r, moving);
+    fo.start = s.fit.model;
+    FrictionFitResult next = fit_friction(subtract_position_term(d, s.term), nullptr, fo);
+    const double now = static_rms(next, &s.term);
+    s.iterations = it + 1;
+    if (now <= last) s.fit = std::move(next);
+    if (!(now < last * (1 - o.tolerance))) break;
+    last = now;
+  }
+  // Final coefficients for the final static model.
+  for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - control::friction_torque(s.fit.model, d.q[i], d.qd[i]);
+  s.term = fit_rows(o.spec, d.q, r, moving);
+  s.parameters = free_static(s.fit) + o.spec.size();
+  s.rms_without = rms0;
+  s.rms = static_rms(s.fit, &s.term);
+  out.push_back(std::move(s));
+
+  // Dynamic bases: start from the joint refit without the term (given, or fitted here), fit the
+  // term in closed form on its residual (all samples: these models predict stiction; never worse
+  // than the base, the term 0 being a candidate), then refit the model warm-started on
+  // tau_f - p(q) and the term again, while the RMS falls.
+  std::optional<LugreFitResult> lugre_staged;
+  if (o.lugre_staged) lugre_staged = *o.lugre_staged;
+  auto refit = [&](const std::string& base, const FrictionFitResult& st, const JointFrictionFit* warm,
+                   const FrictionData& c) {
+    if (base == "lugre_joint") {
+      if (warm) {
+        // The staged fit's sigma0 bounds, around the warm start.
+        if (!lugre_staged) lugre_staged = fit_lugre_sigmas(base_fit.model, d, o.dt, o.lugre_options);
+        LugreFitResult l = *lugre_staged;
+        l.params = warm->lugre;
+        return refit_lugre_joint(st, l, c, o.dt, o.joint_options);
+      }
+      return refit_lugre_joint(st, fit_lugre_sigmas(st.model, c, o.dt, o.lugre_options), c, o.dt, o.joint_options);
+    }
+    MaxwellSlipFitOptions go = o.maxwell_slip_options;
+    go.min_speed = o.friction.min_speed;
+    if (warm) {
+      MaxwellSlipFitResult g;
+      g.model = warm->maxwell_slip;
+      return refit_maxwell_slip_joint(st, g, go.ratio, c, o.joint_options);
+    }
+    return refit_maxwell_slip_joint(st, fit_maxwell_slip(st.model, c, go), go.ratio, c, o.joint_options);
+  };
+  auto dynamic = [&](const std::string& base, const JointFrictionFit* start) {
+    PositionFrictionFit f;
+    f.base = base;
+    f.fit = base_fit;
+    f.joint = start ? *start : refit(base, base_fit, nullptr, d);
+    f.rms_without = f.joint->rms;
+    std::vector<double> pred = base_prediction(base, f.fit, f.joint, d, o.dt);
+    for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - pred[i];
+    f.term = fit_rows(o.spec, d.q, r, {});
+    double best = f.term.rms_after;
+    // Second start (the joint refit is not convex): staged + joint fit from the static model
+    // fitted with the term, on tau_f - p_static(q).
+    if (o.max_iterations_dynamic > 0) {
+      std::optional<JointFrictionFit> j = refit(base, out.front().fit, nullptr, subtract_position_term(d, out.front().term));
+      pred = base_prediction(base, f.fit, j, d, o.dt);
+      for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - pred[i];
+      PositionTerm t = fit_rows(o.spec, d.q, r, {});
+      if (t.rms_after < best) f.joint = std::move(j), f.term = std::move(t), best = f.term.rms_after;
+    }
+    for (int it = 0; it < std::max(0, o.max_iterations_dynamic); ++it) {
+      FrictionFitResult st = base_fit;
+      st.model = f.joint->model;
+      std::optional<JointFrictionFit> j = refit(base, st, &*f.joint, subtract_position_term(d, f.term));
+      pred = base_prediction(base, f.fit, j, d, o.dt);
+      for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - pred[i];
+      PositionTerm t = fit_rows(o.spec, d.q, r, {});
+      f.iterations = it + 1;
+      if (!(t.rms_after < best)) break;
+      const bool small = t.rms_after > best * (1 - o.tolerance);
+      f.joint = std::move(j), f.term = std::move(t), best = f.term.rms_after;
+      if (small) break;
+    }
+    f.rms = best;
+    f.parameters = static_cast<std::size_t>(f.joint->parameters) + o.spec.size();
+    return f;
+  };
+  if (o.lugre || o.lugre_joint) out.push_back(dynamic("lugre_joint", o.lugre_joint));
+  if (o.maxwell_slip || o.maxwell_slip_joint) out.push_back(dynamic("maxwell_slip_joint", o.maxwell_slip_joint));
+  return out;
+}
+
+void add_position_scores(FrictionModelSelection& sel, const std::vector<PositionFrictionFit>& fits,
+                         const FrictionData& d, double dt, double th) {
+  for (const auto& f : fits)
+    sel.models.push_back(score_friction_prediction(f.name(), f.parameters, predict_with_position(f, d, dt), d, th));
+  std::stable_sort(sel.models.begin(), sel.models.end(),
+                   [](const FrictionModelScore& a, const FrictionModelScore& b) { return a.rms < b.rms; });
+  if (sel.models.empty()) return;
+  sel.best = sel.models.front().name;
+  auto by = [&](auto key) {
+    return std::min_element(sel.models.begin(), sel.models.end(),
+                            [&](const auto& a, const auto& b) { return key(a) < key(b); })
+        ->name;
+  };
+  sel.best_aic = by([](const FrictionModelScore& s) { return s.aic; });
+  sel.best_bic = by([](const FrictionModelScore& s) { return s.bic; });
+}
+
+}  // namespace teletune::ident
