@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 
 #include <Eigen/Dense>
+#include <ceres/ceres.h>
 #include <fmt/format.h>
 
 #include "teletune/control/friction_ff.hpp"
@@ -72,6 +74,8 @@ std::vector<double> position_torque(const PositionTerm& t, const std::vector<dou
 }
 
 namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
 // Least squares on the rows where `use` is true (all when empty).
 PositionTerm fit_rows(const PositionModelSpec& spec, const std::vector<double>& q, const std::vector<double>& r,
                       const std::vector<char>& use) {
@@ -158,46 +162,109 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
     throw std::invalid_argument("fit_friction_with_position: sizes differ");
   std::vector<PositionFrictionFit> out;
 
-  // Static (B.4): the term is fitted on the samples the static fit uses (moving, |qd| >= min_speed),
-  // since (B.7) does not predict stiction; block descent with a warm start.
+  // Static (B.4) and the term together: one least-squares problem (Ceres, central differences)
+  // over the static parameters that the base fit left free (with its physical bounds) and the
+  // coefficients, on the samples the static fit uses (moving, |qd| >= min_speed: (B.7) does not
+  // predict stiction), from the base fit and the term fitted to its residual. Alternating the two
+  // would crawl: over a short range of q the term is nearly collinear with the spring eta (q - q_o).
   std::vector<char> moving(d.size());
-  for (std::size_t i = 0; i < d.size(); ++i) moving[i] = std::abs(d.qd[i]) >= o.friction.min_speed;
+  std::vector<std::size_t> rows;
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if ((moving[i] = std::abs(d.qd[i]) >= o.friction.min_speed)) rows.push_back(i);
+  if (rows.size() <= o.spec.size() + 2)
+    throw ComputationError("fit_friction_with_position: too few moving samples for the position term");
   PositionFrictionFit s;
   s.base = "static_b4";
-  FrictionFitOptions fo = o.friction;
-  const FrictionFitResult base_fit = o.static_fit ? *o.static_fit : fit_friction(d, nullptr, fo);
+  const FrictionFitResult base_fit = o.static_fit ? *o.static_fit : fit_friction(d, nullptr, o.friction);
   s.fit = base_fit;
-  auto static_rms = [&](const FrictionFitResult& fit, const PositionTerm* t) {
-    double ss = 0;
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < d.size(); ++i) {
-      if (!moving[i]) continue;
-      const double e = d.tau_f[i] - control::friction_torque(fit.model, d.q[i], d.qd[i]) -
-                       (t ? position_torque(*t, d.q[i]) : 0.0);
-      ss += e * e, ++n;
-    }
-    return std::sqrt(ss / static_cast<double>(std::max<std::size_t>(1, n)));
-  };
-  const double rms0 = static_rms(s.fit, nullptr);
-  double last = rms0;
   std::vector<double> r(d.size());
-  for (int it = 0; it < std::max(1, o.max_iterations); ++it) {
-    for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - control::friction_torque(s.fit.model, d.q[i], d.qd[i]);
-    s.term = fit_rows(o.spec, d.q, r, moving);
-    fo.start = s.fit.model;
-    FrictionFitResult next = fit_friction(subtract_position_term(d, s.term), nullptr, fo);
-    const double now = static_rms(next, &s.term);
-    s.iterations = it + 1;
-    if (now <= last) s.fit = std::move(next);
-    if (!(now < last * (1 - o.tolerance))) break;
-    last = now;
+  for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - control::friction_torque(base_fit.model, d.q[i], d.qd[i]);
+  s.term = fit_rows(o.spec, d.q, r, moving);
+  s.rms_without = s.term.rms_before;
+  auto joint_solve = [&](const FrictionFitResult& start, const PositionTerm& term0) {
+    std::vector<int> idx;
+    std::vector<double> x, lo, hi;
+    const auto p0 = to_params(start.model);
+    for (int k = 0; k < 2 * 5; ++k) {
+      const auto st = start.params[static_cast<std::size_t>(k)].status;
+      if (st == Identifiability::kFixed || st == Identifiability::kNoData || st == Identifiability::kRankDeficient) continue;
+      const int j = k % 5;
+      double a = -kInf, b = kInf;
+      if (j == 0) a = 0;
+      if (j == 1 || j == 2) (k < 5 ? a : b) = 0;
+      if (j == 3) a = 0, b = 10.0 / o.friction.min_speed;
+      idx.push_back(k), lo.push_back(a), hi.push_back(b);
+      x.push_back(std::clamp(p0[static_cast<std::size_t>(k)], a, b));
+    }
+    const std::size_t ns = idx.size(), nc = o.spec.size();
+    for (double c : term0.coef) x.push_back(c), lo.push_back(-kInf), hi.push_back(kInf);
+    std::vector<double> phi(rows.size() * nc);
+    for (std::size_t i = 0; i < rows.size(); ++i) position_basis(o.spec, d.q[rows[i]], &phi[i * nc]);
+    auto model_of = [&, ns](const double* xx) {
+      auto p = p0;
+      for (std::size_t i = 0; i < ns; ++i) p[static_cast<std::size_t>(idx[i])] = xx[i];
+      return from_params(p, start.model.qd_threshold);
+    };
+    struct Res {
+      std::function<void(const double*, double*)> f;
+      bool operator()(double const* const* xx, double* res) const {
+        f(xx[0], res);
+        return true;
+      }
+    };
+    auto eval = [&, ns, nc](const double* xx, double* res) {
+      const control::FrictionModel m = model_of(xx);
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        const std::size_t k = rows[i];
+        double v = control::friction_torque(m, d.q[k], d.qd[k]) - d.tau_f[k];
+        for (std::size_t c = 0; c < nc; ++c) v += xx[ns + c] * phi[i * nc + c];
+        res[i] = v;
+      }
+    };
+    auto* cost = new ceres::DynamicNumericDiffCostFunction<Res, ceres::CENTRAL>(new Res{eval});
+    cost->AddParameterBlock(static_cast<int>(x.size()));
+    cost->SetNumResiduals(static_cast<int>(rows.size()));
+    ceres::Problem prob;
+    prob.AddResidualBlock(cost, nullptr, x.data());
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      if (std::isfinite(lo[i])) prob.SetParameterLowerBound(x.data(), static_cast<int>(i), lo[i]);
+      if (std::isfinite(hi[i])) prob.SetParameterUpperBound(x.data(), static_cast<int>(i), hi[i]);
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = o.max_iterations;
+    so.num_threads = 1;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary sum;
+    ceres::Solve(so, &prob, &sum);
+    FrictionFitResult f = start;
+    f.model = model_of(x.data());
+    for (std::size_t i = 0; i < ns; ++i) f.params[static_cast<std::size_t>(idx[i])].value = x[i];
+    f.message = "static (B.4) and position term jointly (least squares): " + sum.BriefReport();
+    f.rms_residual = std::sqrt(2 * sum.final_cost / static_cast<double>(rows.size()));
+    f.iterations = static_cast<int>(sum.iterations.size());
+    return f;
+  };
+  // Two starts (the static fit is not convex): the base fit with the term fitted to its residual,
+  // and the full static fit (its physical initial guess, B.4) on tau_f minus that term.
+  {
+    FrictionFitResult best = joint_solve(base_fit, s.term);
+    try {
+      const FrictionFitResult alt0 = fit_friction(subtract_position_term(d, s.term), nullptr, o.friction);
+      for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - control::friction_torque(alt0.model, d.q[i], d.qd[i]);
+      FrictionFitResult alt = joint_solve(alt0, fit_rows(o.spec, d.q, r, moving));
+      if (alt.rms_residual < best.rms_residual) best = std::move(alt);
+    } catch (const ComputationError&) {
+      // the second start is optional
+    }
+    s.iterations = best.iterations;
+    s.fit = std::move(best);
   }
-  // Final coefficients for the final static model.
+  // The coefficients (and their std) in closed form for the final static model.
   for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - control::friction_torque(s.fit.model, d.q[i], d.qd[i]);
   s.term = fit_rows(o.spec, d.q, r, moving);
-  s.parameters = free_static(s.fit) + o.spec.size();
-  s.rms_without = rms0;
-  s.rms = static_rms(s.fit, &s.term);
+  s.parameters = free_static(base_fit) + o.spec.size();
+  s.rms = s.term.rms_after;
   out.push_back(std::move(s));
 
   // Dynamic bases: start from the joint refit without the term (given, or fitted here), fit the

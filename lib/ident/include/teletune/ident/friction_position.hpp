@@ -6,9 +6,10 @@
 //   gravity:    p(q) = a sin q + b cos q                       (an error m g l in magnitude and phase)
 //   fourier:N   p(q) = sum_{k=1..N} a_k sin(k q) + b_k cos(k q) (coupled joints, cogging, a bent cable)
 // linear in its coefficients. No constant term: the static model's asymmetric Coulomb levels
-// already hold an offset. The coefficients are fitted jointly with each friction model by block
-// coordinate descent: the friction model is refitted on tau_f - p(q), then the coefficients in
-// closed form (least squares) on tau_f - friction, until the RMS stops falling.
+// already hold an offset. Static model: one least-squares problem over its free parameters and
+// the coefficients. Dynamic models (the joint LuGre / Maxwell-slip refits): block descent, the
+// model refitted (warm) on tau_f - p(q), then the coefficients in closed form on its residual,
+// while the RMS falls; also started from the static model fitted with the term.
 //
 // Over a short range of q the basis is close to the static model's spring eta (q - q_o) and to a
 // polynomial in q: the coefficients are then poorly determined (see their std) although the sum
@@ -67,7 +68,7 @@ struct PositionFitOptions {
   MaxwellSlipFitOptions maxwell_slip_options;
   JointFrictionFitOptions joint_options;
   double dt = 0;                          ///< [s] sample time for LuGre without time stamps
-  int max_iterations = 6;                 ///< block-descent rounds for the static model
+  int max_iterations = 100;               ///< Ceres iterations of the joint static + term fit
   int max_iterations_dynamic = 2;         ///< rounds for a joint dynamic refit (each is a Ceres fit)
   double tolerance = 1e-4;                ///< stop when the RMS falls by less than this fraction
   /// The same models fitted without the term on the same data (not null: reused, not refitted;

@@ -1,0 +1,194 @@
+// The opt-in position term (friction_position.hpp, a rigid-body-model error): the closed-form least
+// squares against the 2 x 2 normal equations solved by hand, recovery of a planted a sin q + b cos q
+// together with planted static friction from a synthetic log, and "off" changing nothing.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "teletune/control/friction_ff.hpp"
+#include "teletune/ident/friction_position.hpp"
+#include "teletune/ident/friction_select.hpp"
+#include "teletune/ident/synth_friction.hpp"
+
+using namespace teletune;
+using namespace teletune::ident;
+
+namespace {
+
+FrictionData spline_motion(double duration, double dt, std::uint64_t seed) {
+  SynthFrictionOptions o;
+  o.experiment = SynthExperiment::kSpline;
+  o.duration = duration;
+  o.dt = dt;
+  o.seed = seed;
+  const auto L = synth_friction_log(SynthJoint{}, o);
+  FrictionData d;
+  d.q = L.q;
+  d.qd = L.qd;
+  d.t = L.t;
+  return d;
+}
+
+void add_noise(std::vector<double>& x, double sd, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n(0.0, sd);
+  for (double& v : x) v += n(rng);
+}
+
+// Table B.1 with alpha = 0.5 s/rad (as test_friction_joint): the spline motion determines every
+// static parameter.
+control::FrictionModel planted_static() {
+  auto m = table_b1_model();
+  m.positive.alpha = m.negative.alpha = 0.5;
+  return m;
+}
+
+}  // namespace
+
+TEST(FrictionPosition, ParsesTheSpecAndRejectsTheRest) {
+  EXPECT_FALSE(parse_position_model("off").enabled());
+  EXPECT_FALSE(parse_position_model("none").enabled());
+  EXPECT_FALSE(PositionModelSpec{}.enabled());  // the default is off
+  const auto g = parse_position_model("gravity");
+  EXPECT_EQ(g.kind, PositionModelKind::kGravity);
+  EXPECT_EQ(g.size(), 2u);
+  EXPECT_EQ(g.name(), "gravity");
+  const auto f = parse_position_model("fourier:3");
+  EXPECT_EQ(f.kind, PositionModelKind::kFourier);
+  EXPECT_EQ(f.size(), 6u);
+  EXPECT_EQ(f.name(), "fourier3");
+  for (const char* bad : {"fourier", "fourier:0", "fourier:9", "fourier:12", "gravity2", "sin"})
+    EXPECT_THROW(parse_position_model(bad), std::invalid_argument) << bad;
+}
+
+TEST(FrictionPosition, LeastSquaresMatchesTheNormalEquationsByHand) {
+  // r = a sin q + b cos q + noise over a short range of q (nearly collinear columns, as on a real
+  // arm joint): the fit equals Cramer's rule on the 2 x 2 normal equations.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.2, -0.6);
+  std::normal_distribution<double> n(0.0, 0.05);
+  std::vector<double> q, r;
+  double ss = 0, sc = 0, cc = 0, sr = 0, cr = 0;
+  for (int i = 0; i < 2000; ++i) {
+    q.push_back(u(rng));
+    r.push_back(0.3 * std::sin(q.back()) - 0.2 * std::cos(q.back()) + n(rng));
+    const double s = std::sin(q.back()), c = std::cos(q.back());
+    ss += s * s, sc += s * c, cc += c * c, sr += s * r.back(), cr += c * r.back();
+  }
+  const double det = ss * cc - sc * sc;
+  const double a = (sr * cc - cr * sc) / det, b = (ss * cr - sc * sr) / det;
+  const auto t = fit_position_term(parse_position_model("gravity"), q, r);
+  ASSERT_EQ(t.coef.size(), 2u);
+  EXPECT_NEAR(t.coef[0], a, 1e-9 * std::abs(a));
+  EXPECT_NEAR(t.coef[1], b, 1e-9 * std::abs(b));
+  EXPECT_EQ(t.names[0], "a1");
+  EXPECT_EQ(t.names[1], "b1");
+  // std: sigma^2 (A^T A)^-1 by hand.
+  double rss = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const double e = r[i] - a * std::sin(q[i]) - b * std::cos(q[i]);
+    rss += e * e;
+  }
+  const double s2 = rss / (2000.0 - 2.0);
+  EXPECT_NEAR(t.std[0], std::sqrt(s2 * cc / det), 1e-6 * std::sqrt(s2 * cc / det));
+  EXPECT_NEAR(t.std[1], std::sqrt(s2 * ss / det), 1e-6 * std::sqrt(s2 * ss / det));
+  EXPECT_NEAR(t.rms_after, std::sqrt(rss / 2000.0), 1e-12);
+  EXPECT_NEAR(position_torque(t, 0.4), a * std::sin(0.4) + b * std::cos(0.4), 1e-12);
+  // Fourier: an exactly planted series is recovered.
+  const auto f2 = parse_position_model("fourier:2");
+  std::vector<double> r2(q.size());
+  std::vector<double> q2(q.size());
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    q2[i] = 3.0 * q[i];  // a wider range: the 4 columns are then well conditioned
+    r2[i] = 0.1 * std::sin(q2[i]) + 0.2 * std::cos(q2[i]) - 0.05 * std::sin(2 * q2[i]) + 0.03 * std::cos(2 * q2[i]);
+  }
+  const auto t2 = fit_position_term(f2, q2, r2);
+  const double want[] = {0.1, 0.2, -0.05, 0.03};
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(t2.coef[static_cast<std::size_t>(k)], want[k], 1e-9) << k;
+  EXPECT_THROW(fit_position_term(PositionModelSpec{}, q, r), std::invalid_argument);
+  EXPECT_THROW(fit_position_term(parse_position_model("gravity"), q, std::vector<double>(3)), std::invalid_argument);
+}
+
+TEST(FrictionPosition, RecoversPlantedGravityErrorAndFrictionTogether) {
+  // tau_f = static friction (B.7) + a sin q + b cos q + noise: the joint fit recovers a, b and the
+  // friction parameters; the fit without the term is biased and has a larger RMS.
+  const auto truth = planted_static();
+  FrictionData d = spline_motion(40.0, 0.004, 4);
+  const double a = 0.15, b = -0.1;
+  d.tau_f.resize(d.size());
+  for (std::size_t i = 0; i < d.size(); ++i)
+    d.tau_f[i] = control::friction_torque(truth, d.q[i], d.qd[i]) + a * std::sin(d.q[i]) + b * std::cos(d.q[i]);
+  add_noise(d.tau_f, 0.005, 9);
+  PositionFitOptions o;
+  o.spec = parse_position_model("gravity");
+  const auto fits = fit_friction_with_position(d, o);
+  ASSERT_EQ(fits.size(), 1u);  // the static model only (no dynamic model asked for)
+  const auto& f = fits.front();
+  EXPECT_EQ(f.name(), "static_b4+gravity");
+  std::printf("a %.5f (std %.2g) b %.5f (std %.2g), %d rounds, RMS %.5f, without the term %.5f\n", f.term.coef[0],
+              f.term.std[0], f.term.coef[1], f.term.std[1], f.iterations, f.rms, f.rms_without);
+  EXPECT_NEAR(f.term.coef[0], a, 0.01);
+  EXPECT_NEAR(f.term.coef[1], b, 0.01);
+  EXPECT_NEAR(f.rms, 0.005, 0.001);
+  EXPECT_GT(f.rms_without, 2 * f.rms);
+  const auto p = to_params(f.fit.model), w = to_params(truth);
+  // Reference: the static fit on the same log with the planted term removed exactly.
+  FrictionData known = d;
+  for (std::size_t i = 0; i < d.size(); ++i) known.tau_f[i] -= a * std::sin(d.q[i]) + b * std::cos(d.q[i]);
+  const auto ref = to_params(fit_friction(known, nullptr).model);
+  // Fitted with the term, the friction parameters are as close to the truth as when the term is
+  // known and removed before the static fit (to 3 % of each value): break-away and spring to 2 %.
+  for (int k = 0; k < 10; ++k) {
+    const auto u = static_cast<std::size_t>(k);
+    std::printf("%s %.5f truth %.5f known term %.5f\n", param_name(k), p[u], w[u], ref[u]);
+    EXPECT_LE(std::abs(p[u] - w[u]), std::abs(ref[u] - w[u]) + 0.03 * std::abs(w[u])) << param_name(k);
+  }
+  for (int k : {kTauSPos, kEtaPos, kTauSNeg, kEtaNeg})
+    EXPECT_NEAR(p[static_cast<std::size_t>(k)], w[static_cast<std::size_t>(k)], 0.02 * std::abs(w[static_cast<std::size_t>(k)]))
+        << param_name(k);
+  EXPECT_EQ(f.parameters, 2u + [&] {
+    std::size_t k = 0;
+    for (const auto& s : f.fit.params)
+      k += s.status != Identifiability::kFixed && s.status != Identifiability::kNoData &&
+           s.status != Identifiability::kRankDeficient;
+    return k;
+  }());
+  // Scored beside the model without the term, the term wins on this log.
+  const FrictionFitResult base = fit_friction(d, nullptr);
+  FrictionModelSelection sel = select_friction_model(base, d);
+  add_position_scores(sel, fits, d, 0.004, base.model.qd_threshold);
+  EXPECT_EQ(sel.best, "static_b4+gravity");
+}
+
+TEST(FrictionPosition, OffChangesNothing) {
+  const auto truth = planted_static();
+  FrictionData d = spline_motion(20.0, 0.004, 3);
+  d.tau_f.resize(d.size());
+  for (std::size_t i = 0; i < d.size(); ++i) d.tau_f[i] = control::friction_torque(truth, d.q[i], d.qd[i]);
+  add_noise(d.tau_f, 0.01, 5);
+  PositionFitOptions o;  // default: off
+  EXPECT_FALSE(o.spec.enabled());
+  EXPECT_THROW(fit_friction_with_position(d, o), std::invalid_argument);
+  const FrictionFitResult fit = fit_friction(d, nullptr);
+  const FrictionModelSelection before = select_friction_model(fit, d);
+  FrictionModelSelection after = before;
+  add_position_scores(after, {}, d, 0.004, fit.model.qd_threshold);
+  ASSERT_EQ(after.models.size(), before.models.size());
+  for (std::size_t i = 0; i < before.models.size(); ++i) {
+    EXPECT_EQ(after.models[i].name, before.models[i].name);
+    EXPECT_EQ(after.models[i].rms, before.models[i].rms);
+  }
+  EXPECT_EQ(after.best, before.best);
+  EXPECT_EQ(after.best_aic, before.best_aic);
+  // Without the term in the data, the fitted term stays small (below 5 % of the Coulomb level, the
+  // noise 0.01 N m; its std, from white errors, ignores the (B.7) misfit, so it is no bound) and
+  // buys almost nothing.
+  o.spec = parse_position_model("gravity");
+  const auto f = fit_friction_with_position(d, o).front();
+  std::printf("a %.3g +- %.2g, b %.3g +- %.2g, RMS %.5f, without %.5f\n", f.term.coef[0], f.term.std[0],
+              f.term.coef[1], f.term.std[1], f.rms, f.rms_without);
+  EXPECT_LT(std::abs(f.term.coef[0]), 0.05 * std::abs(truth.positive.tau_c));
+  EXPECT_LT(std::abs(f.term.coef[1]), 0.05 * std::abs(truth.positive.tau_c));
+  EXPECT_GT(f.rms, 0.97 * f.rms_without);
+}
