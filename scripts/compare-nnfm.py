@@ -113,7 +113,8 @@ def f4(x):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--teletune", required=True, help="teletune executable")
-    ap.add_argument("--nnfm", help="git directory of the NNFM repository (bare or a checkout); cloned when absent")
+    ap.add_argument("--nnfm", help="git directory of the NNFM repository (bare or a checkout; default $NNFM_GITDIR); "
+                    "cloned when absent")
     ap.add_argument("--cache", default=os.path.join(tempfile.gettempdir(), "teletune-nnfm"),
                     help="where to clone and extract (default: $TMPDIR/teletune-nnfm)")
     ap.add_argument("--no-clone", action="store_true", help="never clone: skip (77) when the data set is absent")
@@ -124,7 +125,7 @@ def main():
     if not os.access(a.teletune, os.X_OK):
         print(f"compare-nnfm: --teletune {a.teletune}: not an executable", file=sys.stderr)
         return 2
-    gitdir = find_gitdir(a.nnfm, a.cache)
+    gitdir = find_gitdir(a.nnfm or os.environ.get("NNFM_GITDIR"), a.cache)
     if gitdir is None:
         if a.no_clone:
             print(f"compare-nnfm: the NNFM data set (commit {COMMIT}) is not at {a.nnfm or a.cache}; skipping",
@@ -162,6 +163,9 @@ def main():
     for case, j in CASES:
         models, best, n = run_teletune(a.teletune, logs[f"{case}_slow"], logs[f"{case}_middle"], j, term)
         held.append((case, j, models, best))
+        # validation.best must never recommend a position term that hurts held out.
+        if "+" in best and models[best] > models[best.split("+")[0]]:
+            raise RuntimeError(f"{case}: validation.best is {best}, worse held out than {best.split('+')[0]}")
 
     out = io.StringIO()
     w = out.write
@@ -177,7 +181,7 @@ def main():
     hdr += ["PINN all samples", "ours / PINN"]
     if term:
         hdr += [f"ours +{term} / PINN"]
-    hdr += ["PINN table", "ours / PINN table", "Stribeck / LuGre / Dahl (all samples)"]
+    hdr += ["PINN table", "best / PINN table", "Stribeck / LuGre / Dahl (all samples)"]
     w("| " + " | ".join(hdr) + " |\n|" + "---|" * len(hdr) + "\n")
     for r in results:
         k0, v0 = best_of(r["models"], False)

@@ -36,3 +36,17 @@ teletune_test(cli_test_command_table SOURCES test_command_table.cpp ${PROJECT_SO
               LIBS teletune::cli)
 # Fast start (tests/cli/test_fast_start.sh) reads the lean executable's NEEDED entries and the
 # loader's log: the same under the sanitizers. Slurm shards: cli_test_slurm_shard.
+# Issue 15: teletune's friction models against the published fits of the NNFM data set (Franka
+# Panda joints 2 and 7; not shipped, no license): scripts/compare-nnfm.py on the git directory of
+# that repository, given by -DTELETUNE_NNFM_GITDIR=DIR or the NNFM_GITDIR environment variable at
+# test time; never clones. Skipped (77) when the data set is absent. ~10 min (16 identify runs).
+set(TELETUNE_NNFM_GITDIR "" CACHE PATH "git directory of the NNFM data set (commit a343d3a) for cli_compare_nnfm")
+set(_nnfm_dir)
+if(TELETUNE_NNFM_GITDIR)
+  set(_nnfm_dir --nnfm ${TELETUNE_NNFM_GITDIR})
+endif()
+add_test(NAME cli_compare_nnfm
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/compare-nnfm.py --teletune $<TARGET_FILE:teletune>
+                 --no-clone --cache ${CMAKE_CURRENT_BINARY_DIR}/nnfm --out ${CMAKE_CURRENT_BINARY_DIR}/nnfm/table.md
+                 ${_nnfm_dir})
+set_tests_properties(cli_compare_nnfm PROPERTIES LABELS "cli;release-only" SKIP_RETURN_CODE 77 TIMEOUT 1800 COST 100)
