@@ -630,6 +630,7 @@ struct IdentifyFrictionCmd {
         c[p.term.names[k]] = json_number(p.term.coef[k]), sd[p.term.names[k]] = json_number(p.term.std[k]);
       Json fj = {{"name", p.name()}, {"base", p.base}, {"coefficients", c}, {"std", sd},
                  {"iterations", p.iterations}, {"parameters", p.parameters}, {"rms_fit", json_number(p.rms)},
+                 {"rms_fit_samples", p.base == "static_b4" ? "moving" : "all"},
                  {"validation_rms", rms_of(p.name())}, {"validation_rms_without", rms_of(p.base)}};
       const Json a = fj["validation_rms"], b = fj["validation_rms_without"];
       fj["helps_validation"] = a.is_number() && b.is_number() ? Json(a.get<double>() < b.get<double>()) : Json(nullptr);
