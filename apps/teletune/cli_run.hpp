@@ -14,7 +14,10 @@ namespace teletune::cli {
 /// warnings, notes) to `err`; text written with C stdio (the human-readable reports of some
 /// commands) is not captured, so callers wanting data pass --json or -o. One call at a time in a
 /// process (the standard streams are process-wide): concurrent calls wait for each other.
-/// Interrupts: no watchdog is installed, so a call runs to its end.
+/// Interrupts: no handler or watchdog is installed; a caller that sees a signal itself stops the
+/// call with teletune::request_interrupt() from another thread (the command stops at its next
+/// check of the flag, as on SIGINT in the executable: exit 128 + N, no output file committed) and
+/// calls teletune::clear_interrupt() once it has returned (python/src/inprocess.hpp).
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 }  // namespace teletune::cli

@@ -1,6 +1,7 @@
 // teletune stability | transparency | passivity | sweep: network analysis of thesis chapter 4.
 #include <unistd.h>
 
+#include <array>
 #include <atomic>
 #include <cerrno>
 #include <cstdlib>
@@ -15,6 +16,7 @@
 #include <tuple>
 #include <utility>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 
 #include "commands.hpp"
@@ -621,6 +623,34 @@ struct SweepCmd {
       *os << "mm,bm,km,ms,bs,ks,kp,kf,delay,w1,w2,w2_envelope,ks_bound,early_crossing,envelope_conservative,band,"
              "stable_from_zero\n";
 
+    // A CSV number: shortest round-trip double, infinite = empty cell.
+    auto num = [](std::string& buf, double v) {
+      if (std::isfinite(v)) {
+        char tmp[40];
+        buf.append(tmp, fmt::format_to(tmp, FMT_COMPILE("{}"), v));
+      }
+      buf += ',';
+    };
+    // The parameters' CSV cells, formatted once (a row's nine parameter cells are the fixed values
+    // and values of the axes): cell[i][j], j the axis value's index for a varied parameter, else 0.
+    std::array<std::vector<std::string>, 9> cell;
+    std::array<int, 9> axis_of;
+    axis_of.fill(-1);
+    if (fmtname == "csv") {
+      const double fixed[9] = {base.mm, base.bm, base.km, base.ms, base.bs, base.ks, base.kp, base.kf, base.d};
+      for (std::size_t k = 0; k < axes.size(); ++k) axis_of[static_cast<std::size_t>(axes[k].index)] = static_cast<int>(k);
+      for (std::size_t i = 0; i < 9; ++i) {
+        if (axis_of[i] < 0) {
+          cell[i].emplace_back();
+          num(cell[i].back(), fixed[i]);
+        } else {
+          for (double v : axes[static_cast<std::size_t>(axis_of[i])].values) {
+            cell[i].emplace_back();
+            num(cell[i].back(), v);
+          }
+        }
+      }
+    }
     const unsigned nt = threads > 0 ? static_cast<unsigned>(threads) : std::max(1u, std::thread::hardware_concurrency());
     constexpr std::size_t kBlock = 1 << 14;
     std::vector<std::string> chunks(nt);
@@ -639,12 +669,14 @@ struct SweepCmd {
         pool.emplace_back([&, lo, hi, t] {
           std::string& buf = chunks[t];
           buf.reserve((hi - lo) * 160);
+          std::array<std::size_t, 9> at{};  // the point's index along each axis
           for (std::size_t idx = lo; idx < hi; ++idx) {
             network::PffParams p = base;
             std::size_t rem = idx;
             for (std::size_t k = axes.size(); k-- > 0;) {
               const std::size_t n = axes[k].values.size();
-              set(p, axes[k].index, axes[k].values[rem % n]);
+              at[k] = rem % n;
+              set(p, axes[k].index, axes[k].values[at[k]]);
               rem /= n;
             }
             const network::StabilityBand b = network::analyze_pff(p);
@@ -658,15 +690,11 @@ struct SweepCmd {
               map_stable[idx] = from_zero;
             }
             if (fmtname == "csv") {
-              // Direct formatting (shortest round-trip doubles, infinite = empty cell): the sweep's
-              // inner loop must not be dominated by output.
-              auto num = [&buf](double v, char sep) {
-                if (std::isfinite(v)) fmt::format_to(std::back_inserter(buf), "{}", v);
-                buf += sep;
-              };
-              for (double v : {p.mm, p.bm, p.km, p.ms, p.bs, p.ks, p.kp, p.kf, p.d, b.w1, b.w2, b.w2_envelope,
-                               b.ks_bound})
-                num(v, ',');
+              // Direct formatting, the parameters' cells formatted once: the sweep's inner loop
+              // must not be dominated by output.
+              for (std::size_t i = 0; i < 9; ++i)
+                buf += cell[i][axis_of[i] < 0 ? 0 : at[static_cast<std::size_t>(axis_of[i])]];
+              for (double v : {b.w1, b.w2, b.w2_envelope, b.ks_bound}) num(buf, v);
               // Booleans as in the JSON lines: true/false, not applicable = empty cell (JSON null).
               buf += b.early_crossing ? "true," : "false,";
               buf += !std::isfinite(b.w2_envelope) ? "," : b.envelope_conservative ? "true," : "false,";

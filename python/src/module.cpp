@@ -1,7 +1,10 @@
-// teletune._core: the Python module's native part. Analyses go through the CLI's command set
-// in-process (teletune::cli::run, apps/teletune/cli_run.hpp): results are the commands' own
-// --json / CSV output, parsed here, never rebuilt. The runtime controllers are the factory's
-// (tuning_file::build_controllers), bound with scalar step() calls.
+// teletune._core: the Python module's native part that `import teletune` loads, kept as light as the
+// lean executable (lib/core and lib/network; no Ceres, NLopt, FFTW, KDL, PLplot, OpenSSL): the light
+// commands in-process (teletune::cli::run over the lean executable's command set,
+// apps/teletune/commands_lean.cpp). The other commands, and plotting, are in teletune._commands
+// (commands.cpp), the runtime controllers in teletune._controllers (controllers.cpp), which the
+// package imports on the first call that needs them. Results are the commands' own --json / CSV
+// output, parsed here, never rebuilt.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -18,8 +21,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_run.hpp"
-#include "teletune/control_io/factory.hpp"
-#include "teletune/control_io/tuning.hpp"
+#include "command_table.hpp"
+#include "inprocess.hpp"
 #include "teletune/core/error.hpp"
 
 namespace py = pybind11;
@@ -27,19 +30,19 @@ using nlohmann::json;
 
 namespace {
 
-struct RunResult {
-  int code;
-  std::string out, err;
-};
+using teletune::python::run_captured;
+using teletune::python::RunResult;
 
-RunResult run_captured(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  int rc;
-  {
-    py::gil_scoped_release release;  // other Python threads (a Dask worker's) may run meanwhile
-    rc = teletune::cli::run(args, out, err);
-  }
-  return {rc, out.str(), err.str()};
+// True if the command line needs teletune._commands: a command of the CLI's plug-in (command_table.cpp,
+// the same table as the lean executable's), or a plot (plotting is not in this part).
+bool needs_commands(const std::vector<std::string>& args) {
+  std::vector<char*> argv{nullptr};
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  if (teletune::cli::is_plugin_command(teletune::cli::command_word(static_cast<int>(argv.size()), argv.data())))
+    return true;
+  for (const auto& a : args)
+    if (a == "--plot" || a.rfind("--plot=", 0) == 0) return true;
+  return false;
 }
 
 // ------------------------------------------------------------------ columns of many JSON results
@@ -126,27 +129,35 @@ py::tuple run_json_grid(const std::vector<std::string>& base, const std::vector<
     args.push_back(n);
     args.emplace_back();
   }
-  std::ostringstream out, err;
-  for (py::ssize_t i = 0; i < v.shape(0); ++i) {
-    for (std::size_t k = 0; k < names.size(); ++k)
-      args[at + 2 * k + 1] = fmt::format("{}", v(i, static_cast<py::ssize_t>(k)));  // shortest round trip
-    out.str({});
-    err.str({});
-    int rc;
-    {
-      py::gil_scoped_release release;
-      rc = teletune::cli::run(args, out, err);
+  // The whole loop on the worker thread (one Ctrl-C check for all rows: a row's command does not
+  // poll the stop flag itself, so the loop does between rows).
+  std::ptrdiff_t fail_row = -1;
+  int fail_rc = 0;
+  std::string fail_msg;
+  teletune::python::run_interruptible([&] {
+    std::ostringstream out, err;
+    std::lock_guard<std::mutex> lock(*teletune::python::stream_mutex_ptr());
+    for (py::ssize_t i = 0; i < v.shape(0) && !teletune::interrupt_signal(); ++i) {
+      for (std::size_t k = 0; k < names.size(); ++k)
+        args[at + 2 * k + 1] = fmt::format("{}", v(i, static_cast<py::ssize_t>(k)));  // shortest round trip
+      out.str({});
+      err.str({});
+      const int rc = teletune::cli::run(args, out, err);
+      if (rc != 0 && rc != static_cast<int>(teletune::ExitCode::kNegativeVerdict)) {
+        fail_row = i, fail_rc = rc, fail_msg = err.str();
+        return;
+      }
+      json j;
+      try {
+        j = json::parse(out.str());
+      } catch (const json::exception&) {
+        fail_row = i, fail_rc = rc, fail_msg = err.str().empty() ? "no JSON on stdout" : err.str();
+        return;
+      }
+      cols.add(j);
     }
-    if (rc != 0 && rc != static_cast<int>(teletune::ExitCode::kNegativeVerdict))
-      return py::make_tuple(py::none(), py::make_tuple(i, rc, err.str()));
-    json j;
-    try {
-      j = json::parse(out.str());
-    } catch (const json::exception&) {
-      return py::make_tuple(py::none(), py::make_tuple(i, rc, err.str().empty() ? "no JSON on stdout" : err.str()));
-    }
-    cols.add(j);
-  }
+  });
+  if (fail_row >= 0) return py::make_tuple(py::none(), py::make_tuple(fail_row, fail_rc, fail_msg));
   return py::make_tuple(cols.to_python(), py::none());
 }
 
@@ -237,56 +248,15 @@ py::dict csv_columns(const std::string& text, std::vector<std::string> header) {
   return d;
 }
 
-// ------------------------------------------------------------------------ runtime controllers
-[[noreturn]] void raise_teletune(int code, const std::string& msg) {
-  py::module_::import("teletune").attr("_raise")(code, msg);
-  throw std::logic_error("teletune._raise returned");  // not reached: it raises
-}
-
-using teletune::tuning_file::Controllers;
-using teletune::tuning_file::MasterSmcController;
-using teletune::tuning_file::SlaveSmcController;
-
-Controllers load(const std::string& path, const std::string& profile, bool unchecked, const std::string& mode,
-                 const std::string& observer, double energy_trend_tau, double contact_force,
-                 double contact_release_time) {
-  namespace tf = teletune::tuning_file;
-  namespace ctl = teletune::control;
-  tf::FactoryOptions o;
-  if (profile == "L") o.slave_profile = tf::SlaveProfileChoice::kL;
-  else if (profile == "H") o.slave_profile = tf::SlaveProfileChoice::kH;
-  else raise_teletune(2, fmt::format("slave_profile: expected 'L' or 'H', got '{}'", profile));
-  if (mode == "two_state") o.scheduler_mode = ctl::AdaptationMode::kTwoState;
-  else if (mode == "continuous") o.scheduler_mode = ctl::AdaptationMode::kContinuous;
-  else if (mode == "fixed") o.scheduler_mode = ctl::AdaptationMode::kFixed;
-  else raise_teletune(2, fmt::format("scheduler_mode: expected two_state, continuous or fixed, got '{}'", mode));
-  if (observer == "slave_received") o.scheduler_observer = ctl::AdaptationObserver::kSlaveReceived;
-  else if (observer == "non_conservative") o.scheduler_observer = ctl::AdaptationObserver::kNonConservative;
-  else raise_teletune(2, fmt::format("scheduler_observer: expected slave_received or non_conservative, got '{}'", observer));
-  o.energy_trend_tau = energy_trend_tau;
-  o.contact_force = contact_force;
-  o.contact_release_time = contact_release_time;
-  try {
-    tf::LoadOptions lo;
-    lo.check_stability = !unchecked;
-    const tf::Tuning t = tf::load_tuning(path, lo);
-    return tf::build_controllers(t, path, o);
-  } catch (const teletune::Error& e) {
-    raise_teletune(static_cast<int>(e.code()), e.what());
-  } catch (const std::invalid_argument& e) {
-    raise_teletune(3, e.what());
-  }
-}
-
-template <class T>
-T* opt_ptr(std::optional<T>& o) {
-  return o ? &*o : nullptr;
-}
-
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "teletune's native part (use the teletune package)";
+  m.doc() = "teletune's native part, light (use the teletune package)";
+  static std::mutex stream_mutex;
+  teletune::python::stream_mutex_ptr() = &stream_mutex;
+  m.attr("_stream_mutex") = py::capsule(&stream_mutex, teletune::python::kStreamMutexCapsule);
+  m.def("needs_commands", &needs_commands, py::arg("args"),
+        "True if `teletune args...` needs teletune._commands (a command of the plug-in, or --plot).");
 
   m.def(
       "run",
@@ -295,105 +265,7 @@ PYBIND11_MODULE(_core, m) {
         return py::make_tuple(r.code, py::bytes(r.out), r.err);
       },
       py::arg("args"),
-      "Runs `teletune args...` in-process: (exit code, stdout bytes, stderr text).");
+      "Runs `teletune args...` (a light command) in-process: (exit code, stdout bytes, stderr text).");
   m.def("run_json_grid", &run_json_grid, py::arg("base"), py::arg("names"), py::arg("values"));
   m.def("csv_columns", &csv_columns, py::arg("text"), py::arg("header") = std::vector<std::string>{});
-
-  py::enum_<teletune::control::StepStatus>(m, "StepStatus")
-      .value("ok", teletune::control::StepStatus::kOk)
-      .value("non_finite_input", teletune::control::StepStatus::kNonFiniteInput)
-      .value("saturated", teletune::control::StepStatus::kSaturated)
-      .value("model_fault", teletune::control::StepStatus::kModelFault);
-
-  auto target = [](double ms, double bs, double ks) { return teletune::control::ImpedanceTarget{ms, bs, ks}; };
-  py::class_<MasterSmcController>(m, "MasterSmc")
-      .def(
-          "step",
-          [](MasterSmcController& c, double x, double xd, double fh, double fe_d) {
-            return c.step(teletune::control::MasterSignals{x, xd, fh, fe_d});
-          },
-          py::arg("x"), py::arg("xd"), py::arg("fh"), py::arg("fe_d"),
-          "One sample: master position x [m], speed xd [m/s], operator force fh [N], delayed environment "
-          "force fe_d [N]; returns the StepStatus. The command is force().")
-      .def("reset", &MasterSmcController::reset)
-      .def(
-          "set_target", [target](MasterSmcController& c, double ms, double bs, double ks) { return c.set_target(target(ms, bs, ks)); },
-          py::arg("mbar"), py::arg("bbar"), py::arg("kbar"))
-      .def("force", &MasterSmcController::force)
-      .def("v", &MasterSmcController::v)
-      .def("v_eq", &MasterSmcController::v_eq)
-      .def("Sigma", &MasterSmcController::Sigma)
-      .def_property_readonly("predictive", &MasterSmcController::predictive)
-      .def("target", [](const MasterSmcController& c) {
-        const auto& t = c.target();
-        return py::make_tuple(t.mbar, t.bbar, t.kbar);
-      }, "The desired impedance (mbar [kg], bbar [N s/m], kbar [N/m]).");
-  py::class_<SlaveSmcController>(m, "SlaveSmc")
-      .def(
-          "step",
-          [](SlaveSmcController& c, double xs, double xsd, double xm_d, double xmd_d, double fh_d, double fe,
-             double fe_dd) { return c.step(teletune::control::SlaveSignals{xs, xsd, xm_d, xmd_d, fh_d, fe, fe_dd}); },
-          py::arg("xs"), py::arg("xsd"), py::arg("xm_d"), py::arg("xmd_d"), py::arg("fh_d"), py::arg("fe"),
-          py::arg("fe_dd"),
-          "One sample of the slave's measurements and the received master signals (SI units); returns the "
-          "StepStatus. The command is force().")
-      .def("reset", &SlaveSmcController::reset)
-      .def(
-          "set_target", [target](SlaveSmcController& c, double ms, double bs, double ks) { return c.set_target(target(ms, bs, ks)); },
-          py::arg("mbar"), py::arg("bbar"), py::arg("kbar"))
-      .def("force", &SlaveSmcController::force)
-      .def("v", &SlaveSmcController::v)
-      .def("v_eq", &SlaveSmcController::v_eq)
-      .def("Sigma", &SlaveSmcController::Sigma)
-      .def_property_readonly("predictive", &SlaveSmcController::predictive)
-      .def("target", [](const SlaveSmcController& c) {
-        const auto& t = c.target();
-        return py::make_tuple(t.mbar, t.bbar, t.kbar);
-      }, "The desired impedance (mbar [kg], bbar [N s/m], kbar [N/m]).");
-  py::class_<teletune::control::PassivityObserver>(m, "PassivityObserver")
-      .def("step", &teletune::control::PassivityObserver::step, py::arg("f_h"), py::arg("v_h"), py::arg("f_e"),
-           py::arg("v_e"))
-      .def("energy", &teletune::control::PassivityObserver::energy)
-      .def("energy_master", &teletune::control::PassivityObserver::energy_master)
-      .def("energy_slave", &teletune::control::PassivityObserver::energy_slave)
-      .def("trend", &teletune::control::PassivityObserver::trend);
-  py::class_<teletune::control::ImpedanceScheduler>(m, "ImpedanceScheduler")
-      .def(
-          "step",
-          [](teletune::control::ImpedanceScheduler& s, double xs, double xsd, double xm_d, double xmd_d, double fh_d,
-             double fe, double fe_dd, SlaveSmcController* slave) {
-            const teletune::control::SlaveSignals sig{xs, xsd, xm_d, xmd_d, fh_d, fe, fe_dd};
-            return slave ? s.step(sig, *slave) : s.step(sig);
-          },
-          py::arg("xs"), py::arg("xsd"), py::arg("xm_d"), py::arg("xmd_d"), py::arg("fh_d"), py::arg("fe"),
-          py::arg("fe_dd"), py::arg("slave") = nullptr,
-          "One sample; with `slave`, retargets it (bumplessly) when the profile changes, as the runtime loop does.")
-      .def("target", [](const teletune::control::ImpedanceScheduler& s) {
-        const auto t = s.target();
-        return py::make_tuple(t.mbar, t.bbar, t.kbar);
-      })
-      .def("target_changed", &teletune::control::ImpedanceScheduler::target_changed);
-  py::class_<teletune::tuning_file::FrictionFeedForward>(m, "FrictionFeedForward")
-      .def_readonly("joint", &teletune::tuning_file::FrictionFeedForward::joint)
-      .def("torque", &teletune::tuning_file::FrictionFeedForward::torque, py::arg("q"), py::arg("qd"))
-      .def("torque_simplified", &teletune::tuning_file::FrictionFeedForward::torque_simplified, py::arg("qd"));
-  py::class_<Controllers>(m, "Controllers")
-      .def_property_readonly(
-          "master", [](Controllers& c) { return opt_ptr(c.master); }, py::return_value_policy::reference_internal)
-      .def_property_readonly(
-          "slave", [](Controllers& c) { return opt_ptr(c.slave); }, py::return_value_policy::reference_internal)
-      .def_property_readonly(
-          "scheduler", [](Controllers& c) { return opt_ptr(c.scheduler); }, py::return_value_policy::reference_internal)
-      .def_property_readonly(
-          "passivity", [](Controllers& c) { return &c.passivity; }, py::return_value_policy::reference_internal)
-      .def_property_readonly(
-          "friction", [](Controllers& c) {
-            py::list l;
-            py::object self = py::cast(&c, py::return_value_policy::reference);
-            for (auto& f : c.friction) l.append(py::cast(&f, py::return_value_policy::reference_internal, self));
-            return l;
-          }, py::keep_alive<0, 1>());
-  m.def("load_controllers", &load, py::arg("path"), py::arg("slave_profile") = "L", py::arg("unchecked") = false,
-        py::arg("scheduler_mode") = "two_state", py::arg("scheduler_observer") = "slave_received",
-        py::arg("energy_trend_tau") = 1.0, py::arg("contact_force") = 0.5, py::arg("contact_release_time") = 1.0);
 }

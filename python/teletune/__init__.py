@@ -13,12 +13,22 @@ result is a dict of numpy arrays of the broadcast shape, one per scalar field of
 objects flattened as ``"parameters.bm"``; a null number, the CLI's infinite, is ``inf``).
 """
 import os
-import tempfile
-
-import numpy as np
+import sys
 
 from . import _core
-from ._core import Controllers, StepStatus  # noqa: F401  (re-exported)
+
+# The import is light (issue 17): _core has the light commands (stability, transparency, passivity,
+# sweep, margin); the other commands and plotting (Ceres, NLopt, FFTW, KDL, PLplot) are in
+# _commands, the runtime controllers in _controllers, each imported by the first call that needs
+# it; numpy is imported by the functions that return or take arrays (a numpy argument means numpy
+# is already imported).
+
+
+def __getattr__(name):  # Controllers, StepStatus: from _controllers on first use
+    if name in ("Controllers", "StepStatus"):
+        from . import _controllers
+        return getattr(_controllers, name)
+    raise AttributeError(f"module 'teletune' has no attribute '{name}'")
 
 __all__ = [
     "Error", "ComputationError", "UsageError", "InputError", "NegativeVerdict", "Interrupted",
@@ -71,12 +81,18 @@ def _raise(code, message):  # called by _core (controllers)
     raise _error(code, message)
 
 
+def _numpy():
+    """numpy if it is imported (else no argument can be a numpy object)."""
+    return sys.modules.get("numpy")
+
+
 def _value(v):
-    if isinstance(v, (bool, np.bool_)):
+    np = _numpy()
+    if isinstance(v, bool) or (np is not None and isinstance(v, np.bool_)):
         raise TypeError("a boolean is a flag, not a value")
-    if isinstance(v, (float, np.floating)):
+    if isinstance(v, float) or (np is not None and isinstance(v, np.floating)):
         return repr(float(v))  # shortest round trip: the CLI parses the same double
-    if isinstance(v, (int, np.integer)):
+    if isinstance(v, int) or (np is not None and isinstance(v, np.integer)):
         return str(int(v))
     if isinstance(v, (tuple, list)):
         return ":".join(_value(x) for x in v)
@@ -99,23 +115,36 @@ def _argv(command, kwargs):
     return args
 
 
+def _run(args):
+    """(exit code, stdout bytes, stderr text) of ``teletune args...`` in-process, in _core or, for a
+    command it does not have, in _commands. Ctrl-C stops the command at its next check and raises
+    KeyboardInterrupt (no output file is left)."""
+    if _core.needs_commands(args):
+        from . import _commands
+        return _commands.run(args)
+    return _core.run(args)
+
+
 def run(*args):
     """Runs ``teletune args...`` in-process; returns (exit code, stdout bytes, stderr text)."""
-    return _core.run([os.fspath(a) if isinstance(a, os.PathLike) else str(a) for a in args])
+    return _run([os.fspath(a) if isinstance(a, os.PathLike) else str(a) for a in args])
 
 
 def _json(command, kwargs):
     import json
-    rc, out, err = _core.run(_argv(command, kwargs) + ["--json"])
+    rc, out, err = _run(_argv(command, kwargs) + ["--json"])
     if rc != 0 and not (rc == 4 and out.strip()):
         raise _error(rc, err)
     return json.loads(out)
 
 
 def _vectorised(command, kwargs):
-    arrays = {k: v for k, v in kwargs.items() if isinstance(v, np.ndarray)}
+    np = _numpy()
+    arrays = {k: v for k, v in kwargs.items() if np is not None and isinstance(v, np.ndarray)}
     if not arrays:
         return _json(command, kwargs)
+    if kwargs.get("plot") not in (None, False):
+        raise UsageError(2, f"{command[0]}: plot is not vectorised (one call per plot)")
     scalars = {k: v for k, v in kwargs.items() if k not in arrays}
     names = list(arrays)
     bc = np.broadcast_arrays(*[np.asarray(arrays[k], dtype=float) for k in names])
@@ -164,6 +193,9 @@ def _with_log(command, log, kwargs):
     written to a temporary CSV (17 significant digits: every double read back exactly)."""
     if isinstance(log, (str, os.PathLike)):
         return _json(command, dict(log=log, **kwargs))
+    import tempfile
+
+    import numpy as np
     cols = {str(k): np.asarray(v, dtype=float).reshape(-1) for k, v in dict(log).items()}
     n = {len(v) for v in cols.values()}
     if len(n) != 1:
@@ -193,8 +225,9 @@ def load_controllers(path, slave_profile="L", unchecked=False, scheduler_mode="t
     ``slave`` (None without an "smc" entry), ``scheduler``, ``passivity`` and ``friction``, each with
     a scalar ``step(...)``. The file passes the stability gate of ``load_tuning`` unless ``unchecked``
     (NegativeVerdict otherwise; InputError for a bad file)."""
-    return _core.load_controllers(os.fspath(path), slave_profile, unchecked, scheduler_mode,
-                                  scheduler_observer, energy_trend_tau, contact_force, contact_release_time)
+    from . import _controllers
+    return _controllers.load_controllers(os.fspath(path), slave_profile, unchecked, scheduler_mode,
+                                         scheduler_observer, energy_trend_tau, contact_force, contact_release_time)
 
 
 from ._sweep import sweep  # noqa: E402

@@ -22,7 +22,8 @@ def _sweep_args(vary, fixed, kwargs):
 
 def _shard(args, k, n):
     """One shard's CSV text (the CLI's --shard K/N): run in a Dask worker."""
-    rc, out, err = _core.run(args + ["--shard", f"{k}/{n}"])
+    from . import _run
+    rc, out, err = _run(args + ["--shard", f"{k}/{n}"])
     if rc != 0:
         from . import _error
         raise _error(rc, err)

@@ -95,6 +95,17 @@ void install_interrupt_watchdog(std::chrono::milliseconds grace) {
 
 int interrupt_signal() noexcept { return g_signal.load(); }
 
+void request_interrupt(int signal) noexcept {
+  g_reported.store(true);
+  int none = 0;
+  g_signal.compare_exchange_strong(none, signal);
+}
+
+void clear_interrupt() noexcept {
+  g_signal.store(0);
+  g_reported.store(false);
+}
+
 void report_interrupted(int signal) noexcept {
   if (g_reported.exchange(true)) return;
   char line[96];

@@ -87,6 +87,12 @@ void install_interrupt_watchdog(std::chrono::milliseconds grace = std::chrono::m
 int interrupt_signal() noexcept;
 /// Throws Interrupted if a signal arrived.
 void check_interrupted();
+/// For an in-process caller that watches for signals itself (the Python module: Ctrl-C seen by the
+/// interpreter): sets the flag as the handler would, so that check_interrupted() throws from now on,
+/// and marks the interruption as reported (the caller reports it; nothing is printed).
+void request_interrupt(int signal) noexcept;
+/// Clears the flag and the report, after the interrupted call has unwound, so the next call runs.
+void clear_interrupt() noexcept;
 /// Prints "teletune: interrupted by signal N (SIGxxx)" on stderr, once per process: the CLI's
 /// catch of Interrupted and the watchdog both call it, whichever comes first prints.
 void report_interrupted(int signal) noexcept;
