@@ -202,4 +202,21 @@ TEST(Interrupts, LibraryUsersGetNoWatchdog) {
   EXPECT_NO_THROW(check_interrupted());
 }
 
+TEST(Interrupts, InProcessCallerSetsAndClearsTheFlag) {
+  // The Python module's stop (request_interrupt from the thread that saw Ctrl-C): the work's next
+  // check throws, the first signal is kept, and clear_interrupt lets the next call run.
+  request_interrupt(SIGINT);
+  request_interrupt(SIGTERM);
+  EXPECT_EQ(interrupt_signal(), SIGINT);
+  try {
+    check_interrupted();
+    ADD_FAILURE() << "check_interrupted did not throw";
+  } catch (const Interrupted& e) {
+    EXPECT_EQ(e.signal(), SIGINT);
+  }
+  clear_interrupt();
+  EXPECT_EQ(interrupt_signal(), 0);
+  EXPECT_NO_THROW(check_interrupted());
+}
+
 }  // namespace
