@@ -77,7 +77,7 @@ def _error(code, message):
     return cls(code, message)
 
 
-def _raise(code, message):  # called by _core (controllers)
+def _raise(code, message):  # called by _controllers
     raise _error(code, message)
 
 

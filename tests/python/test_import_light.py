@@ -6,7 +6,8 @@ import json
 import subprocess
 import sys
 
-# Shared objects of the heavy part: its own module and what only it links.
+# Not mapped by the import nor by stability(): the parts loaded on first use, and what only
+# _commands links.
 HEAVY = ("teletune/_commands", "teletune/_controllers", "libnlopt", "libplplot", "libfftw3", "liborocos-kdl", "libmatio",
          "libhdf5", "libglog")
 
