@@ -1,5 +1,5 @@
-// Step 2 of fit_friction: joint refinement of the (B.4) parameters with Ceres, the residuals of
-// each side handed over in compressed chunks.
+// Step 2 of fit_friction: joint refinement of the (B.4) parameters, by the one-pass bounded LM
+// (FrictionSolver::kFused) or by Ceres with the residuals of each side handed over in compressed chunks.
 #include <algorithm>
 #include <cmath>
 
@@ -191,11 +191,27 @@ NormalEquations evaluate_normal_equations(const FitState& s, const Params& x, Ro
 
 // Bounded Levenberg-Marquardt on the compact normal equations, with the evaluation of a trial point
 // fused with its normal equations: one pass over the samples per iteration (Ceres needs two, the
-// trial cost and then the Jacobian at the accepted point). The step control, scaling and
-// termination tests are Ceres' (TrustRegionMinimizer with LEVENBERG_MARQUARDT): D = diag(J^T J)
-// clamped to [1e-6, 1e32], mu = 1 / radius, radius 1e4 at the start, the step projected onto the
-// bounds, accepted for a relative decrease > 1e-3; function, gradient and parameter tolerances as
-// passed to Ceres before, so the optimum is the same (FrictionFit.FusedSolverMatchesCeres).
+// trial cost and then the Jacobian at the accepted point). The step control and scaling are
+// Ceres' (TrustRegionMinimizer with LEVENBERG_MARQUARDT): D = diag(J^T J) clamped to
+// [1e-6, 1e32], mu = 1 / radius, radius 1e4 at the start, a step accepted for a relative decrease
+// > 1e-3; function and parameter tolerances as passed to Ceres.
+//
+// Bounds by an active set (projected Newton, Bertsekas 1982): a parameter on a bound whose gradient
+// points out of the box is held there, and the LM step is solved on the others only. A step that
+// would cross a bound puts that parameter on it and the others are solved again with it held (at
+// most one re-solve per parameter). Projecting the unconstrained step instead (what Ceres does)
+// leaves the other parameters' steps computed as if the bounded one had moved: on a real log
+// (TIAGo arm_1, tau_s+ on its bound 0) most trial steps then predicted an increase, and the LM
+// crawled to its iteration limit. Termination adds a KKT test on the free parameters: the
+// Gauss-Newton decrement 1/2 g_f^T H_ff^-1 g_f (the decrease the undamped step on the free
+// parameters predicts) below the function tolerance times the cost, while every held parameter's
+// gradient points out of the box.
+struct ReducedStep {
+  Eigen::VectorXd dx;       // over the m free-set parameters (0 for held ones)
+  std::vector<char> held;   // held on a bound in this step
+  bool ok = false;          // the damped system could be solved
+};
+
 void solve_fused(FitState& s, const FrictionFitOptions& opt, const StatusArray& st, FrictionFitResult& res) {
   constexpr double kFunctionTol = 1e-14, kGradientTol = 1e-16, kParameterTol = 1e-12;
   std::vector<int> F;
@@ -209,6 +225,7 @@ void solve_fused(FitState& s, const FrictionFitOptions& opt, const StatusArray& 
   }
   const bool with_qo = std::find(F.begin(), F.end(), static_cast<int>(kQo)) != F.end();
   const auto m = static_cast<Eigen::Index>(F.size());
+  auto fk = [&](Eigen::Index a) { return static_cast<std::size_t>(F[static_cast<std::size_t>(a)]); };
   Params x = s.p;
   NormalEquations cur = evaluate_normal_equations(s, x, opt.loss, with_qo);
   res.initial_cost = cur.cost;
@@ -216,6 +233,75 @@ void solve_fused(FitState& s, const FrictionFitOptions& opt, const StatusArray& 
   int iterations = 0;
   bool converged = false;
   std::string why = "iteration limit";
+  Eigen::MatrixXd H(m, m);
+  Eigen::VectorXd g(m), D(m);
+  // Held at a bound: on it (exactly: steps put parameters on their bound, never near it) with the
+  // gradient pointing out of the box.
+  auto load = [&](std::vector<char>& held) {
+    held.assign(static_cast<std::size_t>(m), 0);
+    for (Eigen::Index a = 0; a < m; ++a) {
+      g(a) = cur.g(F[static_cast<std::size_t>(a)]);
+      for (Eigen::Index b = 0; b < m; ++b) H(a, b) = cur.H(F[static_cast<std::size_t>(a)], F[static_cast<std::size_t>(b)]);
+      D(a) = std::clamp(H(a, a), 1e-6, 1e32);
+      const std::size_t k = fk(a);
+      held[static_cast<std::size_t>(a)] = (x[k] <= s.lo[k] && g(a) > 0) || (x[k] >= s.hi[k] && g(a) < 0);
+    }
+  };
+  // Minimises g^T dx + 1/2 dx^T (H + mu D) dx over the parameters not held, the held ones moved by
+  // dx (0 or onto their bound).
+  auto solve_free = [&](const std::vector<char>& held, const Eigen::VectorXd& dx_held, double mu,
+                        Eigen::VectorXd& dx) {
+    std::vector<Eigen::Index> fr;
+    for (Eigen::Index a = 0; a < m; ++a)
+      if (!held[static_cast<std::size_t>(a)]) fr.push_back(a);
+    dx = dx_held;
+    if (fr.empty()) return true;
+    const auto n = static_cast<Eigen::Index>(fr.size());
+    Eigen::MatrixXd A(n, n);
+    Eigen::VectorXd rhs(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      rhs(i) = -g(fr[static_cast<std::size_t>(i)]) - H.row(fr[static_cast<std::size_t>(i)]).dot(dx_held);
+      for (Eigen::Index j = 0; j < n; ++j) A(i, j) = H(fr[static_cast<std::size_t>(i)], fr[static_cast<std::size_t>(j)]);
+      A(i, i) += mu * D(fr[static_cast<std::size_t>(i)]);
+    }
+    Eigen::LLT<Eigen::MatrixXd> llt(A);
+    if (llt.info() != Eigen::Success) return false;
+    const Eigen::VectorXd z = llt.solve(rhs);
+    for (Eigen::Index i = 0; i < n; ++i) dx(fr[static_cast<std::size_t>(i)]) = z(i);
+    return z.allFinite();
+  };
+  // The bounded LM step at damping mu, from the held set `held0`.
+  auto bounded_step = [&](const std::vector<char>& held0, double mu) {
+    ReducedStep r;
+    r.held = held0;
+    Eigen::VectorXd dx_held = Eigen::VectorXd::Zero(m);
+    for (Eigen::Index pass = 0; pass <= m; ++pass) {
+      if (!solve_free(r.held, dx_held, mu, r.dx)) return r;
+      bool crossed = false;
+      for (Eigen::Index a = 0; a < m; ++a) {
+        const auto au = static_cast<std::size_t>(a);
+        if (r.held[au]) continue;
+        const std::size_t k = fk(a);
+        const double t = x[k] + r.dx(a);
+        if (t < s.lo[k] || t > s.hi[k]) {
+          dx_held(a) = (t < s.lo[k] ? s.lo[k] : s.hi[k]) - x[k];
+          r.held[au] = 1;
+          crossed = true;
+        }
+      }
+      if (!crossed) break;
+    }
+    r.ok = true;
+    return r;
+  };
+  // KKT test: the undamped Gauss-Newton decrement on the parameters not held.
+  auto kkt = [&](const std::vector<char>& held) {
+    if (m == 0) return true;
+    Eigen::VectorXd dx;
+    if (!solve_free(held, Eigen::VectorXd::Zero(m), 0.0, dx)) return false;
+    const double decrement = -g.dot(dx) - 0.5 * dx.dot(H * dx);
+    return decrement <= kFunctionTol * cur.cost;
+  };
   auto projected_gradient_norm = [&](const NormalEquations& ne, const Params& xx) {
     double mx = 0;
     for (int k : F) {
@@ -225,44 +311,60 @@ void solve_fused(FitState& s, const FrictionFitOptions& opt, const StatusArray& 
     }
     return mx;
   };
-  if (m == 0 || projected_gradient_norm(cur, x) <= kGradientTol) {
+  std::vector<char> held;
+  load(held);
+  if (m == 0 || projected_gradient_norm(cur, x) <= kGradientTol || kkt(held)) {
     converged = true;
-    why = m == 0 ? "no free parameter" : "gradient tolerance";
+    why = m == 0 ? "no free parameter" : "first-order optimality (KKT) at the start";
   }
   while (!converged && iterations < opt.max_iterations) {
     ++iterations;
-    Eigen::MatrixXd H(m, m);
-    Eigen::VectorXd g(m), D(m);
-    for (Eigen::Index a = 0; a < m; ++a) {
-      g(a) = cur.g(F[static_cast<std::size_t>(a)]);
-      for (Eigen::Index b = 0; b < m; ++b) H(a, b) = cur.H(F[static_cast<std::size_t>(a)], F[static_cast<std::size_t>(b)]);
-      D(a) = std::clamp(H(a, a), 1e-6, 1e32);
-    }
-    Eigen::MatrixXd A = H;
-    A.diagonal() += D / radius;
-    Eigen::LLT<Eigen::MatrixXd> llt(A);
-    Eigen::VectorXd dx = llt.info() == Eigen::Success ? Eigen::VectorXd(llt.solve(-g)) : Eigen::VectorXd::Zero(m);
+    ReducedStep rs = bounded_step(held, 1.0 / radius);
     Params xn = x;
-    Eigen::VectorXd step(m);
     double xnorm = 0;
-    for (Eigen::Index a = 0; a < m; ++a) {
-      const auto ku = static_cast<std::size_t>(F[static_cast<std::size_t>(a)]);
-      xn[ku] = std::clamp(x[ku] + dx(a), s.lo[ku], s.hi[ku]);
-      step(a) = xn[ku] - x[ku];
-      xnorm += x[ku] * x[ku];
+    Eigen::VectorXd step = Eigen::VectorXd::Zero(m);
+    if (rs.ok) {
+      for (Eigen::Index a = 0; a < m; ++a) {
+        const std::size_t k = fk(a);
+        const double t = x[k] + rs.dx(a);
+        // A parameter put on its bound lands on it exactly (the held test compares with it).
+        xn[k] = t <= s.lo[k] ? s.lo[k] : (t >= s.hi[k] ? s.hi[k] : t);
+        step(a) = xn[k] - x[k];
+        xnorm += x[k] * x[k];
+      }
     }
-    if (llt.info() != Eigen::Success || !step.allFinite()) {
+    if (!rs.ok || !step.allFinite()) {
       radius /= decrease_factor;
       decrease_factor *= 2;
       if (radius < 1e-32) converged = true, why = "trust region radius below 1e-32";
       continue;
+    }
+    double model_decrease = -(g.dot(step) + 0.5 * step.dot(H * step));
+    if (!(model_decrease > 0)) {
+      // Putting parameters on their bound made the model predict no decrease: take the step from
+      // the first solve, cut at the first bound it meets (a convex model decreases along it).
+      std::vector<char> h0 = held;
+      Eigen::VectorXd dx;
+      if (solve_free(h0, Eigen::VectorXd::Zero(m), 1.0 / radius, dx)) {
+        double t = 1.0;
+        for (Eigen::Index a = 0; a < m; ++a) {
+          const std::size_t k = fk(a);
+          if (dx(a) < 0 && x[k] + dx(a) < s.lo[k]) t = std::min(t, (s.lo[k] - x[k]) / dx(a));
+          if (dx(a) > 0 && x[k] + dx(a) > s.hi[k]) t = std::min(t, (s.hi[k] - x[k]) / dx(a));
+        }
+        for (Eigen::Index a = 0; a < m; ++a) {
+          const std::size_t k = fk(a);
+          xn[k] = std::clamp(x[k] + t * dx(a), s.lo[k], s.hi[k]);
+          step(a) = xn[k] - x[k];
+        }
+        model_decrease = -(g.dot(step) + 0.5 * step.dot(H * step));
+      }
     }
     if (step.norm() <= kParameterTol * (std::sqrt(xnorm) + kParameterTol)) {
       converged = true;
       why = "parameter tolerance";
       break;
     }
-    const double model_decrease = -(g.dot(step) + 0.5 * step.dot(H * step));
     if (model_decrease >= 0 && model_decrease <= kFunctionTol * cur.cost && radius >= 1e4) {
       // The quadratic model predicts a relative decrease below the function tolerance, with the trust
       // region at least as wide as at the start (so not a shrunken step): no step can lower the cost
@@ -279,19 +381,19 @@ void solve_fused(FitState& s, const FrictionFitOptions& opt, const StatusArray& 
     // cost below 1e-14 relative is convergence (at 1e6 samples the rounding of the cost sum is of
     // that order, so further steps only chase it).
     if (std::isfinite(trial.cost) && std::abs(change) <= kFunctionTol * cur.cost) {
-      if (change > 0) x = xn, cur = trial;
+      if (change > 0) x = xn, cur = trial, load(held);
       converged = true;
       why = "function tolerance";
       break;
     }
     if (std::isfinite(trial.cost) && rho > 1e-3) {
-      const double rel = std::abs(change) / std::max(cur.cost, 1e-300);
       x = xn;
       cur = trial;
+      load(held);
       radius = std::min(1e16, radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)));
       decrease_factor = 2.0;
-      if (rel <= kFunctionTol) converged = true, why = "function tolerance";
-      else if (projected_gradient_norm(cur, x) <= kGradientTol) converged = true, why = "gradient tolerance";
+      if (projected_gradient_norm(cur, x) <= kGradientTol) converged = true, why = "gradient tolerance";
+      else if (kkt(held)) converged = true, why = "first-order optimality (KKT on the free parameters)";
     } else {
       radius /= decrease_factor;
       decrease_factor *= 2;
@@ -302,8 +404,12 @@ void solve_fused(FitState& s, const FrictionFitOptions& opt, const StatusArray& 
   res.final_cost = cur.cost;
   res.iterations = iterations;
   res.status = converged ? FitStatus::kConverged : FitStatus::kNoConvergence;
-  res.message = fmt::format("Levenberg-Marquardt (one pass per iteration): {} iterations, cost {:.6g} -> {:.6g}, {}",
-                            iterations, res.initial_cost, res.final_cost, why);
+  int on_bound = 0;
+  for (char h : held) on_bound += h != 0;
+  res.message = fmt::format(
+      "Levenberg-Marquardt (one pass per iteration): {} iterations, cost {:.6g} -> {:.6g}, {}{}", iterations,
+      res.initial_cost, res.final_cost, why,
+      on_bound ? fmt::format(" ({} parameter{} held on a bound)", on_bound, on_bound > 1 ? "s" : "") : std::string());
 }
 
 }  // namespace
@@ -351,16 +457,23 @@ void solve_friction(FitState& s, const FrictionFitOptions& opt, FrictionFitResul
   if (opt.solver == FrictionSolver::kFused) {
     solve_fused(s, opt, st_solve, res);
     if (res.status != FitStatus::kNoConvergence) return;
-    // The one-pass LM can crawl with parameters on their bounds (seen on a real log, TIAGo arm_1:
-    // 200 iterations for a 1e-6 relative cost change). Ceres' LM goes on from its end point, so the
-    // result is never worse than the one-pass LM's, and the message says what ran.
+    // Guard: the one-pass LM stopped at its iteration limit. Ceres' LM goes on from its end point,
+    // so the result is never worse than the one-pass LM's; the result and a warning say so. With
+    // the active set the one-pass LM converges on its own on the logs of the tests (the TIAGo log
+    // of data/real included, where it used to crawl with tau_s+ on its bound); this is for a
+    // problem where it still would not, with a lower --max-iterations for instance.
     const double initial = res.initial_cost;
     const int fused_iterations = res.iterations;
     const std::string fused_message = res.message;
     solve_ceres(s, opt, st_solve, res);
     res.initial_cost = initial;
+    res.fallback_iterations = res.iterations;
     res.iterations += fused_iterations;
     res.message = fmt::format("{}; then Ceres from its end point: {}", fused_message, res.message);
+    res.warnings.push_back(fmt::format(
+        "the one-pass Levenberg-Marquardt did not converge in {} iterations; Ceres went on from its end point "
+        "({} more iterations)",
+        fused_iterations, res.fallback_iterations));
     return;
   }
   solve_ceres(s, opt, st_solve, res);

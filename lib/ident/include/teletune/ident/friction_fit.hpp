@@ -183,6 +183,9 @@ struct FrictionFitResult {
   double residual_sigma = 0;           ///< [N m] M-estimator residual scale used for the std
   CovarianceMethod covariance_method = CovarianceMethod::kCeres;  ///< the one actually used
   int iterations = 0;
+  /// FrictionSolver::kFused only: iterations of Ceres after the one-pass LM hit its iteration limit
+  /// (included in `iterations`; a warning says so); 0 when the one-pass LM converged on its own.
+  int fallback_iterations = 0;
   std::size_t samples_pos = 0, samples_neg = 0, samples_stuck = 0;
   /// Inertia confounding (needs FrictionData::qdd): R^2 of qdd regressed on the model's Jacobian
   /// columns on the samples used. Near 1 (e.g. a pure-sine excitation, qdd ~ q), an error dJ in the
