@@ -10,38 +10,16 @@
 #include "teletune/ident/lugre.hpp"
 #include "teletune/ident/presliding.hpp"
 #include "teletune/ident/synth_friction.hpp"
+#include "friction_motion.hpp"
 
 using namespace teletune;
 using namespace teletune::ident;
 
 namespace {
 
-// A position-controlled spline motion (synth_friction kSpline): exact q, qd with reversals.
-FrictionData spline_motion(double duration, double dt, std::uint64_t seed) {
-  SynthFrictionOptions o;
-  o.experiment = SynthExperiment::kSpline;
-  o.duration = duration;
-  o.dt = dt;
-  o.seed = seed;
-  const auto L = synth_friction_log(SynthJoint{}, o);
-  FrictionData d;
-  d.q = L.q;
-  d.qd = L.qd;
-  d.t = L.t;
-  return d;
-}
-
-void add_noise(std::vector<double>& x, double sd, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n(0.0, sd);
-  for (double& v : x) v += n(rng);
-}
-
-double rms_of(const std::vector<double>& a, const std::vector<double>& b) {
-  double s = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += (a[i] - b[i]) * (a[i] - b[i]);
-  return std::sqrt(s / static_cast<double>(a.size()));
-}
+using test::add_noise;
+using test::rms_of;
+using test::spline_motion;
 
 // Midpoint and half gap of the static branches, as the models use them.
 void mid_gap(const control::FrictionModel& m, double q, double qd, double& M, double& D) {

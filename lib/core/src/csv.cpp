@@ -705,23 +705,31 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
   std::unique_ptr<ParallelLines> parallel;
   if (threads > 1 && chunk >= 2 * kParallelMin)
     parallel = std::make_unique<ParallelLines>(threads, path_, header_, delim_, rules, slot, t.columns.size());
-  std::vector<char> buf(2 * chunk);
+  // Not value-initialised (a std::vector<char> would zero 2 chunks, up to 16 MiB, only to be
+  // overwritten by read(2)).
+  std::size_t buf_size = 2 * chunk;
+  std::unique_ptr<char[]> buf(new char[buf_size]);
   std::size_t have = 0;  // bytes of a pending partial line at buf start
   std::size_t bytes = data_offset_;
   std::size_t next_progress = bytes + kProgressStep;
   bool reserved = false;
   for (;;) {
     check_interrupted();  // SIGINT/SIGTERM while reading a large log: exit 128 + signal
-    if (buf.size() < have + chunk) buf.resize(have + chunk);  // a line longer than one read
+    if (buf_size < have + chunk) {  // a line longer than one read
+      std::unique_ptr<char[]> bigger(new char[have + chunk]);
+      std::memcpy(bigger.get(), buf.get(), have);
+      buf = std::move(bigger);
+      buf_size = have + chunk;
+    }
     ssize_t got;
     do {
-      got = ::read(fd.fd, buf.data() + have, chunk);
+      got = ::read(fd.fd, buf.get() + have, chunk);
     } while (got < 0 && errno == EINTR);
     if (got < 0)
       throw InputError({path_, rp.lineno + 1}, fmt::format("cannot read file: {}", std::strerror(errno)));
     const bool eof = got == 0;
     bytes += static_cast<std::size_t>(got);
-    const char* const b = buf.data();
+    const char* const b = buf.get();
     const char* const end = b + have + static_cast<std::size_t>(got);
     const char* pos;
     const char* last_nl =
@@ -754,7 +762,7 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
       t.line_of_row.reserve(n);
       advise_huge_pages(t.line_of_row.data(), t.line_of_row.capacity() * sizeof(std::size_t));
     }
-    if (have > 0) std::memmove(buf.data(), pos, have);
+    if (have > 0) std::memmove(buf.get(), pos, have);
     if (progress && bytes >= next_progress) {
       progress(bytes, total);
       next_progress = bytes + kProgressStep;

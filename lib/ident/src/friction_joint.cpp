@@ -38,6 +38,14 @@ struct StaticMap {
       lo.push_back(a), hi.push_back(b);
     }
   }
+  // The staged static parameters, clamped into the bounds: the start of the joint refit.
+  std::vector<double> start(const control::FrictionModel& staged) const {
+    const auto p0 = to_params(staged);
+    std::vector<double> x;
+    for (std::size_t i = 0; i < idx.size(); ++i)
+      x.push_back(std::clamp(p0[static_cast<std::size_t>(idx[i])], lo[i], hi[i]));
+    return x;
+  }
   control::FrictionModel apply(const control::FrictionModel& base, const double* x) const {
     auto p = to_params(base);
     for (std::size_t i = 0; i < idx.size(); ++i) p[static_cast<std::size_t>(idx[i])] = x[i];
@@ -86,6 +94,29 @@ ceres::Solver::Summary solve(Predict predict, const FrictionData& d, std::vector
   return sum;
 }
 
+// Solves the joint refit from x and keeps the result only if its RMS is below the staged one
+// (`rms_staged`); else x is set back to its start. Fills everything of the result but the
+// dynamic parameters, at_bound and the message; `iterations` gets Ceres' count.
+template <class Predict>
+JointFrictionFit solve_keep_better(Predict predict, const FrictionData& d, std::vector<double>& x,
+                                   const std::vector<double>& lo, const std::vector<double>& hi,
+                                   const StaticMap& sm, const control::FrictionModel& staged, double rms_staged,
+                                   int max_iterations, std::size_t& iterations) {
+  JointFrictionFit r;
+  r.free_static = static_cast<int>(sm.idx.size());
+  r.parameters = static_cast<int>(x.size());
+  r.rms_staged = rms_staged;
+  const std::vector<double> x0 = x;
+  const auto sum = solve(predict, d, x, lo, hi, max_iterations);
+  iterations = sum.iterations.size();
+  r.converged = sum.termination_type == ceres::CONVERGENCE;
+  r.rms = rms_of(predict(x.data()), d.tau_f);
+  r.improved = r.rms < r.rms_staged;
+  if (!r.improved) x = x0, r.rms = r.rms_staged;
+  r.model = sm.apply(staged, x.data());
+  return r;
+}
+
 void check(const FrictionData& d, const char* who) {
   if (d.size() < 3 || d.qd.size() != d.size() || d.tau_f.size() != d.size() || (!d.t.empty() && d.t.size() != d.size()))
     throw std::invalid_argument(fmt::format("{}: q, qd, tau_f (and t) of the same size >= 3 needed", who));
@@ -109,10 +140,7 @@ JointFrictionFit refit_lugre_joint(const FrictionFitResult& stat, const LugreFit
   const double vrms = std::max(std::sqrt(v2 / static_cast<double>(d.size())), 1e-9);
   const double g = std::max(0.5 * (std::abs(stat.model.positive.tau_s) + std::abs(stat.model.negative.tau_s)), 1e-12);
   const double s1ref = g / vrms;
-  std::vector<double> x, lo = sm.lo, hi = sm.hi;
-  const auto p0 = to_params(stat.model);
-  for (int k : sm.idx) x.push_back(p0[static_cast<std::size_t>(k)]);
-  for (std::size_t i = 0; i < ns; ++i) x[i] = std::clamp(x[i], lo[i], hi[i]);
+  std::vector<double> x = sm.start(stat.model), lo = sm.lo, hi = sm.hi;
   x.push_back(std::log(lg.params.sigma0));
   x.push_back(lg.params.sigma1 / s1ref);
   lo.push_back(std::log(lg.sigma0_min)), hi.push_back(std::log(lg.sigma0_max));
@@ -123,22 +151,15 @@ JointFrictionFit refit_lugre_joint(const FrictionFitResult& stat, const LugreFit
     const LugreParams p{std::exp(xx[ns]), std::max(0.0, xx[ns + 1]) * s1ref};
     return lugre_friction_position(m, p, d, dt);
   };
-  JointFrictionFit r;
-  r.free_static = static_cast<int>(ns);
-  r.parameters = static_cast<int>(x.size());
-  r.rms_staged = rms_of(lugre_friction_position(stat.model, lg.params, d, dt), d.tau_f);
-  const std::vector<double> x0 = x;
-  const auto sum = solve(predict, d, x, lo, hi, o.max_iterations);
-  r.converged = sum.termination_type == ceres::CONVERGENCE;
-  r.rms = rms_of(predict(x.data()), d.tau_f);
-  r.improved = r.rms < r.rms_staged;
-  if (!r.improved) x = x0, r.rms = r.rms_staged;
-  r.model = sm.apply(stat.model, x.data());
+  std::size_t iterations = 0;
+  JointFrictionFit r = solve_keep_better(predict, d, x, lo, hi, sm, stat.model,
+                                         rms_of(lugre_friction_position(stat.model, lg.params, d, dt), d.tau_f),
+                                         o.max_iterations, iterations);
   r.lugre = {std::exp(x[ns]), std::max(0.0, x[ns + 1]) * s1ref};
   r.at_bound = near_bound(x[ns], lo[ns], hi[ns]);
   r.message = fmt::format("LuGre + static (B.4) jointly: {} static and 2 dynamic parameters, {} iterations, RMS {:.4g} "
                           "-> {:.4g} N m{}{}",
-                          ns, sum.iterations.size(), r.rms_staged, r.rms, r.improved ? "" : " (not lower: staged kept)",
+                          ns, iterations, r.rms_staged, r.rms, r.improved ? "" : " (not lower: staged kept)",
                           r.at_bound ? "; sigma0 ended on its bound" : "");
   return r;
 }
@@ -150,10 +171,7 @@ JointFrictionFit refit_maxwell_slip_joint(const FrictionFitResult& stat, const M
     throw std::invalid_argument("refit_maxwell_slip_joint: a fitted model (delta, weight) and ratio > 1 needed");
   const StaticMap sm(stat, o.min_speed);
   const std::size_t ns = sm.idx.size(), M = gf.model.delta.size();
-  std::vector<double> x, lo = sm.lo, hi = sm.hi;
-  const auto p0 = to_params(stat.model);
-  for (int k : sm.idx) x.push_back(p0[static_cast<std::size_t>(k)]);
-  for (std::size_t i = 0; i < ns; ++i) x[i] = std::clamp(x[i], lo[i], hi[i]);
+  std::vector<double> x = sm.start(stat.model), lo = sm.lo, hi = sm.hi;
   for (double w : gf.model.weight) x.push_back(w), lo.push_back(0.0), hi.push_back(kInf);
   const double l1 = std::log(gf.model.delta.front());
   x.push_back(l1), lo.push_back(l1 - std::log(ratio)), hi.push_back(l1 + std::log(ratio));
@@ -171,22 +189,15 @@ JointFrictionFit refit_maxwell_slip_joint(const FrictionFitResult& stat, const M
     return g;
   };
   auto predict = [&](const double* xx) { return maxwell_slip_friction(sm.apply(stat.model, xx), model_of(xx), d); };
-  JointFrictionFit r;
-  r.free_static = static_cast<int>(ns);
-  r.parameters = static_cast<int>(x.size());
-  r.rms_staged = rms_of(maxwell_slip_friction(stat.model, gf.model, d), d.tau_f);
-  const std::vector<double> x0 = x;
-  const auto sum = solve(predict, d, x, lo, hi, o.max_iterations);
-  r.converged = sum.termination_type == ceres::CONVERGENCE;
-  r.rms = rms_of(predict(x.data()), d.tau_f);
-  r.improved = r.rms < r.rms_staged;
-  if (!r.improved) x = x0, r.rms = r.rms_staged;
-  r.model = sm.apply(stat.model, x.data());
+  std::size_t iterations = 0;
+  JointFrictionFit r = solve_keep_better(predict, d, x, lo, hi, sm, stat.model,
+                                         rms_of(maxwell_slip_friction(stat.model, gf.model, d), d.tau_f),
+                                         o.max_iterations, iterations);
   r.maxwell_slip = model_of(x.data());
   r.at_bound = near_bound(x[ns + M], lo[ns + M], hi[ns + M]);
   r.message = fmt::format("Maxwell-slip + static (B.4) jointly: {} static, {} weights and delta_1, {} iterations, RMS "
                           "{:.4g} -> {:.4g} N m{}{}",
-                          ns, M, sum.iterations.size(), r.rms_staged, r.rms, r.improved ? "" : " (not lower: staged kept)",
+                          ns, M, iterations, r.rms_staged, r.rms, r.improved ? "" : " (not lower: staged kept)",
                           r.at_bound ? "; delta_1 ended on its bound (a factor ratio from the staged value)" : "");
   return r;
 }
