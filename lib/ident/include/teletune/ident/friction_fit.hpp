@@ -176,9 +176,20 @@ struct FrictionFitResult {
   control::FrictionModel model;        ///< final (B.4) parameters, qd_threshold for (B.7)
   control::FrictionModel simple;       ///< (6.13): tau_s = tau_c, alpha = eta = 0 per side,
                                        ///< qd_threshold = qd_threshold_simple
+  // model.*.tau_c is the Coulomb level at q + q_o = 0 ((B.4) has the spring term eta (q + q_o)),
+  // simple.*.tau_c the level at the logged positions ((6.13) has no position term): compare the
+  // latter with tau_c + eta (mean q + q_o) of the side's samples. TIAGo arm_1, negative side:
+  // -0.005 + (-0.174)(0.474 rad) = -0.087 N m vs the simplified -0.076 N m (not a bug: eta trades
+  // with tau_c where q spans a short range).
   std::array<ParameterReport, kNumFrictionParams> params;
   double initial_cost = 0, final_cost = 0;  ///< Ceres cost 1/2 sum rho(r^2) [N^2 m^2]
-  double rms_residual = 0;             ///< [N m] RMS of (measured - model) on the samples used
+  /// [N m] RMS of (measured - model) on the samples used by the fit: the moving ones (|qd| >=
+  /// min_speed, samples_pos + samples_neg), with (B.4) unsmoothed. Not the RMS of
+  /// validate_friction on the same log (`--validate` it), which counts every sample, the stuck
+  /// ones included (there (B.7) predicts about the mid-point of the branches, close to the small
+  /// torque at rest), so it is usually lower: TIAGo arm_1, 0.2267 on the 2385 moving samples vs
+  /// 0.1877 on all 3700.
+  double rms_residual = 0;
   double loss_scale = 0;               ///< [N m] robust-loss scale used
   double residual_sigma = 0;           ///< [N m] M-estimator residual scale used for the std
   CovarianceMethod covariance_method = CovarianceMethod::kCeres;  ///< the one actually used
