@@ -32,7 +32,6 @@ namespace teletune::cli {
 namespace {
 
 using namespace network;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string fmt_w(double w) { return std::isfinite(w) ? fmt::format("{:.6g}", w) : std::string("none"); }
 

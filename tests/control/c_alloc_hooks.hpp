@@ -12,6 +12,11 @@
 #include <cerrno>
 #include <cstddef>
 #include <cstdlib>
+#if defined(__clang__) && __has_include(<mm_malloc.h>)
+// Clang's mm_malloc.h (reached through Eigen) redeclares posix_memalign without noexcept, which
+// clang accepts only after glibc's declaration and before a definition: include it first.
+#include <mm_malloc.h>
+#endif
 
 #if defined(__SANITIZE_ADDRESS__)
 #define TELETUNE_RT_ALLOC_HOOKS 0
