@@ -6,6 +6,7 @@
 #include <limits>
 #include <filesystem>
 #include <iostream>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -136,6 +137,13 @@ Units are SI throughout: kg, N s/m, N/m, s, rad/s. Run 'teletune <command> --hel
 namespace teletune::cli {
 
 int run_cli(int argc, char** argv) {
+  // `teletune --version` alone is answered before the command tree (every light command's options
+  // and validators) is built: as `git --version`, it then costs the process start only (issue 17,
+  // fast start; reports/benchmarks.md section 5). Any other use of --version goes through CLI11.
+  if (argc == 2 && std::string_view(argv[1]) == "--version") {
+    std::cout << fmt::format("teletune {} ({})", kVersion, kGitRevision) << "\n";
+    return 0;
+  }
   CLI::App app{"teletune: stability, transparency and tuning of delayed bilateral teleoperation"};
   app.footer(kFooter);
   app.require_subcommand(0, 1);
