@@ -133,7 +133,7 @@ p("Estimated on the chirp sin(t^2) and validated on the sum of sines, and the ot
 p("Baselines on the held-out log: perfect tracking (position = goal) and the best static gain fitted on")
 p("the held-out log itself (an oracle).")
 p()
-p("| kp | estimation log | model | accepted | fit % in-sample | fit % held out | held-out baseline: y = u / oracle gain | whiteness | independence | poles [rad/s] |")
+p("| kp | estimation log | model | accepted | fit % in-sample | fit % held out | held-out baseline: y = u / oracle gain | whiteness | independence | poles [rad/s]; dead time |")
 p("|---|---|---|---|---|---|---|---|---|---|")
 verdict = []
 for kp in (400, 800):
@@ -150,14 +150,23 @@ for kp in (400, 800):
             if key == "second_order":
                 poles = ", ".join(f"{c[0]:.2f}{c[1]:+.2f}j" if c[1] else f"{c[0]:.2f}" for c in m["poles"])
             elif key == "first_order":
-                poles = f"{-m['pole']:.2f}"
+                poles = f"{m['pole']:.2f}"  # signed (JSON first_order.pole; pole_magnitude is |p|)
             else:
                 poles = "-"
+            if m.get("pole_beyond_nyquist"):
+                poles += " (beyond Nyquist)"
+            if m.get("dead_time_s") is not None:
+                poles += f"; {1e3 * m['dead_time_s']:.0f} ms"
             p(f"| {kp} | {est} | {mname} | {acc} | {m['fit_percent']:.1f} | {m['validation_fit_percent']:.1f} | {b1:.1f} / {b2:.1f} | "
               f"{'pass' if ra['whiteness_pass'] else 'fail'} | {'pass' if ra['independence_pass'] else 'fail'} | {poles} |")
         if tag == "chirp":
             s = j["second_order"]
-            verdict.append((kp, s["validation_fit_percent"], b2, j["order_selection"]["best_continuous"]["order"],
+            sel, used = j["order_selection"]["selected"], j["order_selection"]["used"]
+            why = ""
+            if sel["model"] != used["model"]:
+                why = (f" (AIC's lowest is order {sel['order']} at dead time {sel['delay_samples']} samples, set aside: "
+                       f"{j[sel['model']]['reason'].split(' (')[0]})")
+            verdict.append((kp, s["validation_fit_percent"], b2, used["model"].replace("_", " ") + why,
                             j["fir"]["taps"], j["fir"]["dc_gain"], j["fir"]["accepted"]))
 p()
 fir_note = []
@@ -168,7 +177,7 @@ n_white = sum(m["residual_analysis"]["whiteness_pass"] for m in models)
 n_indep = sum(m["residual_analysis"]["independence_pass"] for m in models)
 fir_acc = [kp for kp, *_, acc in verdict if acc]
 p("**Verdict.** " +
-  " ".join(f"kp {kp}: from the chirp the second order is selected by AIC (order {order}) and predicts the held-out "
+  " ".join(f"kp {kp}: from the chirp the model used is the {order}; the second order predicts the held-out "
            f"sum of sines at {vf:.1f} %, {vf - b2:+.1f} points over the oracle static gain." for kp, vf, b2, order, *_ in verdict) +
   " From the sum of sines alone (three frequencies) the second order is rejected for lack of excitation and the"
   " first order extrapolates poorly to the chirp." +
