@@ -123,6 +123,42 @@ TEST(FormatNumber, RoundTripsAtTheRequestedDigits) {
   }
 }
 
+// A figure title that does not fit the page: scaled down, then split in two lines at the space
+// nearest the middle (the simulate plots' verdict + description ran off both edges).
+TEST(TitleLayout, FitsShrinksThenSplits) {
+  using teletune::plot::layout_title;
+  const double ch = 4.0, W = 200.0;  // 4 mm characters (3 mm wide), 200 mm page: 64 characters fit
+  const double cw = 0.75 * ch, avail = 0.96 * W;
+  const std::string short_t(40, 'a');
+  auto t = layout_title(short_t, ch, W);
+  ASSERT_EQ(t.lines.size(), 1u);
+  EXPECT_EQ(t.lines[0], short_t);
+  EXPECT_EQ(t.scale, 1.0);
+  // 80 characters: scale 192 / (80 * 3) = 0.8 >= 0.65, one line.
+  const std::string mid = std::string(39, 'b') + " " + std::string(40, 'c');
+  t = layout_title(mid, ch, W);
+  ASSERT_EQ(t.lines.size(), 1u);
+  EXPECT_NEAR(t.scale, 0.8, 1e-12);
+  EXPECT_LE(t.lines[0].size() * cw * t.scale, avail + 1e-9);
+  // 160 characters with spaces: one line would need 0.4 < 0.65, so two lines, split at the space
+  // nearest the middle (index 79, not the one at 20), each fitting at the scale returned.
+  std::string longt = std::string(20, 'd') + " " + std::string(58, 'e') + " " + std::string(80, 'f');
+  ASSERT_EQ(longt.size(), 160u);
+  t = layout_title(longt, ch, W);
+  ASSERT_EQ(t.lines.size(), 2u);
+  EXPECT_EQ(t.lines[0], std::string(20, 'd') + " " + std::string(58, 'e'));
+  EXPECT_EQ(t.lines[1], std::string(80, 'f'));
+  EXPECT_NEAR(t.scale, 0.8, 1e-12);  // the longer line, 80 characters, at 192 / 240
+  for (const auto& l : t.lines) EXPECT_LE(l.size() * cw * t.scale, avail + 1e-9);
+  // No space to split at: one line, shrunk down to the floor 0.4.
+  t = layout_title(std::string(400, 'g'), ch, W);
+  ASSERT_EQ(t.lines.size(), 1u);
+  EXPECT_EQ(t.scale, 0.4);
+  // Degenerate sizes leave the title as it is.
+  t = layout_title(mid, 0.0, W);
+  EXPECT_EQ(t.scale, 1.0);
+}
+
 TEST(FileFormat, ByExtensionAnyCase) {
   EXPECT_EQ(tp::format_of("a.png"), tp::FileFormat::kPng);
   EXPECT_EQ(tp::format_of("dir.x/a.SVG"), tp::FileFormat::kSvg);

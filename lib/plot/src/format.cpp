@@ -48,4 +48,31 @@ std::string format_number(double v, int digits) {
   return mant + "e" + (neg ? "-" : "") + ex;
 }
 
+TitleLayout layout_title(const std::string& title, double char_mm, double width_mm) {
+  constexpr double kCharWidth = 0.75, kUse = 0.96, kMinOne = 0.65, kMinTwo = 0.4;
+  auto width = [&](std::size_t chars, double scale) { return static_cast<double>(chars) * kCharWidth * char_mm * scale; };
+  const double avail = kUse * width_mm;
+  TitleLayout t;
+  if (!(char_mm > 0) || !(width_mm > 0) || width(title.size(), 1.0) <= avail) {
+    t.lines = {title};
+    return t;
+  }
+  const double one = avail / width(title.size(), 1.0);
+  std::size_t cut = std::string::npos;
+  for (std::size_t i = 0; i < title.size(); ++i)
+    if (title[i] == ' ' && (cut == std::string::npos ||
+                            std::abs(static_cast<double>(i) - title.size() / 2.0) <
+                                std::abs(static_cast<double>(cut) - title.size() / 2.0)))
+      cut = i;
+  if (one >= kMinOne || cut == std::string::npos) {
+    t.lines = {title};
+    t.scale = std::max(one, cut == std::string::npos ? kMinTwo : kMinOne);
+    return t;
+  }
+  t.lines = {title.substr(0, cut), title.substr(cut + 1)};
+  const std::size_t longer = std::max(t.lines[0].size(), t.lines[1].size());
+  t.scale = std::clamp(avail / width(longer, 1.0), kMinTwo, 1.0);
+  return t;
+}
+
 }  // namespace teletune::plot

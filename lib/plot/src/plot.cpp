@@ -409,7 +409,10 @@ void save(const Figure& fig, const std::string& path) {
   for (const auto& p : fig.panels) check_limits(p);
   const int n = static_cast<int>(fig.panels.size());
   const int cols = std::min(fig.columns, n), rows = (n + cols - 1) / cols;
-  const double title_px = fig.title.empty() ? 0.0 : 36.0;
+  // A title wider than the page is drawn smaller, or in two lines in a taller band (a verdict
+  // plus the scenario's description ran off both edges); characters are kCharPx high on every page.
+  const TitleLayout tl = layout_title(fig.title, kCharPx, fig.width_px);
+  const double title_px = fig.title.empty() ? 0.0 : tl.lines.size() == 1 ? 36.0 : 62.0;
   const double W = fig.width_px, H = fig.panel_height_px * rows + title_px;
   const std::string tmp = open_stream(path, fig.width_px, static_cast<int>(H));
   // Margins around each panel's axes, in pixels: tick labels and the axis label on the left and
@@ -427,8 +430,13 @@ void save(const Figure& fig, const std::string& path) {
     plvpor(0, 1, 1.0 - title_px / H, 1.0);
     plwind(0, 1, 0, 1);
     plcol0(1);
-    plschr(g_char_mm, 1.0);
-    plptex(0.5, 0.35, 0, 0, 0.5, fig.title.c_str());
+    plschr(g_char_mm, tl.scale);
+    if (tl.lines.size() == 1) {
+      plptex(0.5, 0.35, 0, 0, 0.5, tl.lines[0].c_str());
+    } else {
+      plptex(0.5, 0.62, 0, 0, 0.5, tl.lines[0].c_str());
+      plptex(0.5, 0.2, 0, 0, 0.5, tl.lines[1].c_str());
+    }
   }
   finish(tmp, path);
 }
