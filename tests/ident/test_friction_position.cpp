@@ -10,31 +10,14 @@
 #include "teletune/ident/friction_position.hpp"
 #include "teletune/ident/friction_select.hpp"
 #include "teletune/ident/synth_friction.hpp"
+#include "friction_motion.hpp"
 
 using namespace teletune;
 using namespace teletune::ident;
+using teletune::ident::test::add_noise;
+using teletune::ident::test::spline_motion;
 
 namespace {
-
-FrictionData spline_motion(double duration, double dt, std::uint64_t seed) {
-  SynthFrictionOptions o;
-  o.experiment = SynthExperiment::kSpline;
-  o.duration = duration;
-  o.dt = dt;
-  o.seed = seed;
-  const auto L = synth_friction_log(SynthJoint{}, o);
-  FrictionData d;
-  d.q = L.q;
-  d.qd = L.qd;
-  d.t = L.t;
-  return d;
-}
-
-void add_noise(std::vector<double>& x, double sd, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n(0.0, sd);
-  for (double& v : x) v += n(rng);
-}
 
 // Table B.1 with alpha = 0.5 s/rad (as test_friction_joint): the spline motion determines every
 // static parameter.
