@@ -9,37 +9,14 @@
 // - real-time use: the methods (and the RobotModel adapter) never allocate;
 // - simulate_arm: tracking with an exact and a mis-estimated model.
 // Measured figures are printed as "[measured] ..." lines.
-#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 
 // Allocation counter: malloc itself is interposed (operator new and Eigen's aligned_malloc both
-// end in malloc; KDL is a shared library, so this also sees its allocations). Not under
-// AddressSanitizer, which owns malloc.
-#if defined(__SANITIZE_ADDRESS__)
-#define TELETUNE_COUNT_MALLOC 0
-#else
-#define TELETUNE_COUNT_MALLOC 1
-#endif
-static std::atomic<long> g_mallocs{0};
-static std::atomic<bool> g_counting{false};
-#if TELETUNE_COUNT_MALLOC
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-extern "C" void* malloc(std::size_t n) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1);
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t n, std::size_t s) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1);
-  return __libc_calloc(n, s);
-}
-extern "C" void* realloc(void* p, std::size_t n) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_mallocs.fetch_add(1);
-  return __libc_realloc(p, n);
-}
-#endif
+// end in malloc; KDL is a shared library, so this also sees its allocations). The one shared
+// hook set of the real-time tests: under a sanitizer (GCC's __SANITIZE_ADDRESS__ or clang's
+// __has_feature), which owns malloc, nothing is interposed and the test skips itself.
+#include "../control/c_alloc_hooks.hpp"
 
 #include <gtest/gtest.h>
 
@@ -549,8 +526,8 @@ TEST(KdlArmModelFile, ProgrammaticModelsAreValidated) {
 
 // Every KdlArm method and every RobotModel override allocates nothing once constructed.
 TEST(KdlArm, MethodsDoNotAllocate) {
-#if !TELETUNE_COUNT_MALLOC
-  GTEST_SKIP() << "malloc is owned by AddressSanitizer";
+#if !TELETUNE_RT_ALLOC_HOOKS
+  GTEST_SKIP() << "malloc is owned by the sanitizer runtime";
 #else
   const ts::KdlArm arm(arm7_model());
   const ts::KdlRobotModel<7, 3> model(arm7_model());
@@ -568,19 +545,24 @@ TEST(KdlArm, MethodsDoNotAllocate) {
   Eigen::Vector3d xv, jdv;
   double sink = 0;
   // the counter works
-  g_mallocs = 0;
-  g_counting = true;
-  void* volatile probe = std::malloc(16);
-  g_counting = false;
+  long probe_count = 0;
+  void* volatile probe = nullptr;
+  {
+    rt_alloc::Scope scope;
+    probe = std::malloc(16);
+    probe_count = scope.count();
+  }
   std::free(probe);
-  ASSERT_EQ(g_mallocs.load(), 1);
+  ASSERT_EQ(probe_count, 1);
   auto allocations = [&](const char* what, const auto& call) {
     call();  // warm-up
-    g_mallocs = 0;
-    g_counting = true;
-    for (int i = 0; i < 5; ++i) call();
-    g_counting = false;
-    EXPECT_EQ(g_mallocs.load(), 0) << what;
+    long n = 0;
+    {
+      rt_alloc::Scope scope;
+      for (int i = 0; i < 5; ++i) call();
+      n = scope.count();
+    }
+    EXPECT_EQ(n, 0) << what;
   };
   allocations("inertia", [&] { arm.inertia(q, B); });
   allocations("coriolis_qd", [&] { arm.coriolis_qd(q, qd, out); });
