@@ -115,6 +115,27 @@ FrictionFitResult ceres_from(const FrictionData& d, const FrictionFitResult& fus
   return fit_friction(d, nullptr, o);
 }
 
+// The fused and Ceres solvers from the same start on d: the fused fit converges on its own (no
+// fallback) in at most max_iterations, with parameter `on` held on its bound, at a cost no higher
+// than Ceres' (which projects its steps onto the bounds and stops higher) and at a KKT point.
+FrictionFitResult expect_fused_converges_on_bound(const FrictionData& d, int on, int max_iterations) {
+  FrictionFitOptions a, b;
+  a.solver = FrictionSolver::kFused;
+  b.solver = FrictionSolver::kCeres;
+  const FrictionFitResult ra = fit_friction(d, nullptr, a), rb = fit_friction(d, nullptr, b);
+  print("fused", ra);
+  print("ceres", rb);
+  EXPECT_EQ(ra.status, FitStatus::kConverged) << ra.message;
+  EXPECT_EQ(ra.fallback_iterations, 0) << ra.message;
+  EXPECT_LE(ra.iterations, max_iterations);
+  for (const auto& w : ra.warnings) EXPECT_EQ(w.find("Ceres went on"), std::string::npos) << w;
+  EXPECT_EQ(ra.params[static_cast<std::size_t>(on)].status, Identifiability::kAtBound)
+      << ra.params[static_cast<std::size_t>(on)].reason;
+  EXPECT_LE(ra.final_cost, rb.final_cost * (1 + 1e-9));
+  expect_kkt(d, ra, a.min_speed);
+  return ra;
+}
+
 }  // namespace
 
 TEST(FrictionBounds, PlantedActiveBoundFusedMatchesCeresInFewIterations) {
@@ -129,27 +150,15 @@ TEST(FrictionBounds, PlantedActiveBoundFusedMatchesCeresInFewIterations) {
   for (const Case& c : cases) {
     SCOPED_TRACE(param_name(c.on_bound));
     const FrictionData d = planted_log(c.p, 0.01);
-    FrictionFitOptions a, b;
-    a.solver = FrictionSolver::kFused;
-    b.solver = FrictionSolver::kCeres;
-    const FrictionFitResult ra = fit_friction(d, nullptr, a), rb = fit_friction(d, nullptr, b);
-    print("fused", ra);
-    print("ceres", rb);
-    EXPECT_EQ(ra.status, FitStatus::kConverged) << ra.message;
-    EXPECT_EQ(ra.fallback_iterations, 0) << ra.message;
-    EXPECT_LE(ra.iterations, 25);
+    const FrictionFitResult ra = expect_fused_converges_on_bound(d, c.on_bound, 25);
     const auto on = static_cast<std::size_t>(c.on_bound);
-    EXPECT_EQ(ra.params[on].status, Identifiability::kAtBound) << ra.params[on].reason;
     EXPECT_EQ(to_params(ra.model)[on], 0.0);
-    // Ceres from the same start stops higher (its steps are projected onto the bounds); from the
-    // fused end point it finds nothing lower: the same optimum to 1e-9.
-    EXPECT_LE(ra.final_cost, rb.final_cost * (1 + 1e-9));
+    // From the fused end point Ceres finds nothing lower: the same optimum to 1e-9.
     const FrictionFitResult rc = ceres_from(d, ra);
     print("ceres from the fused end point", rc);
     EXPECT_EQ(rc.status, FitStatus::kConverged);
     EXPECT_NEAR(rc.final_cost / ra.final_cost, 1.0, 1e-9);
     EXPECT_EQ(rc.params[on].status, Identifiability::kAtBound);
-    expect_kkt(d, ra, a.min_speed);
   }
 }
 
@@ -180,20 +189,9 @@ TEST(FrictionBounds, TiagoArm1ConvergesWithoutFallback) {
   d.q = t.column("q");
   d.qd = t.column("qd");
   d.tau_f = t.column("tau");
-  FrictionFitOptions a, b;
-  a.solver = FrictionSolver::kFused;
-  b.solver = FrictionSolver::kCeres;
-  const FrictionFitResult ra = fit_friction(d, nullptr, a), rb = fit_friction(d, nullptr, b);
-  print("fused", ra);
-  print("ceres", rb);
-  EXPECT_EQ(ra.status, FitStatus::kConverged) << ra.message;
-  EXPECT_EQ(ra.fallback_iterations, 0) << ra.message;
-  EXPECT_LE(ra.iterations, 40);
-  for (const auto& w : ra.warnings) EXPECT_EQ(w.find("Ceres went on"), std::string::npos) << w;
-  EXPECT_EQ(ra.params[kTauSPos].status, Identifiability::kAtBound);
-  // Ceres from the same start stops higher (it projects its steps onto the bounds): the fused
-  // result is at least as low. (Ceres from the fused end point would be another problem here:
-  // tau_s- has no data and is held at the start's tau_c-, which the fused fit has moved.)
-  EXPECT_LE(ra.final_cost, rb.final_cost * (1 + 1e-9));
-  expect_kkt(d, ra, a.min_speed);
+  // tau_s- has no data: the fit is redone with tau_s- = tau_c- (the first solve held it at the
+  // start's tau_c-), and the model handed over has no Stribeck hump on that side.
+  const FrictionFitResult ra = expect_fused_converges_on_bound(d, kTauSPos, 40);
+  EXPECT_EQ(ra.params[kTauSNeg].status, Identifiability::kNoData);
+  EXPECT_EQ(ra.model.negative.tau_s, ra.model.negative.tau_c);
 }

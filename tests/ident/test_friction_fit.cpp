@@ -2,8 +2,12 @@
 // deviations, identifiability diagnostics, smoothing (B.7) and the simplified model (6.13).
 // Tolerances: noise-free 1e-4 relative on every parameter; noise 0.005 N m: 3 %; over 50 seeds
 // |error| <= 2 std for >= 90 % of the parameters; initial guess alone within 20 %.
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <vector>
+
+#include <Eigen/Dense>
 
 #include <gtest/gtest.h>
 
@@ -238,6 +242,33 @@ TEST(FrictionFit, NoLowSpeedDataFlagsStribeck) {
     if (r.params[k].status != Identifiability::kIdentified) flagged = true;
   }
   EXPECT_TRUE(flagged);
+  // "tau_s = tau_c is used": the model handed over has no Stribeck hump on such a side, and its
+  // tau_c, kappa, eta are those of the model without one, tau_c + kappa qd + eta q (q_o = 0),
+  // fitted here independently by linear least squares on the side's samples (within 3 std).
+  for (int s = 0; s < 2; ++s) {
+    const int b = s * 5;  // kappa, tau_c, tau_s, alpha, eta
+    if (r.params[b + 2].status != Identifiability::kNoData) continue;
+    const control::FrictionSide& fs = s == 0 ? r.model.positive : r.model.negative;
+    EXPECT_EQ(fs.tau_s, fs.tau_c) << (s == 0 ? "positive" : "negative");
+    Eigen::MatrixXd X(0, 3);
+    Eigen::VectorXd y(0);
+    std::vector<std::array<double, 4>> rows;
+    for (std::size_t i = 0; i < fast.size(); ++i)
+      if ((s == 0) == (fast.qd[i] > 0)) rows.push_back({1.0, fast.qd[i], fast.q[i], fast.tau_f[i]});
+    X.resize(static_cast<Eigen::Index>(rows.size()), 3);
+    y.resize(X.rows());
+    for (Eigen::Index i = 0; i < X.rows(); ++i) {
+      const auto& w = rows[static_cast<std::size_t>(i)];
+      X.row(i) << w[0], w[1], w[2];
+      y(i) = w[3];
+    }
+    const Eigen::Vector3d ls = X.colPivHouseholderQr().solve(y);
+    std::printf("%s side: tau_s = tau_c = %.6f (LS %.6f), kappa %.6f (LS %.6f), eta %.6f (LS %.6f)\n",
+                s == 0 ? "positive" : "negative", fs.tau_c, ls(0), fs.kappa, ls(1), fs.eta, ls(2));
+    EXPECT_NEAR(fs.tau_c, ls(0), 3 * r.params[b + 1].std);
+    EXPECT_NEAR(fs.kappa, ls(1), 3 * r.params[b].std);
+    EXPECT_NEAR(fs.eta, ls(2), 3 * r.params[b + 4].std);
+  }
 }
 
 TEST(FrictionFit, SimplifiedModel613) {

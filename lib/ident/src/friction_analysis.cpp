@@ -1,4 +1,4 @@
-// After the solve of fit_friction: Stribeck coverage with the fitted alpha, residual statistics and
+// After the solve of fit_friction (and its Stribeck coverage check, friction_fit.cpp): residual statistics and
 // the M-estimator scale, identifiability (rank of the scaled J^T J), inertia confounding, standard
 // deviations (ceres::Covariance or the normal matrix) and the per-parameter verdicts.
 #include <algorithm>
@@ -13,30 +13,6 @@
 namespace teletune::ident::detail {
 
 void analyse_friction_fit(FitState& fs, const FrictionFitOptions& opt, FrictionFitResult& res) {
-  // Post-fit coverage check of the Stribeck part with the fitted alpha.
-  for (int s = 0; s < 2; ++s) {
-    const int b = s * kSideParams;
-    const auto ia = static_cast<std::size_t>(b + 3), is = static_cast<std::size_t>(b + 2);
-    if (!fs.has[s] || fs.status[ia] != Identifiability::kIdentified) continue;
-    const double alpha = fs.p[ia];
-    std::size_t nlow = 0;
-    double vmin = kInf;
-    for (double v : fs.side[s].qd) {
-      vmin = std::min(vmin, std::abs(v));
-      if (alpha * std::abs(v) < 1.0) ++nlow;
-    }
-    if (nlow >= opt.min_samples) continue;
-    for (std::size_t k : {is, ia}) {
-      fs.status[k] = Identifiability::kNoData;
-      fs.reason[k] = fmt::format(
-          "no data at low speed in the {} direction: {} samples with |qd| < 1/alpha = {:.4g} rad/s "
-          "(slowest {:.4g} rad/s), so the Stribeck part (tau_s, alpha) is not identifiable; "
-          "tau_s = tau_c is used",
-          s == 0 ? "positive" : "negative", nlow, alpha > 0 ? 1.0 / alpha : kInf, vmin);
-    }
-    fs.p[is] = fs.p[static_cast<std::size_t>(b + 1)];
-  }
-
   // Identifiability: rank of the column-scaled J^T J (plain least squares at the solution).
   std::vector<int> free_idx;
   for (int k = 0; k < kNumFrictionParams; ++k)

@@ -266,6 +266,60 @@ void check_coverage(FitState& fs, const FrictionFitOptions& opt) {
   }
 }
 
+// After a solve: the Stribeck coverage check again with the fitted alpha (a side may have too few
+// samples below 1/alpha once alpha has moved), then tau_s = tau_c on every side whose Stribeck part
+// has no data, as the reasons say. Returns true when a tau_s moved: the solve held it at the value of
+// the starting point (check_coverage), so the fit must be redone with the tie.
+bool tie_stribeck_without_data(FitState& fs, const FrictionFitOptions& opt) {
+  bool moved = false;
+  for (int s = 0; s < 2; ++s) {
+    if (!fs.has[s]) continue;
+    const int b = s * kSideParams;
+    const auto ic = static_cast<std::size_t>(b + 1), is = static_cast<std::size_t>(b + 2),
+               ia = static_cast<std::size_t>(b + 3);
+    if (fs.status[ia] == Identifiability::kIdentified) {
+      const double alpha = fs.p[ia];
+      std::size_t nlow = 0;
+      double vmin = kInf;
+      for (double v : fs.side[s].qd) {
+        vmin = std::min(vmin, std::abs(v));
+        if (alpha * std::abs(v) < 1.0) ++nlow;
+      }
+      if (nlow < opt.min_samples) {
+        for (std::size_t k : {is, ia}) {
+          fs.status[k] = Identifiability::kNoData;
+          fs.reason[k] = fmt::format(
+              "no data at low speed in the {} direction: {} samples with |qd| < 1/alpha = {:.4g} rad/s "
+              "(slowest {:.4g} rad/s), so the Stribeck part (tau_s, alpha) is not identifiable; "
+              "tau_s = tau_c is used",
+              s == 0 ? "positive" : "negative", nlow, alpha > 0 ? 1.0 / alpha : kInf, vmin);
+        }
+      }
+    }
+    if (fs.status[is] == Identifiability::kNoData && fs.p[is] != fs.p[ic]) {
+      fs.p[is] = fs.p[ic];
+      moved = true;
+    }
+  }
+  return moved;
+}
+
+// The solver's cost 1/2 sum rt^2 (rt: the robustified residual) at fs.p on the moving samples.
+double robust_cost(const FitState& fs, RobustLoss loss) {
+  double c = 0;
+  for (int s = 0; s < 2; ++s) {
+    if (!fs.has[s]) continue;
+    const double* sp = &fs.p[static_cast<std::size_t>(s * kSideParams)];
+    const SideSamples& S = fs.side[s];
+    for (std::size_t i = 0; i < S.qd.size(); ++i) {
+      double rt = 0, w = 1;
+      robustify(loss, fs.loss_scale, side_model(sp, fs.p[kQo], S.q[i], S.qd[i], nullptr) - S.y[i], rt, w);
+      c += 0.5 * rt * rt;
+    }
+  }
+  return c;
+}
+
 // Robust-loss scale from the initial residual.
 double choose_loss_scale(const FitState& fs, const FrictionFitOptions& opt) {
   double scale = opt.loss_scale;
@@ -355,6 +409,23 @@ FrictionFitResult fit_friction(const FrictionData& data, const FrictionData* ela
 
   // Step 2 and its verdicts.
   solve_friction(fs, opt, res);
+  if (tie_stribeck_without_data(fs, opt) && opt.refine) {
+    // Refit with tau_s (constant, no data) at the fitted tau_c: the first solve held it at the
+    // starting tau_c, an offset (tau_s - tau_c) exp(-alpha |qd|) the other parameters absorbed.
+    // The refit moves tau_c by a fraction of that; the tie after it leaves a second-order
+    // mismatch, so final_cost is recomputed for the model handed over.
+    const double initial = res.initial_cost;
+    const int iterations = res.iterations, fallback = res.fallback_iterations;
+    const std::string first = res.message;
+    solve_friction(fs, opt, res);
+    res.initial_cost = initial;
+    res.iterations += iterations;
+    res.fallback_iterations += fallback;
+    res.message = fmt::format("{}; refit with tau_s = tau_c where the Stribeck part has no data: {}", first,
+                              res.message);
+    tie_stribeck_without_data(fs, opt);
+    res.final_cost = robust_cost(fs, opt.loss);
+  }
   analyse_friction_fit(fs, opt, res);
   res.model = from_params(fs.p, opt.qd_threshold);
   if (!opt.free_q_o) res.model.q_o = opt.q_o;

@@ -155,7 +155,7 @@ void add_friction_residuals(ceres::Problem& prob, const FitState& s, Params& pp,
 // Runs the refinement (or records that it was skipped) into s.p and res.
 void solve_friction(FitState& s, const FrictionFitOptions& opt, FrictionFitResult& res);
 
-// After the solve (friction_analysis.cpp): Stribeck coverage with the fitted alpha, residual
+// After the solve and the post-fit Stribeck coverage check (friction_analysis.cpp): residual
 // statistics, rank, inertia confounding, standard deviations and the verdicts, into res.
 void analyse_friction_fit(FitState& s, const FrictionFitOptions& opt, FrictionFitResult& res);
 

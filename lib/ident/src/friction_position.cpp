@@ -12,6 +12,7 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include "bounded_solve.hpp"
 #include "teletune/control/friction_ff.hpp"
 #include "teletune/core/error.hpp"
 
@@ -224,19 +225,8 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
     auto* cost = new ceres::DynamicNumericDiffCostFunction<Res, ceres::CENTRAL>(new Res{eval});
     cost->AddParameterBlock(static_cast<int>(x.size()));
     cost->SetNumResiduals(static_cast<int>(rows.size()));
-    ceres::Problem prob;
-    prob.AddResidualBlock(cost, nullptr, x.data());
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      if (std::isfinite(lo[i])) prob.SetParameterLowerBound(x.data(), static_cast<int>(i), lo[i]);
-      if (std::isfinite(hi[i])) prob.SetParameterUpperBound(x.data(), static_cast<int>(i), hi[i]);
-    }
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = o.max_iterations;
-    so.num_threads = 1;
-    so.logging_type = ceres::SILENT;
-    ceres::Solver::Summary sum;
-    ceres::Solve(so, &prob, &sum);
+    const ceres::Solver::Summary sum =
+        detail::solve_bounded_dense(cost, x.data(), static_cast<int>(x.size()), lo.data(), hi.data(), o.max_iterations);
     FrictionFitResult f = start;
     f.model = model_of(x.data());
     for (std::size_t i = 0; i < ns; ++i) f.params[static_cast<std::size_t>(idx[i])].value = x[i];

@@ -9,6 +9,7 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include "bounded_solve.hpp"
 #include "presliding_internal.hpp"
 #include "teletune/ident/presliding.hpp"
 
@@ -265,13 +266,7 @@ LugreFitResult fit_lugre_sigmas(const control::FrictionModel& stat, const Fricti
   prob.SetParameterUpperBound(x, 0, std::log(s0hi));
   prob.SetParameterLowerBound(x, 1, 0.0);
   prob.SetParameterUpperBound(x, 1, 1e6);
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = o.max_iterations;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary sum;
-  ceres::Solve(so, &prob, &sum);
+  const ceres::Solver::Summary sum = detail::solve_dense(prob, o.max_iterations);  // prob: covariance below
   res.converged = sum.termination_type == ceres::CONVERGENCE;
   res.message = sum.BriefReport();
   res.params = {std::exp(x[0]), std::max(0.0, x[1]) * sigma1_ref};
