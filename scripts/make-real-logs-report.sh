@@ -65,7 +65,7 @@ p("Source: FIGAROH examples (thanhndv212/figaroh-examples), TIAGo identification
 p("(shoulder, vertical axis: no gravity load). `time, q, qd, tau` as logged at about 100 Hz (jittered),")
 p("no acceleration column (qdd is estimated from q by the Levant differentiator on the real time stamps).")
 p("Identified: the static model (B.4) and the simplified Coulomb-viscous model (6.13) with `--inertia 0`,")
-p("and the dynamic models (`--dynamic`: LuGre, Maxwell-slip) on top of the static part.")
+p("and the dynamic models (`--dynamic`: LuGre, Maxwell-slip, frictional memory) on top of the static part.")
 p("In-sample is `--validate` on the estimation log (0-37 s); held-out is the other part (37-80 s).")
 p()
 rms_fit, nrest_fit, rest_fit = spread(fit_rows)

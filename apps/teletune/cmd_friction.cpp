@@ -120,7 +120,7 @@ struct IdentifyFrictionCmd {
   unsigned threads = 0;
   DifferentiationOptions diff;
   FrictionFitOptions opt;
-  bool no_refine = false, json = false, fit_lugre = false, fit_gms = false, fit_dynamic = false;
+  bool no_refine = false, json = false, fit_lugre = false, fit_gms = false, fit_dynamic = false, fit_memory = false;
   bool no_joint = false;
   double holdout = 0.25;  // without --validate: a tail of about this fraction validates
   LugreParams lugre_start;
@@ -149,7 +149,7 @@ struct IdentifyFrictionCmd {
     std::optional<MaxwellSlipFitResult> gms;
     std::optional<FrictionModelSelection> selection;
     std::optional<FrictionConsistency> consistency;
-    std::optional<JointFrictionFit> lugre_joint, gms_joint;
+    std::optional<JointFrictionFit> lugre_joint, gms_joint, memory_joint;
     std::vector<PositionFrictionFit> position;       // --position-model: the models with the term
     std::optional<FrictionHoldout> split;             // automatic held-out split (no --validate)
     std::optional<FrictionModelSelection> estimation;  // the models scored on the estimation samples
@@ -320,7 +320,7 @@ struct IdentifyFrictionCmd {
     if (!(diff.bandwidth >= 0 && std::isfinite(diff.bandwidth)))
       throw UsageError(fmt::format("--diff-bandwidth {} must be > 0 [rad/s] (or omitted: 0.1 pi/dt)", diff.bandwidth));
     opt.refine = !no_refine;
-    if (fit_dynamic) fit_lugre = fit_gms = true;
+    if (fit_dynamic) fit_lugre = fit_gms = fit_memory = true;
     if (const std::string why = gms_opt.validate(); !why.empty()) throw UsageError("--gms-elements: " + why);
     if (fit_lugre && !(lugre_start.sigma0 > 0 && lugre_start.sigma1 > 0))
       throw UsageError("--lugre-sigma0 and --lugre-sigma1 (start values) must be > 0");
@@ -400,12 +400,17 @@ struct IdentifyFrictionCmd {
           if (r.gms_joint->at_bound) r.fit.warnings.push_back("Maxwell-slip, joint refit: " + r.gms_joint->message);
         }
       }
+      if (fit_memory && opt.refine) {
+        r.memory_joint = refit_memory_joint(r.fit, est, log.dt, opt, jo);
+        if (r.memory_joint->at_bound) r.fit.warnings.push_back("frictional memory: " + r.memory_joint->message);
+      }
       DynamicFrictionFits dyn;
       dyn.dt = log.dt;
       if (r.lugre) dyn.lugre = &r.lugre->params;
       if (r.gms) dyn.maxwell_slip = &r.gms->model;
       if (r.lugre_joint) dyn.lugre_joint = &*r.lugre_joint;
       if (r.gms_joint) dyn.maxwell_slip_joint = &*r.gms_joint;
+      if (r.memory_joint) dyn.memory_joint = &*r.memory_joint;
       if (position.enabled()) {
         PositionFitOptions po;
         po.spec = position, po.friction = opt, po.dt = log.dt, po.joint_options = jo;
@@ -422,7 +427,10 @@ struct IdentifyFrictionCmd {
         r.estimation = select_friction_model(r.fit, est, dyn);
         add_position_scores(*r.estimation, r.position, est, log.dt, r.fit.model.qd_threshold);
         dyn.dt = val_dt;
+        // A held-out tail of the log: the dynamic models' states run through the head first.
+        if (val_part && est_part) dyn.history = &*est_part;
         r.selection = select_friction_model(r.fit, *val, dyn);
+        dyn.history = nullptr;
         add_position_scores(*r.selection, r.position, *val, val_dt, r.fit.model.qd_threshold);
         if (val_part || validate_file != log_file) {
           // Cross-log consistency: the same fit on the validation log (or the held-out part),
@@ -490,6 +498,7 @@ struct IdentifyFrictionCmd {
     j["fit"] = {{"status", to_string(f.status)},
                 {"message", f.message},
                 {"iterations", f.iterations},
+                {"fallback_iterations", f.fallback_iterations},
                 {"initial_cost", json_number(f.initial_cost)},
                 {"final_cost", json_number(f.final_cost)},
                 {"rms_residual", json_number(f.rms_residual)},
@@ -609,6 +618,10 @@ struct IdentifyFrictionCmd {
         j["maxwell_slip"]["joint"] = jj;
       }
     }
+    if (r.memory_joint) {
+      j["frictional_memory"] = joint_fit_json(*r.memory_joint);
+      j["frictional_memory"]["time_constant"] = json_number(r.memory_joint->memory_time);
+    }
     if (!r.position.empty()) j["position_model"] = position_json(r);
     j["warnings"] = f.warnings;
     return j;
@@ -642,7 +655,7 @@ struct IdentifyFrictionCmd {
             {"units", "N m"}, {"note", kPositionTermNote}, {"fits", fits}};
   }
 
-  bool dynamic() const { return fit_lugre || fit_gms || fit_dynamic; }
+  bool dynamic() const { return fit_lugre || fit_gms || fit_dynamic || fit_memory; }
 
   static Json sampling_json(const Log& L) {
     if (L.time_column.empty()) return Json{{"time_column", nullptr}, {"dt", json_number(L.dt)}};
@@ -717,6 +730,7 @@ struct IdentifyFrictionCmd {
                      return w;
                    }(),
                    r.gms->stiffness, r.gms->rms, r.gms->rms_static);
+      if (r.memory_joint) fmt::print("  {}\n", r.memory_joint->message);
       if (r.selection) {
         fmt::print("  models on {} (best first by RMS; best AIC {}, best BIC {}):\n", vname,
                    r.selection->best_aic, r.selection->best_bic);
@@ -1041,7 +1055,10 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
     a->add_flag("--maxwell-slip", cmd->fit_gms,
                 "Also fit a generalized Maxwell-slip presliding model (static part fixed, position-driven)");
     a->add_option("--gms-elements", cmd->gms_opt.elements, "Maxwell-slip elements (default 4)");
-    a->add_flag("--dynamic", cmd->fit_dynamic, "Fit both dynamic models (--lugre --maxwell-slip)");
+    a->add_flag("--memory", cmd->fit_memory,
+                "Also fit frictional memory: the static model driven by a first-order lag of the velocity, "
+                "the lag T_L [s] fitted jointly with the static part (scored as frictional_memory)");
+    a->add_flag("--dynamic", cmd->fit_dynamic, "Fit every dynamic model (--lugre --maxwell-slip --memory)");
     a->add_option("--position-model", cmd->position_model,
                   "Opt-in term for a RIGID-BODY-MODEL error (not friction), fitted jointly with each model: "
                   "off (default), gravity (a sin q + b cos q) or fourier:N; scored as <model>+<term>");

@@ -124,8 +124,10 @@ d = json.load(open(sys.argv[1]))
 j = d["joints"][0]
 v = j["validation"]
 names = [m["name"] for m in v["models"]]
-assert sorted(names) == ["lugre", "lugre_joint", "maxwell_slip", "maxwell_slip_joint", "simplified_613",
-                         "static_b4"], names
+assert sorted(names) == ["frictional_memory", "lugre", "lugre_joint", "maxwell_slip", "maxwell_slip_joint",
+                         "simplified_613", "static_b4"], names
+# LuGre is the truth of this log: a lag does not stand in for the bristles.
+assert names.index("lugre_joint") < names.index("frictional_memory"), names
 for k in ("lugre", "maxwell_slip"):
     jj = j[k]["joint"]
     assert jj["rms"] <= jj["rms_staged"] and not jj["at_bound"], jj
@@ -216,3 +218,98 @@ expect_exit 0 $TT identify friction --log backwards.csv --inertia $J
 expect_grep "does not increase" err.txt
 expect_exit 3 $TT identify friction --log backwards.csv --inertia $J --lugre
 expect_grep "backwards.csv" err.txt
+
+# --position-model (issue 15): a planted rigid-body-model error 0.04 sin q + 0.02 cos q added to the
+# logged torque is recovered by `gravity` on every model, scored as <model>+gravity on the held-out
+# part, helps there, and is flagged loudly (a warning, the JSON note). Off by default: no key.
+/usr/bin/python3 - $D/torque_j7.csv <<'PY'
+import math, sys
+lines = [l for l in open(sys.argv[1]) if not l.startswith('#')]
+head = lines[0].strip().split(',')
+iq, it = head.index('q'), head.index('tau')
+with open('gravity_err.csv', 'w') as f:
+    f.write(lines[0])
+    for l in lines[1:]:
+        c = l.strip().split(',')
+        q = float(c[iq])
+        c[it] = repr(float(c[it]) + 0.04 * math.sin(q) + 0.02 * math.cos(q))
+        f.write(','.join(c) + '\n')
+PY
+expect_exit 0 $TT identify friction --log gravity_err.csv --inertia $J --json
+/usr/bin/python3 -c "import json; j=json.load(open('out.txt'))['joints'][0]; assert 'position_model' not in j, j.keys()"
+expect_exit 0 $TT identify friction --log gravity_err.csv --inertia $J --position-model gravity --json
+expect_grep "RIGID-BODY" err.txt
+/usr/bin/python3 - out.txt <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))['joints'][0]
+pm = j['position_model']
+assert pm['model'] == 'gravity' and pm['units'] == 'N m' and 'RIGID-BODY' in pm['note'], pm
+fit = {f['name']: f for f in pm['fits']}
+assert 'static_b4+gravity' in fit, list(fit)
+f = fit['static_b4+gravity']
+for k, v in (('a1', 0.04), ('b1', 0.02)):
+    got, sd = f['coefficients'][k], f['std'][k]
+    assert abs(got - v) <= max(5 * sd, 0.1 * abs(v)), (k, got, v, sd)
+assert f['helps_validation'] is True, f
+names = [m['name'] for m in j['validation']['models']]
+assert 'static_b4+gravity' in names and 'static_b4' in names, names
+print('planted a1 0.04 b1 0.02 ->', f['coefficients'], 'held out', f['validation_rms'], 'without', f['validation_rms_without'])
+PY
+expect_exit 0 $TT identify friction --log gravity_err.csv --inertia $J --position-model fourier:2 --json
+/usr/bin/python3 -c "
+import json; f=json.load(open('out.txt'))['joints'][0]['position_model']['fits'][0]
+assert set(f['coefficients']) == {'a1', 'b1', 'a2', 'b2'}, f['coefficients']"
+expect_exit 2 $TT identify friction --log gravity_err.csv --inertia $J --position-model fourier:0
+expect_grep "position-model" err.txt
+expect_exit 2 $TT identify friction --log gravity_err.csv --inertia $J --position-model bogus
+expect_grep "position-model" err.txt
+
+# --memory (frictional memory, issue 15): a planted lag T_L = 30 ms. The logged velocity is replaced
+# by u with first-order lag LP(u) = the original qd (u[k] = (qd[k] - a qd[k-1]) / (1 - a), a =
+# exp(-dt / T_L)), so the friction of the log is exactly the static model driven by a lagged velocity.
+/usr/bin/python3 - $D/spline_j7.csv <<'PY'
+import math, sys
+lines = [l for l in open(sys.argv[1]) if not l.startswith('#')]
+head = lines[0].strip().split(',')
+it, iqd = head.index('t'), head.index('qd')
+rows = [l.strip().split(',') for l in lines[1:]]
+a = math.exp(-0.004 / 0.03)
+with open('memory.csv', 'w') as f:
+    f.write(lines[0])
+    prev = float(rows[0][iqd])
+    for k, c in enumerate(rows):
+        qd = float(c[iqd])
+        u = qd if k == 0 else (qd - a * prev) / (1 - a)
+        prev = qd
+        c[iqd] = repr(u)
+        f.write(','.join(c) + '\n')
+PY
+# The reference: the static model on the original log (same friction, same noise, no lag), held out.
+expect_exit 0 $TT identify friction --log $D/spline_j7.csv --inertia $J --json
+mv out.txt static.json
+expect_exit 0 $TT identify friction --log memory.csv --inertia $J --memory --json
+/usr/bin/python3 - out.txt static.json <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))['joints'][0]
+ref = [x for x in json.load(open(sys.argv[2]))['joints'][0]['validation']['models'] if x['name'] == 'static_b4'][0]
+m = j['frictional_memory']
+assert abs(m['time_constant'] - 0.03) <= 0.0015, m
+assert m['parameters'] == m['free_static'] + 1 and m['rms'] <= m['rms_staged'], m
+v = j['validation']
+assert v['best'] == 'frictional_memory', [(x['name'], x['rms']) for x in v['models']]
+best, static = v['models'][0], [x for x in v['models'] if x['name'] == 'static_b4'][0]
+# Held out (the dynamic states warmed up on the head of the log): within 25 % of what the static
+# model achieves on the log without a lag, and at most half of the static model's RMS on this one.
+assert best['rms'] < 1.25 * ref['rms'] and best['rms'] < 0.5 * static['rms'], (best['rms'], ref['rms'], static['rms'])
+print('planted T_L 0.03 s ->', m['time_constant'], 's; held-out RMS', best['rms'], '(static here', static['rms'],
+      '; static on the log without lag', ref['rms'], ')')
+PY
+expect_exit 0 $TT identify friction --log memory.csv --inertia $J --memory
+expect_grep "frictional memory + static" out.txt
+# --dynamic fits it too; without --memory/--dynamic there is no such key.
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --dynamic --json
+/usr/bin/python3 -c "
+import json; j=json.load(open('out.txt'))['joints'][0]
+assert 'frictional_memory' in j and 'frictional_memory' in [m['name'] for m in j['validation']['models']], j.keys()"
+expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --json
+/usr/bin/python3 -c "import json; j=json.load(open('out.txt'))['joints'][0]; assert 'frictional_memory' not in j"

@@ -11,6 +11,10 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include "teletune/control/friction_ff.hpp"
+
+#include "bounded_solve.hpp"
+
 namespace teletune::ident {
 namespace {
 
@@ -78,20 +82,7 @@ ceres::Solver::Summary solve(Predict predict, const FrictionData& d, std::vector
   auto* cost = new ceres::DynamicNumericDiffCostFunction<Res, ceres::CENTRAL>(new Res{predict, &d.tau_f});
   cost->AddParameterBlock(static_cast<int>(x.size()));
   cost->SetNumResiduals(static_cast<int>(d.size()));
-  ceres::Problem prob;
-  prob.AddResidualBlock(cost, nullptr, x.data());
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    if (std::isfinite(lo[i])) prob.SetParameterLowerBound(x.data(), static_cast<int>(i), lo[i]);
-    if (std::isfinite(hi[i])) prob.SetParameterUpperBound(x.data(), static_cast<int>(i), hi[i]);
-  }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = max_iterations;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary sum;
-  ceres::Solve(so, &prob, &sum);
-  return sum;
+  return detail::solve_bounded_dense(cost, x.data(), static_cast<int>(x.size()), lo.data(), hi.data(), max_iterations);
 }
 
 // Solves the joint refit from x and keeps the result only if its RMS is below the staged one
@@ -199,6 +190,110 @@ JointFrictionFit refit_maxwell_slip_joint(const FrictionFitResult& stat, const M
                           "{:.4g} -> {:.4g} N m{}{}",
                           ns, M, iterations, r.rms_staged, r.rms, r.improved ? "" : " (not lower: staged kept)",
                           r.at_bound ? "; delta_1 ended on its bound (a factor ratio from the staged value)" : "");
+  return r;
+}
+
+namespace {
+// v_L of memory_friction.
+std::vector<double> lagged_velocity(const FrictionData& d, double T, double dt) {
+  const std::size_t n = d.qd.size();
+  std::vector<double> v(n);
+  if (n == 0) return v;
+  const double a_dt = std::exp(-dt / T);
+  v[0] = d.qd[0];
+  for (std::size_t k = 1; k < n; ++k) {
+    const double h = d.t.empty() ? 0.0 : d.t[k] - d.t[k - 1];
+    if (!(h > 0) && !(dt > 0))
+      throw std::invalid_argument(fmt::format(
+          "memory_friction: sample {} has no time step (t does not increase or is absent) and dt = {} s", k, dt));
+    const double a = h > 0 ? std::exp(-h / T) : a_dt;
+    v[k] = a * v[k - 1] + (1 - a) * d.qd[k];
+  }
+  return v;
+}
+}  // namespace
+
+std::vector<double> memory_friction(const control::FrictionModel& m, double T, const FrictionData& d, double dt) {
+  const std::size_t n = d.qd.size();
+  if (d.q.size() != n || (!d.t.empty() && d.t.size() != n))
+    throw std::invalid_argument("memory_friction: q, qd (and t) of the same size needed");
+  if (!(T > 0)) throw std::invalid_argument(fmt::format("memory_friction: T_L = {} s must be > 0", T));
+  std::vector<double> f = lagged_velocity(d, T, dt);
+  for (std::size_t k = 0; k < n; ++k) f[k] = control::friction_torque(m, d.q[k], f[k]);
+  return f;
+}
+
+JointFrictionFit refit_memory_joint(const FrictionFitResult& stat, const FrictionData& d, double dt,
+                                    const FrictionFitOptions& static_options, const JointFrictionFitOptions& o) {
+  check(d, "refit_memory_joint");
+  if (!(dt > 0)) throw std::invalid_argument("refit_memory_joint: dt must be > 0");
+  constexpr double kTmin = 1e-4, kTmax = 10.0;
+  // Two starts on a grid of T_L (4 points per decade from max(dt/2, kTmin) to 2 s), each the T_L
+  // with the lowest RMS over all samples: (a) the static model as fitted; (b) the static model
+  // fitted again (fit_friction, the same options) to the lagged velocity v_L. The refit is a local
+  // search and either start can be the better one: the raw-velocity fit may sit where a side's
+  // Stribeck part has no gradient (tau_s = tau_c, alpha = 0), the v_L fit may have set parameters
+  // aside (no data) that the joint refit needs. Both are refitted; the lower RMS is kept.
+  struct Start {
+    FrictionFitResult fit;
+    double T = kTmin, rms = kInf;
+  };
+  Start raw{stat, kTmin, kInf}, lag{stat, kTmin, kInf};
+  const double t0 = std::max(0.5 * dt, kTmin);
+  FrictionData lagged = d;
+  for (int i = 0;; ++i) {
+    const double T = t0 * std::pow(10.0, 0.25 * i);
+    if (T > 2.0) break;
+    const double r = rms_of(memory_friction(stat.model, T, d, dt), d.tau_f);
+    if (r < raw.rms) raw = {stat, T, r};
+    lagged.qd = lagged_velocity(d, T, dt);
+    try {
+      FrictionFitResult f = fit_friction(lagged, nullptr, static_options);
+      const double rf = rms_of(memory_friction(f.model, T, d, dt), d.tau_f);
+      if (rf < lag.rms) lag = {std::move(f), T, rf};
+    } catch (const std::exception&) {
+      // too little motion of v_L at this lag (a ComputationError): not a start
+    }
+  }
+  struct Solved {
+    JointFrictionFit fit;
+    std::size_t iterations = 0;
+    double T0 = 0;
+  };
+  auto solve_from = [&](const Start& st) {
+    const StaticMap sm(st.fit, o.min_speed);
+    const std::size_t ns = sm.idx.size();
+    std::vector<double> x = sm.start(st.fit.model), lo = sm.lo, hi = sm.hi;
+    x.push_back(std::log(st.T)), lo.push_back(std::log(kTmin)), hi.push_back(std::log(kTmax));
+    const control::FrictionModel& base = st.fit.model;
+    auto predict = [&, ns](const double* xx) { return memory_friction(sm.apply(base, xx), std::exp(xx[ns]), d, dt); };
+    Solved s;
+    s.T0 = st.T;
+    s.fit = solve_keep_better(predict, d, x, lo, hi, sm, base, rms_of(predict(x.data()), d.tau_f), o.max_iterations,
+                              s.iterations);
+    s.fit.memory_time = std::exp(x[ns]);
+    s.fit.at_bound = near_bound(x[ns], lo[ns], hi[ns]);
+    return s;
+  };
+  Solved a = solve_from(raw);
+  const bool have_lag = std::isfinite(lag.rms);
+  const std::string other =
+      have_lag ? "" : "; no static fit to v_L (too little motion at every lag)";
+  bool from_lag = false;
+  if (have_lag) {
+    Solved b = solve_from(lag);
+    if (b.fit.rms < a.fit.rms) a = std::move(b), from_lag = true;
+  }
+  JointFrictionFit r = std::move(a.fit);
+  std::vector<double> f_static(d.size());
+  for (std::size_t k = 0; k < d.size(); ++k) f_static[k] = control::friction_torque(stat.model, d.q[k], d.qd[k]);
+  const double rms_static = rms_of(f_static, d.tau_f);
+  r.message = fmt::format("frictional memory + static (B.4) jointly: {} static parameters and T_L = {:.4g} s, {} "
+                          "iterations, RMS {:.4g} (static) -> {:.4g} (start: T_L = {:.3g} s, {}) -> {:.4g} N m{}{}{}",
+                          r.free_static, r.memory_time, a.iterations, rms_static, r.rms_staged, a.T0,
+                          from_lag ? "static part fitted to v_L" : "the static fit", r.rms,
+                          r.improved ? "" : " (not lower: start kept)", r.at_bound ? "; T_L ended on its bound" : "",
+                          other);
   return r;
 }
 

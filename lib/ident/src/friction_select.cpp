@@ -155,20 +155,49 @@ FrictionModelSelection select_friction_model(const FrictionFitResult& fit, const
   sel.models.push_back(score_friction_prediction("static_b4", k_static, pred, d, th));
   for (std::size_t i = 0; i < n; ++i) pred[i] = control::friction_torque_simplified(fit.simple, d.qd[i]);
   sel.models.push_back(score_friction_prediction("simplified_613", 4, pred, d, th));
+  // The dynamic models run over history + d (when history is given) and are scored on d's samples.
+  FrictionData joined;
+  std::size_t skip = 0;
+  if (dyn.history && dyn.history->size() > 0) {
+    const FrictionData& h = *dyn.history;
+    auto cat = [&](const std::vector<double>& a, const std::vector<double>& b, std::size_t na, std::size_t nb) {
+      if (a.size() != na || b.size() != nb) return std::vector<double>{};  // a column one of them lacks
+      std::vector<double> c(a);
+      c.insert(c.end(), b.begin(), b.end());
+      return c;
+    };
+    joined.q = cat(h.q, d.q, h.size(), n), joined.qd = cat(h.qd, d.qd, h.size(), n);
+    joined.tau_f = cat(h.tau_f, d.tau_f, h.size(), n), joined.qdd = cat(h.qdd, d.qdd, h.size(), n);
+    joined.t = cat(h.t, d.t, h.size(), n);
+    if (joined.q.size() != h.size() + n || joined.qd.size() != joined.q.size())
+      throw std::invalid_argument("select_friction_model: history without q and qd");
+    skip = h.size();
+  }
+  const FrictionData& run = skip ? joined : d;
+  auto scored = [&](std::vector<double> p) {
+    p.erase(p.begin(), p.begin() + static_cast<std::ptrdiff_t>(skip));
+    return p;
+  };
   if (dyn.lugre)
-    sel.models.push_back(score_friction_prediction("lugre", k_static + 2,
-                                                   lugre_friction_position(fit.model, *dyn.lugre, d, dyn.dt), d, th));
+    sel.models.push_back(score_friction_prediction(
+        "lugre", k_static + 2, scored(lugre_friction_position(fit.model, *dyn.lugre, run, dyn.dt)), d, th));
   if (dyn.maxwell_slip)
     sel.models.push_back(score_friction_prediction("maxwell_slip", k_static + dyn.maxwell_slip->delta.size() + 1,
-                                                   maxwell_slip_friction(fit.model, *dyn.maxwell_slip, d), d, th));
+                                                   scored(maxwell_slip_friction(fit.model, *dyn.maxwell_slip, run)),
+                                                   d, th));
   if (dyn.lugre_joint)
     sel.models.push_back(score_friction_prediction(
         "lugre_joint", static_cast<std::size_t>(dyn.lugre_joint->parameters),
-        lugre_friction_position(dyn.lugre_joint->model, dyn.lugre_joint->lugre, d, dyn.dt), d, th));
+        scored(lugre_friction_position(dyn.lugre_joint->model, dyn.lugre_joint->lugre, run, dyn.dt)), d, th));
   if (dyn.maxwell_slip_joint)
     sel.models.push_back(score_friction_prediction(
         "maxwell_slip_joint", static_cast<std::size_t>(dyn.maxwell_slip_joint->parameters),
-        maxwell_slip_friction(dyn.maxwell_slip_joint->model, dyn.maxwell_slip_joint->maxwell_slip, d), d, th));
+        scored(maxwell_slip_friction(dyn.maxwell_slip_joint->model, dyn.maxwell_slip_joint->maxwell_slip, run)), d,
+        th));
+  if (dyn.memory_joint)
+    sel.models.push_back(score_friction_prediction(
+        "frictional_memory", static_cast<std::size_t>(dyn.memory_joint->parameters),
+        scored(memory_friction(dyn.memory_joint->model, dyn.memory_joint->memory_time, run, dyn.dt)), d, th));
   std::stable_sort(sel.models.begin(), sel.models.end(),
                    [](const FrictionModelScore& a, const FrictionModelScore& b) { return a.rms < b.rms; });
   sel.best = sel.models.front().name;

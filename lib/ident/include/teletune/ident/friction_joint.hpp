@@ -9,6 +9,7 @@
 // bounds and its identifiability (parameters that were fixed, without data or rank-deficient
 // stay at their stage-1 value).
 #include <string>
+#include <vector>
 
 #include "teletune/ident/friction_fit.hpp"
 #include "teletune/ident/lugre.hpp"
@@ -25,6 +26,7 @@ struct JointFrictionFit {
   control::FrictionModel model;  ///< the refitted static part (B.4)
   LugreParams lugre;             ///< LuGre: refitted sigma0, sigma1
   MaxwellSlipModel maxwell_slip; ///< Maxwell-slip: refitted delta (delta_1 r^(i-1)) and weights
+  double memory_time = 0;        ///< frictional memory: the lag T_L [s]
   double rms = 0;                ///< [N m] all samples of the fitting data, joint refit
   double rms_staged = 0;         ///< [N m] the same with the staged parameters
   int free_static = 0;           ///< static parameters refitted
@@ -47,5 +49,27 @@ JointFrictionFit refit_lugre_joint(const FrictionFitResult& stat, const LugreFit
 JointFrictionFit refit_maxwell_slip_joint(const FrictionFitResult& stat, const MaxwellSlipFitResult& gms,
                                           double ratio, const FrictionData& data,
                                           const JointFrictionFitOptions& options = {});
+
+/// Frictional memory (Hess and Soom 1990; Armstrong-Helouvry, Dupont and Canudas de Wit 1994,
+/// "frictional lag"): in sliding, friction follows the velocity with a lag. The static part (B.4)
+/// with its smoothing (B.7) is driven by a first-order lag of the velocity,
+///   T_L dv_L/dt = qd - v_L,   tau_f = F(q, v_L),
+/// discretised exactly for a velocity held over each step at its end value:
+///   v_L[k] = a_k v_L[k-1] + (1 - a_k) qd[k],  a_k = exp(-h_k / T_L),  v_L[0] = qd[0],
+/// h_k = t[k] - t[k-1] (d.t; dt where t is absent or does not increase). T_L -> 0 is the static
+/// model. On real arms the lag also takes in what the velocity map cannot see: joint elasticity
+/// and the torque sensor's filter between the friction and the logged torque. An empty vector for
+/// empty data; std::invalid_argument for T_L <= 0, bad sizes, or a step without time (dt <= 0
+/// and t absent or not increasing there).
+std::vector<double> memory_friction(const control::FrictionModel& stat, double time_constant, const FrictionData& d,
+                                    double dt);
+
+/// Static part and T_L jointly: x = the free (B.4) parameters and log T_L within [1e-4 s, 10 s].
+/// Started from the best, by RMS over all samples, on a log-spaced grid of T_L, of the static fit
+/// `stat` and of the static part fitted again with `static_options` to the lagged velocity v_L
+/// (that start's RMS is `rms_staged`). std::invalid_argument for bad sizes or dt <= 0.
+JointFrictionFit refit_memory_joint(const FrictionFitResult& stat, const FrictionData& data, double dt,
+                                    const FrictionFitOptions& static_options,
+                                    const JointFrictionFitOptions& options = {});
 
 }  // namespace teletune::ident

@@ -5,7 +5,8 @@
 // included), RMS while moving, AIC and BIC, with the error by speed bin.
 //   AIC = N ln(RSS / N) + 2 k,   BIC = N ln(RSS / N) + k ln N
 // (Gaussian errors of unknown variance; k = the model's free parameters: the static model's
-// identified ones, + 2 for LuGre, + M + 1 for M Maxwell-slip elements and delta_1).
+// identified ones, + 2 for LuGre, + M + 1 for M Maxwell-slip elements and delta_1, + 1 for the
+// frictional memory's lag T_L).
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -20,7 +21,7 @@ namespace teletune::ident {
 
 struct FrictionModelScore {
   std::string name;           ///< "static_b4", "simplified_613", "lugre", "maxwell_slip", "lugre_joint",
-                              ///< "maxwell_slip_joint"
+                              ///< "maxwell_slip_joint", "frictional_memory"
   std::size_t parameters = 0; ///< k
   std::size_t samples = 0;    ///< N
   double rms = 0;             ///< [N m] all samples
@@ -44,7 +45,14 @@ struct DynamicFrictionFits {
   /// "maxwell_slip_joint" with their own static part and k = their free parameters.
   const JointFrictionFit* lugre_joint = nullptr;
   const JointFrictionFit* maxwell_slip_joint = nullptr;
+  /// Static part driven by a lag of the velocity (refit_memory_joint): "frictional_memory".
+  const JointFrictionFit* memory_joint = nullptr;
   double dt = 0;  ///< [s] sample time when the data have no time stamps (d.t)
+  /// The samples just before the scored data in the same log (the estimation head of an automatic
+  /// held-out split), or null: the dynamic models' states (bristles, elements, lagged velocity)
+  /// then run through them first, so that a held-out tail is scored from the state the motion left,
+  /// not from a cold start at its first sample. Only the scored data's samples count.
+  const FrictionData* history = nullptr;
 };
 
 /// Automatic held-out split of one log (no --validate FILE): the estimation part is samples
