@@ -62,10 +62,12 @@ expect_exit 4 "$TT" replay --log "$SRC/data/replay/teleop_log.csv" --tuning bad.
 expect_grep 'profiles.L is not absolutely stable' err.txt
 
 # --- B. dead time: log samples at T_log -> controller samples at T -------------------------------
-# 2 samples of dead time in a 2 ms log, identified into a 1 ms tuning file: 4 controller samples
+# 2 samples of dead time in a 2 ms log, identified into a 1 ms tuning file: 4 controller samples.
+# (--max-delay 4: the planted dead times are 1 and 2 samples; the search over 0..10 is the subject
+# of test_identify_actuator.sh, and under the sanitizers each searched dead time costs ~10 s.)
 expect_exit 0 "$TT" synth actuator --filter f2 --seed 2 --duration 20 --sample-time 0.002 --delay 2 -o log2ms.csv
 expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --ks-margin 0.5 --global-evals 2000 --sample-time 0.001 -q -o t1ms.json
-expect_exit 0 "$TT" identify actuator --log log2ms.csv --input-col tau_fw --output-col tau --tuning t1ms.json -o t1ms_act.json
+expect_exit 0 "$TT" identify actuator --log log2ms.csv --input-col tau_fw --output-col tau --max-delay 4 --tuning t1ms.json -o t1ms_act.json
 expect_grep 'dead time     2 samples (0.004 s) = 4 controller samples at T = 0.001 s' out.txt
 /usr/bin/python3 -c '
 import json
@@ -93,12 +95,12 @@ expect_grep 'has no "actuator" section' err.txt
 # a 3 ms log with 1 sample of dead time into a 2 ms file is 1.5 controller samples: refused
 expect_exit 0 "$TT" synth actuator --filter f2 --seed 3 --duration 20 --sample-time 0.003 --delay 1 -o log3ms.csv
 expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delay 0.1 --ks-margin 0.5 --global-evals 2000 --sample-time 0.002 -q -o t2ms.json
-expect_exit 3 "$TT" identify actuator --log log3ms.csv --input-col tau_fw --output-col tau --tuning t2ms.json -o never.json
+expect_exit 3 "$TT" identify actuator --log log3ms.csv --input-col tau_fw --output-col tau --max-delay 4 --tuning t2ms.json -o never.json
 expect_grep 'log3ms.csv: dead time 1 log sample at T_log = 0.003 s (0.003 s) is 1.5 controller samples at T = 0.002 s, not a whole number' err.txt
 expect_grep 'refused: not written to never.json' err.txt
 [ ! -e never.json ] || { echo "FAIL: never.json written"; exit 1; }
 # FIR taps are per log sample: not at another controller sample time
-expect_exit 3 "$TT" identify actuator --log log2ms.csv --input-col tau_fw --output-col tau --tuning t1ms.json -o never.json --model fir
+expect_exit 3 "$TT" identify actuator --log log2ms.csv --input-col tau_fw --output-col tau --max-delay 4 --tuning t1ms.json -o never.json --model fir
 expect_grep 'FIR taps are per log sample' err.txt
 [ ! -e never.json ]
 # the hand-edited file: the old section (2 samples at sample_time 2 ms, no conversion) in a 1 ms file

@@ -90,8 +90,9 @@ expect_exit 0 "$TT" tune --kp 1 --kf 0.3 --delays 0.05:0.5:3 --format jsonl -q
 # the identification steps extend the file; check-config reads every section
 expect_exit 0 "$TT" identify friction --log "$SRC/data/friction/torque_j7.csv" --inertia 0.01 \
     --elastic-log "$SRC/data/friction/sweep_j7.csv" --tuning tuning.json -o tf.json
+# (--max-delay 3: the log's dead time is 1 sample; the full search is test_identify_actuator.sh's)
 expect_exit 0 "$TT" identify actuator --log "$SRC/data/actuator/f2_joint1.csv" --input-col tau_fw --output-col tau \
-    --tuning tf.json -o tfa.json
+    --max-delay 3 --tuning tf.json -o tfa.json
 expect_exit 0 "$TT" check-config tfa.json --json
 expect_grep '"actuator": true' out.txt
 expect_grep '"friction": true' out.txt
