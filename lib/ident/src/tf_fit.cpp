@@ -111,13 +111,12 @@ class OeCost final : public ceres::CostFunction {
   }
 
   bool Evaluate(double const* const* params, double* r, double** jac) const override {
-    using Jet = ceres::Jet<double, kParams>;
     const bool want_jac = jac && jac[0];
     if (!compressed_) {
       if (want_jac)
-        simulate<Jet>(params[0], [&](std::size_t k, const Jet& out) {
-          r[k] = out.a - y_[k];
-          for (int i = 0; i < kParams; ++i) jac[0][k * kParams + static_cast<std::size_t>(i)] = out.v[i];
+        simulate_with_gradient(params[0], [&](std::size_t k, double out, const double* grad) {
+          r[k] = out - y_[k];
+          for (int i = 0; i < kParams; ++i) jac[0][k * kParams + static_cast<std::size_t>(i)] = grad[i];
         });
       else
         simulate<double>(params[0], [&](std::size_t k, double out) { r[k] = out - y_[k]; });
@@ -149,10 +148,10 @@ class OeCost final : public ceres::CostFunction {
       M.topRows(kParams) = M.topRows(kParams).template triangularView<Eigen::Upper>().toDenseMatrix();
       rows = 0;
     };
-    simulate<Jet>(params[0], [&](std::size_t k, const Jet& out) {
+    simulate_with_gradient(params[0], [&](std::size_t k, double out, const double* grad) {
       const auto row = static_cast<Eigen::Index>(kParams + rows);
-      for (int i = 0; i < kParams; ++i) M(row, i) = out.v[i];
-      z(row) = out.a - y_[k];
+      for (int i = 0; i < kParams; ++i) M(row, i) = grad[i];
+      z(row) = out - y_[k];
       if (++rows == kBlock) fold();
     });
     if (rows > 0) fold();
@@ -165,6 +164,65 @@ class OeCost final : public ceres::CostFunction {
   }
 
  private:
+  /// Runs the model over the log, calling out(k, C x[k], d(C x[k])/dq) for each sample. The
+  /// discretisation's derivatives come from Jets (once per call); the state recursion carries the
+  /// sensitivities S = dx/dq by hand on doubles,
+  ///   S[k+1] = Ad S[k] + (dAd/dq) x[k] + (dBd/dq) u[k],   d(C x)/dq = C S + (dC/dq) x,
+  /// the same derivatives as Jets through the recursion, in plain loops (Jets of Eigen
+  /// expressions per sample were most of the compile time, and 40x slower under AddressSanitizer).
+  template <class Out>
+  void simulate_with_gradient(const double* q, Out&& out) const {
+    using Jet = ceres::Jet<double, kParams>;
+    Jet p[kParams];
+    for (int i = 0; i < kParams; ++i) {
+      p[i] = Jet(q[i]);
+      p[i].v[i] = 1.0;
+    }
+    Eigen::Matrix<Jet, N, N> AdJ;
+    Eigen::Matrix<Jet, N, 1> BdJ;
+    Eigen::Matrix<Jet, 1, N> CJ;
+    discretise<Jet, N>(p, Ts_, AdJ, BdJ, CJ);
+    double Ad[N][N], dAd[kParams][N][N], Bd[N], dBd[kParams][N], C[N], dC[kParams][N];
+    for (int i = 0; i < N; ++i) {
+      Bd[i] = BdJ(i).a;
+      C[i] = CJ(i).a;
+      for (int j = 0; j < N; ++j) Ad[i][j] = AdJ(i, j).a;
+      for (int m = 0; m < kParams; ++m) {
+        dBd[m][i] = BdJ(i).v[m];
+        dC[m][i] = CJ(i).v[m];
+        for (int j = 0; j < N; ++j) dAd[m][i][j] = AdJ(i, j).v[m];
+      }
+    }
+    double x[N] = {}, S[N][kParams] = {}, xn[N], Sn[N][kParams], grad[kParams];
+    const long d = delay_;
+    for (std::size_t k = 0; k < n_; ++k) {
+      double y = 0;
+      for (int i = 0; i < N; ++i) y += C[i] * x[i];
+      for (int m = 0; m < kParams; ++m) {
+        double g = 0;
+        for (int i = 0; i < N; ++i) g += C[i] * S[i][m] + dC[m][i] * x[i];
+        grad[m] = g;
+      }
+      out(k, y, static_cast<const double*>(grad));
+      const long j = static_cast<long>(k) - d;
+      const double uk = j >= 0 ? u_[j] : 0.0;
+      for (int i = 0; i < N; ++i) {
+        double v = Bd[i] * uk;
+        for (int l = 0; l < N; ++l) v += Ad[i][l] * x[l];
+        xn[i] = v;
+        for (int m = 0; m < kParams; ++m) {
+          double s = dBd[m][i] * uk;
+          for (int l = 0; l < N; ++l) s += Ad[i][l] * S[l][m] + dAd[m][i][l] * x[l];
+          Sn[i][m] = s;
+        }
+      }
+      for (int i = 0; i < N; ++i) {
+        x[i] = xn[i];
+        for (int m = 0; m < kParams; ++m) S[i][m] = Sn[i][m];
+      }
+    }
+  }
+
   /// Runs the model over the log, calling out(k, C x[k]) for each sample.
   template <class T, class Out>
   void simulate(const double* q, Out&& out) const {
