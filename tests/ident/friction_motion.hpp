@@ -1,6 +1,7 @@
 #pragma once
-// Shared setup of the dynamic-friction tests (test_presliding.cpp, test_friction_joint.cpp): a
-// position-controlled spline motion with reversals, seeded noise, and the RMS of a difference.
+// Shared setup of the dynamic-friction tests (test_presliding.cpp, test_friction_joint.cpp,
+// test_friction_memory.cpp): a position-controlled spline motion with reversals, seeded noise, the
+// planted static model of the refits, and the RMS of a difference.
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -32,6 +33,15 @@ inline void add_noise(std::vector<double>& x, double sd, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0.0, sd);
   for (double& v : x) v += n(rng);
+}
+
+// Table B.1 with a Stribeck speed of 2 rad/s (alpha = 0.5 s/rad), so that the spline motion (speeds
+// up to a few rad/s) determines the Stribeck part on both sides: every static parameter is then
+// free in the dynamic refits.
+inline control::FrictionModel planted_static() {
+  auto m = table_b1_model();
+  m.positive.alpha = m.negative.alpha = 0.5;
+  return m;
 }
 
 // RMS of a - b (same sizes).

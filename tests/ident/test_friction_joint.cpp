@@ -18,6 +18,7 @@ using namespace teletune::ident;
 namespace {
 
 using test::add_noise;
+using test::planted_static;
 using test::rms_of;
 using test::spline_motion;
 
@@ -33,13 +34,6 @@ double static_error(const control::FrictionModel& m, const control::FrictionMode
 
 }  // namespace
 
-// Table B.1 with a Stribeck speed of 2 rad/s (alpha = 0.5 s/rad), so that the spline motion (speeds
-// up to a few rad/s) determines the Stribeck part: every static parameter is then free in the refit.
-control::FrictionModel planted_static() {
-  auto m = table_b1_model();
-  m.positive.alpha = m.negative.alpha = 0.5;
-  return m;
-}
 
 TEST(FrictionJoint, LugreJointRefitRecoversPlantedStaticAndDynamicParameters) {
   const auto truth = planted_static();

@@ -21,15 +21,9 @@ using namespace teletune::ident;
 namespace {
 
 using test::add_noise;
+using test::planted_static;
 using test::rms_of;
 using test::spline_motion;
-
-// Table B.1 with alpha = 0.5 s/rad (the spline motion then covers the Stribeck part on both sides).
-control::FrictionModel planted_static() {
-  auto m = table_b1_model();
-  m.positive.alpha = m.negative.alpha = 0.5;
-  return m;
-}
 
 // A purely viscous, symmetric model without smoothing: its friction is kappa times the velocity
 // it is given, so memory_friction returns kappa v_L.

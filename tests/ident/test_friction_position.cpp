@@ -15,19 +15,8 @@
 using namespace teletune;
 using namespace teletune::ident;
 using teletune::ident::test::add_noise;
+using teletune::ident::test::planted_static;
 using teletune::ident::test::spline_motion;
-
-namespace {
-
-// Table B.1 with alpha = 0.5 s/rad (as test_friction_joint): the spline motion determines every
-// static parameter.
-control::FrictionModel planted_static() {
-  auto m = table_b1_model();
-  m.positive.alpha = m.negative.alpha = 0.5;
-  return m;
-}
-
-}  // namespace
 
 TEST(FrictionPosition, ParsesTheSpecAndRejectsTheRest) {
   EXPECT_FALSE(parse_position_model("off").enabled());
