@@ -100,19 +100,32 @@ for line in open(f"{work}/tiago_out.err"):
 p()
 best = mo[rout["validation"]["best"]]
 explained = 100 * (1 - (best["rms"] / rms_val) ** 2)
-dyn = [n for n in ("lugre", "maxwell_slip") if n in mo]
+dyn = [n for n in mo if n not in ("static_b4", "simplified_613")]
 dyn_better = [n for n in dyn if mo[n]["rms"] < mo["static_b4"]["rms"]]
+dyn_worse = [n for n in dyn if n not in dyn_better]
+best_name = rout["validation"]["best"]
+def dyn_sentence():
+    if not dyn:
+        return ""
+    def names(ns):
+        return ", ".join(f"{n} {f3(mo[n]['rms'])}" for n in ns)
+    out = []
+    if dyn_better:
+        out.append(f"better than the static model held out: {names(dyn_better)} N m")
+    if dyn_worse:
+        out.append(f"not better: {names(dyn_worse)} N m")
+    return "Of the dynamic models, " + "; ".join(out) + ". "
 p("**Verdict.** " + (
   f"The best model explains {explained:.0f} % of the held-out torque's mean square "
   f"(RMS {f3(best['rms'])} vs {f3(rms_val)} N m for zero torque); the torque at rest "
   f"({nrest_val} samples, RMS {f3(rest_val)} N m) is not predicted by any model of qd. "
-  f"The simplified model is the best held out, the 8-parameter static model is "
-  f"{mo['static_b4']['rms'] / mo['simplified_613']['rms']:.2f}x worse: its Stribeck terms are not "
+  + (f"The simplified model is the best held out, " if best_name == "simplified_613"
+     else f"The best held out is `{best_name}`; the simplified model's RMS is {f3(mo['simplified_613']['rms'])} N m, ")
+  + f"the 8-parameter static model is "
+  f"{mo['static_b4']['rms'] / mo['simplified_613']['rms']:.2f}x the simplified one: its Stribeck terms are not "
   f"identifiable from this log (no slow negative-direction data) and its position term is flagged "
   f"(`position_term_suspect` {str(rout['consistency']['position_term_suspect']).lower()}). "
-  + ("The dynamic models " + ("improve" if dyn_better else "do not improve") + " on the static model held out"
-     + " (" + ", ".join(f"{n} {f3(mo[n]['rms'])}" for n in dyn) + " N m)"
-     + ". " if dyn else "")
+  + dyn_sentence()
   + "The effort also contains the arm's inertia as seen by arm_1, which changes with the other joints "
     "(not modelled by a constant J), so this is friction plus coupling, not friction alone."))
 p()
