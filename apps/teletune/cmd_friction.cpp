@@ -36,6 +36,8 @@ namespace {
 
 using namespace ident;
 
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
 double parse_number(const std::string& s, const std::string& opt) {
   try {
     std::size_t pos = 0;
@@ -126,6 +128,7 @@ struct IdentifyFrictionCmd {
   LugreParams lugre_start;
   MaxwellSlipFitOptions gms_opt;
   std::string curve_file, plot_file, tuning_in, out_file;
+  std::string feed_forward = "auto";  // --feed-forward: the runtime model the model/tuning file carries
   std::string position_model = "off";  // --position-model: a rigid-body-model error term (opt-in)
   PositionModelSpec position;
   CLI::App* app = nullptr;
@@ -321,6 +324,10 @@ struct IdentifyFrictionCmd {
       throw UsageError(fmt::format("--diff-bandwidth {} must be > 0 [rad/s] (or omitted: 0.1 pi/dt)", diff.bandwidth));
     opt.refine = !no_refine;
     if (fit_dynamic) fit_lugre = fit_gms = fit_memory = true;
+    if (feed_forward != "auto" && feed_forward != "static" && feed_forward != "memory")
+      throw UsageError(fmt::format("--feed-forward {}: expected auto, static or memory", feed_forward));
+    if (feed_forward == "memory" && !(fit_memory && opt.refine))
+      throw UsageError("--feed-forward memory needs the frictional-memory fit (--memory or --dynamic, without --no-refine)");
     if (const std::string why = gms_opt.validate(); !why.empty()) throw UsageError("--gms-elements: " + why);
     if (fit_lugre && !(lugre_start.sigma0 > 0 && lugre_start.sigma1 > 0))
       throw UsageError("--lugre-sigma0 and --lugre-sigma1 (start values) must be > 0");
@@ -622,6 +629,7 @@ struct IdentifyFrictionCmd {
       j["frictional_memory"] = joint_fit_json(*r.memory_joint);
       j["frictional_memory"]["time_constant"] = json_number(r.memory_joint->memory_time);
     }
+    j["feed_forward"] = runtime_choice_json(runtime_choice(r), r);
     if (!r.position.empty()) j["position_model"] = position_json(r);
     j["warnings"] = f.warnings;
     return j;
@@ -731,6 +739,15 @@ struct IdentifyFrictionCmd {
                    }(),
                    r.gms->stiffness, r.gms->rms, r.gms->rms_static);
       if (r.memory_joint) fmt::print("  {}\n", r.memory_joint->message);
+      if (!out_file.empty()) {
+        const RuntimeChoice c = runtime_choice(r);
+        fmt::print("  feed-forward in {}: {}{} ({}){}\n", out_file, c.name,
+                   c.memory ? fmt::format(", T_L = {:.4g} s", r.memory_joint->memory_time) : std::string(), c.by,
+                   !c.best.empty() && c.best != c.name
+                       ? fmt::format("; the best model, {} ({:.4g} N m vs {:.4g}), is not run by the feed-forward",
+                                     c.best, c.best_rms, c.rms)
+                       : std::string());
+      }
       if (r.selection) {
         fmt::print("  models on {} (best first by RMS; best AIC {}, best BIC {}):\n", vname,
                    r.selection->best_aic, r.selection->best_bic);
@@ -868,6 +885,64 @@ struct IdentifyFrictionCmd {
     plot::save(f, plot_file);
   }
 
+  // The model a model/tuning file carries for the runtime feed-forward, among those it runs
+  // (control::FrictionCompensator: static_b4, frictional_memory). auto: the frictional memory when
+  // it was fitted and scores a lower RMS than the static model on the validation data (held out:
+  // the automatic split or --validate); else the static model.
+  struct RuntimeChoice {
+    bool memory = false;
+    std::string name = "static_b4", by;
+    double rms = kNaN, static_rms = kNaN;  // on the validation data [N m]
+    std::string best;                      // the best model of all there
+    double best_rms = kNaN;
+    bool held_out = false;
+  };
+  RuntimeChoice runtime_choice(const JointRun& r) const {
+    RuntimeChoice c;
+    const FrictionModelScore *st = nullptr, *mem = nullptr;
+    if (r.selection) {
+      for (const auto& m : r.selection->models) {
+        if (m.name == "static_b4") st = &m;
+        if (m.name == "frictional_memory") mem = &m;
+      }
+      c.best = r.selection->best;
+      c.best_rms = r.selection->models.empty() ? kNaN : r.selection->models.front().rms;
+      c.held_out = (r.split && r.split->first > 0) || validate_file != log_file;
+    }
+    if (st) c.static_rms = st->rms;
+    if (feed_forward == "memory" && r.memory_joint) {
+      c.memory = true, c.by = "--feed-forward memory";
+    } else if (feed_forward == "static") {
+      c.by = "--feed-forward static";
+    } else if (!r.memory_joint) {
+      c.by = "static model (no frictional-memory fit: --memory or --dynamic)";
+    } else if (!st || !mem) {
+      c.by = "static model (no validation data to score the frictional memory on)";
+    } else if (mem->rms < st->rms) {
+      c.memory = true;
+      c.by = fmt::format("lower {} RMS than the static model", c.held_out ? "held-out" : "in-sample");
+    } else {
+      c.by = fmt::format("frictional memory not lower in {} RMS than the static model", c.held_out ? "held-out" : "in-sample");
+    }
+    if (c.memory) {
+      c.name = "frictional_memory";
+      c.rms = mem ? mem->rms : kNaN;
+    } else {
+      c.rms = c.static_rms;
+    }
+    return c;
+  }
+  Json runtime_choice_json(const RuntimeChoice& c, const JointRun& r) const {
+    Json j{{"runtime_model", c.name}, {"by", c.by}, {"rms", json_number(c.rms)}, {"static_b4_rms", json_number(c.static_rms)},
+           {"held_out", c.held_out}};
+    if (c.memory && r.memory_joint) j["time_constant"] = json_number(r.memory_joint->memory_time);
+    if (!c.best.empty()) {
+      j["best"] = c.best, j["best_rms"] = json_number(c.best_rms);
+      j["best_runs_at_runtime"] = c.best == c.name;
+    }
+    return j;
+  }
+
   Json section_json(const std::vector<JointRun>& runs) const {
     Json sec;
     sec["model"] = "B.7";
@@ -876,10 +951,14 @@ struct IdentifyFrictionCmd {
     for (const auto& r : runs) {
       Json j;
       j["joint"] = r.joint ? Json(r.joint) : Json(nullptr);
-      Json m = model_json(r.fit.model);
+      const RuntimeChoice c = runtime_choice(r);
+      // The static part of the runtime model: the joint refit's, with its lag, for the memory.
+      Json m = model_json(c.memory ? r.memory_joint->model : r.fit.model);
       for (auto& [k, v] : m.items()) j[k] = v;
+      if (c.memory) j["velocity_lag"] = {{"time_constant", json_number(r.memory_joint->memory_time)}, {"units", "s"}};
       j["simplified"] = simple_json(r.fit.simple);
-      j["validation_rms"] = r.validation ? json_number(r.validation->rms) : Json(nullptr);
+      j["validation_rms"] = c.memory ? json_number(c.rms) : (r.validation ? json_number(r.validation->rms) : Json(nullptr));
+      j["selection"] = runtime_choice_json(c, r);
       Json notes = Json::array();
       for (int k = 0; k < kNumFrictionParams; ++k) {
         const auto& p = r.fit.params[static_cast<std::size_t>(k)];
@@ -1059,6 +1138,12 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
                 "Also fit frictional memory: the static model driven by a first-order lag of the velocity, "
                 "the lag T_L [s] fitted jointly with the static part (scored as frictional_memory)");
     a->add_flag("--dynamic", cmd->fit_dynamic, "Fit every dynamic model (--lugre --maxwell-slip --memory)");
+    a->add_option("--feed-forward", cmd->feed_forward,
+                  "Runtime model the output file carries: auto (the frictional memory where it was fitted and "
+                  "scores a lower validation RMS than the static model, else static), static, or memory (needs "
+                  "--memory)")
+        ->check(CLI::IsMember({"auto", "static", "memory"}))
+        ->capture_default_str();
     a->add_option("--position-model", cmd->position_model,
                   "Opt-in term for a RIGID-BODY-MODEL error (not friction), fitted jointly with each model: "
                   "off (default), gravity (a sin q + b cos q) or fourier:N; scored as <model>+<term>");

@@ -357,6 +357,10 @@ struct CheckConfigCmd {
       j["verdict"] = sc.passed() ? std::string("loadable: profile L absolutely stable from w = 0 at d + T")
                                  : tuning_file::stability_message(sc, sc.L, file, true);
       j["sections"] = {{"actuator", !t.actuator.empty()}, {"friction", !t.friction.empty()}, {"smc", !t.smc.is_null()}};
+      Json fr = Json::array();
+      for (const auto& f : t.friction)
+        fr.push_back({{"joint", f.joint}, {"runtime_model", f.runtime_model}, {"velocity_lag", json_number(f.memory_time)}});
+      j["friction_feed_forward"] = fr;
       Json sc = Json::array();
       for (const auto& c : checks)
         sc.push_back({{"device", c.device}, {"id", c.id}, {"condition", c.form}, {"gain", c.gain},
@@ -379,6 +383,10 @@ struct CheckConfigCmd {
       line(sc.H);
       fmt::print("  sections         actuator: {}, friction: {}, smc: {}\n", t.actuator.empty() ? "no" : "yes",
                  t.friction.empty() ? "no" : "yes", t.smc.is_null() ? "no" : "yes");
+      for (const auto& f : t.friction)
+        fmt::print("  friction joint {} runtime feed-forward {}{}\n", f.joint, f.runtime_model,
+                   f.memory_time > 0 ? fmt::format(" (static part driven by a velocity lag T_L = {:.4g} s)", f.memory_time)
+                                     : std::string(" (B.4)/(B.7) at the measured velocity"));
       if (!checks.empty())
         fmt::print("  smc gain checks  sufficient conditions (a failed one is a warning, not exit 4):\n");
       for (const auto& c : checks) {

@@ -145,7 +145,12 @@ PYBIND11_MODULE(_controllers, m) {
   py::class_<teletune::tuning_file::FrictionFeedForward>(m, "FrictionFeedForward")
       .def_readonly("joint", &teletune::tuning_file::FrictionFeedForward::joint)
       .def("torque", &teletune::tuning_file::FrictionFeedForward::torque, py::arg("q"), py::arg("qd"))
-      .def("torque_simplified", &teletune::tuning_file::FrictionFeedForward::torque_simplified, py::arg("qd"));
+      .def("torque_simplified", &teletune::tuning_file::FrictionFeedForward::torque_simplified, py::arg("qd"))
+      .def("step", &teletune::tuning_file::FrictionFeedForward::step, py::arg("q"), py::arg("qd"),
+           "The runtime model (with its velocity lag, if the file has one), one sample time [N m]")
+      .def("reset", [](teletune::tuning_file::FrictionFeedForward& f) { f.runtime.reset(); })
+      .def_property_readonly("memory_time",
+                             [](const teletune::tuning_file::FrictionFeedForward& f) { return f.runtime.memory_time(); });
   py::class_<Controllers>(m, "Controllers")
       .def_property_readonly(
           "master", [](Controllers& c) { return opt_ptr(c.master); }, py::return_value_policy::reference_internal)

@@ -306,6 +306,36 @@ print('planted T_L 0.03 s ->', m['time_constant'], 's; held-out RMS', best['rms'
 PY
 expect_exit 0 $TT identify friction --log memory.csv --inertia $J --memory
 expect_grep "frictional memory + static" out.txt
+# What is validated is what runs: the tuning file carries the runtime model the validation chose
+# (--feed-forward auto): here the memory model, with its own static part and its lag; the
+# held-out RMS it states is that model's. check-config reads it back as the runtime feed-forward.
+expect_exit 0 $TT identify friction --log memory.csv --inertia $J --memory --tuning $SRC/data/replay/tuning.json \
+  -o mem_tun.json
+expect_grep "feed-forward in mem_tun.json: frictional_memory" out.txt
+/usr/bin/python3 - mem_tun.json <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))['friction']['joints'][0]
+lag, sel = j['velocity_lag'], j['selection']
+assert abs(lag['time_constant'] - 0.03) <= 0.0015 and lag['units'] == 's', lag
+assert sel['runtime_model'] == 'frictional_memory' and sel['held_out'] and sel['best_runs_at_runtime'], sel
+assert j['validation_rms'] == sel['rms'] < 0.5 * sel['static_b4_rms'], (j['validation_rms'], sel)
+PY
+expect_exit 0 $TT check-config mem_tun.json --json
+/usr/bin/python3 -c "
+import json; f=json.load(open('out.txt'))['friction_feed_forward'][0]
+assert f['runtime_model'] == 'frictional_memory' and abs(f['velocity_lag'] - 0.03) <= 0.0015, f"
+expect_exit 0 $TT check-config mem_tun.json
+expect_grep "runtime feed-forward frictional_memory" out.txt
+# --feed-forward static keeps the static model (and says so); memory without the fit is refused.
+expect_exit 0 $TT identify friction --log memory.csv --inertia $J --memory --feed-forward static -o mem_static.json
+/usr/bin/python3 -c "
+import json; j=json.load(open('mem_static.json'))['friction']['joints'][0]
+assert 'velocity_lag' not in j and j['selection']['runtime_model'] == 'static_b4', j['selection']
+assert j['selection']['best'] == 'frictional_memory' and not j['selection']['best_runs_at_runtime'], j['selection']"
+expect_exit 2 $TT identify friction --log memory.csv --inertia $J --feed-forward memory -o mem_refused.json
+expect_grep "feed-forward memory needs" err.txt
+test ! -e mem_refused.json || { echo "FAIL: a refused run left an output file"; exit 1; }
+expect_exit 2 $TT identify friction --log memory.csv --inertia $J --memory --feed-forward lugre -o mem_refused.json
 # --dynamic fits it too; without --memory/--dynamic there is no such key.
 expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --dynamic --json
 /usr/bin/python3 -c "

@@ -112,3 +112,89 @@ TEST(FrictionFF, NonFiniteGivesZero) {
   EXPECT_EQ(tc::friction_torque(m, 0.0, INFINITY), 0.0);
   EXPECT_EQ(tc::friction_torque_simplified(m, NAN), 0.0);
 }
+
+// Frictional memory at run time (VelocityLag, FrictionCompensator).
+namespace {
+// T dv/dt = u - v integrated by RK4 on a fine grid with u held over the step: an independent
+// check of the exact discretisation a = exp(-h / T).
+double rk4_lag(double v, double u, double h, double T, int substeps) {
+  const double s = h / substeps;
+  for (int i = 0; i < substeps; ++i) {
+    auto f = [&](double x) { return (u - x) / T; };
+    const double k1 = f(v), k2 = f(v + 0.5 * s * k1), k3 = f(v + 0.5 * s * k2), k4 = f(v + s * k3);
+    v += s / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+  return v;
+}
+}  // namespace
+
+TEST(FrictionMemoryFF, LagIsTheExactFirstOrderResponse) {
+  // A step 0 -> 1: v_L(k h) = 1 - exp(-k h / T) (closed form), at the nominal step.
+  const double h = 0.001, T = 0.02;
+  tc::VelocityLag lag(T, h);
+  EXPECT_EQ(lag.update(0.0), 0.0);  // primes
+  for (int k = 1; k <= 100; ++k) EXPECT_NEAR(lag.update(1.0), 1.0 - std::exp(-k * h / T), 1e-14) << k;
+  // Jittered steps and a varying velocity against a fine RK4 integration (brute force).
+  tc::VelocityLag j(T, h);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> step(0.0002, 0.003);
+  double v = 0.3, t = 0;
+  j.update(0.3, h);
+  for (int k = 0; k < 300; ++k) {
+    const double hk = step(rng);
+    t += hk;
+    const double u = std::sin(40 * t) + 0.2;
+    v = rk4_lag(v, u, hk, T, 50);
+    ASSERT_NEAR(j.update(u, hk), v, 1e-12) << k;
+  }
+  // T_L = 0 is no lag; a negative or NaN time constant is treated as 0.
+  for (double T0 : {0.0, -1.0, double(NAN)}) {
+    tc::VelocityLag z(T0, h);
+    z.update(5.0);
+    EXPECT_EQ(z.update(-2.0), -2.0) << T0;
+    EXPECT_EQ(z.time_constant(), 0.0);
+  }
+}
+
+TEST(FrictionMemoryFF, CompensatorIsTheStaticCurveAtTheLaggedVelocity) {
+  const auto m = table_b1();
+  const double h = 0.004, T = 0.03;
+  tc::FrictionCompensator c(m, T, h);
+  tc::VelocityLag lag(T, h);
+  for (int k = 0; k < 500; ++k) {
+    const double q = 0.1 * std::sin(0.01 * k), qd = 0.5 * std::cos(0.02 * k);
+    ASSERT_EQ(c.step(q, qd), tc::friction_torque(m, q, lag.update(qd))) << k;
+  }
+  EXPECT_TRUE(c.has_memory());
+  EXPECT_EQ(c.memory_time(), T);
+  // Without a lag it is the static feed-forward, sample by sample.
+  tc::FrictionCompensator s(m, 0.0, h);
+  EXPECT_FALSE(s.has_memory());
+  for (double qd : {-1.0, -0.003, 0.0, 0.002, 0.7}) EXPECT_EQ(s.step(0.2, qd), tc::friction_torque(m, 0.2, qd));
+}
+
+TEST(FrictionMemoryFF, NonFiniteInputGivesZeroAndKeepsTheState) {
+  const auto m = table_b1();
+  const double h = 0.004, T = 0.05;
+  tc::FrictionCompensator c(m, T, h), ref(m, T, h);
+  for (int k = 0; k < 50; ++k) c.step(0.0, 0.4), ref.step(0.0, 0.4);
+  for (double bad : {double(NAN), double(INFINITY), -double(INFINITY)}) {
+    EXPECT_EQ(c.step(bad, 0.4), 0.0);
+    EXPECT_EQ(c.step(0.0, bad), 0.0);
+  }
+  // The bad samples did not move the lag: the next good step is the reference's.
+  EXPECT_EQ(c.step(0.0, -0.2), ref.step(0.0, -0.2));
+  // A step that is not > 0 (or not finite) falls back to the nominal sample time.
+  tc::VelocityLag a(T, h), b(T, h);
+  a.update(1.0), b.update(1.0);
+  for (double bad_h : {0.0, -0.1, double(NAN), double(INFINITY)}) EXPECT_EQ(a.update(0.0, bad_h), b.update(0.0)) << bad_h;
+  // Without a nominal step either, the state is held (no division by zero, no NaN).
+  tc::VelocityLag held(T, 0.0);
+  held.update(1.0);
+  EXPECT_EQ(held.update(0.0), 1.0);
+  EXPECT_EQ(held.update(0.0, 0.004), std::exp(-0.004 / T));
+  // reset(): the next sample primes again.
+  c.reset();
+  tc::VelocityLag fresh(T, h);
+  EXPECT_EQ(c.step(0.0, 0.9), tc::friction_torque(m, 0.0, fresh.update(0.9)));
+}

@@ -98,6 +98,7 @@ TEST(RtSafety, NoAllocationInAnyStep) {
   tc::FrictionModel fm;
   fm.positive = {0.0214, 0.1386, 0.1714, 4.0, 0.0183};
   fm.negative = {0.0253, -0.1008, -0.1870, 4.0, 0.0147};
+  tc::FrictionCompensator ffm(fm, 0.03, 0.004);
   tc::MasterImpedanceController mi({});
   tc::SlaveImpedanceController si({});
   tc::MasterSmcConfig smc_cfg;
@@ -134,7 +135,8 @@ TEST(RtSafety, NoAllocationInAnyStep) {
       dd.step(a);
       sd.step(b);
       sink += dd.derivative() + sd.derivative();
-      sink += tc::friction_torque(fm, a, 0.01 * b) + tc::friction_torque_simplified(fm, 0.01 * c);
+      sink += tc::friction_torque(fm, a, 0.01 * b) + tc::friction_torque_simplified(fm, 0.01 * c) +
+              ffm.step(a, 0.01 * d);
       const tc::MasterSignals ms{a, b, c, d};
       const tc::SlaveSignals ss{a, b, c, d, a * b, c * d, a - d};
       mi.step(ms);

@@ -193,6 +193,9 @@ TEST(Factory, BuildsEveryConfiguredController) {
   EXPECT_EQ(c.friction[0].joint, 2);
   EXPECT_NEAR(c.friction[0].torque(0.0, 1.0), 0.2 + 0.1 * std::exp(-50.0) + 0.1, 1e-12);
   EXPECT_NEAR(c.friction[0].torque_simplified(-1.0), -0.21 - 0.12, 1e-12);
+  // Without "velocity_lag" the runtime model is the static curve itself.
+  EXPECT_FALSE(c.friction[0].runtime.has_memory());
+  EXPECT_EQ(c.friction[0].step(0.0, 1.0), c.friction[0].torque(0.0, 1.0));
 
   // profile L by default, and a file without "smc" builds no sliding controller
   Tuning u = base_tuning();
@@ -304,7 +307,8 @@ TEST(Factory, StepDoesNotAllocate) {
         c.adaptation.step(std::max(0.0, -c.passivity_nc.energy_nc()));
         acc += c.master->force() + c.slave->force() + c.master->v() + c.slave->v_eq() + c.master->law_input() +
                c.master_velocity->estimate(1) + c.friction[0].torque(s, co) +
-               c.friction[0].torque_simplified(co) + c.two_state.profile().ks + c.adaptation.rho();
+               c.friction[0].torque_simplified(co) + c.friction[0].step(s, co) + c.two_state.profile().ks +
+               c.adaptation.rho();
       }
       c.master->reset();
       c.slave->reset();
@@ -463,6 +467,8 @@ TEST(Factory, NonFiniteInjectionIntoEverythingBuilt) {
         EXPECT_EQ(c.friction[0].torque(bad, 1.0), 0.0);
         EXPECT_EQ(c.friction[0].torque(0.0, bad), 0.0);
         EXPECT_EQ(c.friction[0].torque_simplified(bad), 0.0);
+        EXPECT_EQ(c.friction[0].step(bad, 1.0), 0.0);
+        EXPECT_EQ(c.friction[0].step(0.0, bad), 0.0);
       }
       EXPECT_EQ(c.master_velocity->estimate(1), z1);
       EXPECT_EQ(c.passivity.energy(), E);
@@ -513,7 +519,8 @@ TEST(Factory, NoCAllocationInStepsSettersOrSwitches) {
             c.passivity_nc.step({1.0, 0.01, 0.01, 0.2, 0.01, 0.001, 0.001});
             if (k % 101 == 0) c.passivity_nc.set_slave_profile(1.0, 20.0 + (k % 2));
             acc += c.slave->force() + c.master->force() + c.master_velocity->estimate(1) +
-                   c.friction[0].torque(0.1, 0.01 * k) + c.scheduler->profile().ks;
+                   c.friction[0].torque(0.1, 0.01 * k) + c.friction[0].step(0.1, 0.01 * k) +
+                   c.scheduler->profile().ks;
           }
           n = scope.count();
         }

@@ -195,6 +195,40 @@ TEST(TuningFile, Rejections) {
     d["friction"]["joints"][0]["positive"]["kappa"] = -1;
     expect_rejected(d, "/friction/joints/0/positive/kappa");
   }
+  for (const Json& bad : {Json(0.0), Json(-0.01), Json(11.0), Json("30 ms")}) {
+    Json d = good;
+    d["friction"]["joints"][0]["velocity_lag"] = {{"time_constant", bad}};
+    expect_rejected(d, "/friction/joints/0/velocity_lag/time_constant");
+  }
+  {
+    Json d = good;
+    d["friction"]["joints"][0]["velocity_lag"] = {{"tau", 0.03}};
+    expect_rejected(d, "/friction/joints/0/velocity_lag");
+  }
+  {
+    Json d = good;
+    d["friction"]["joints"][0]["selection"] = "frictional_memory";
+    expect_rejected(d, "/friction/joints/0/selection");
+  }
+}
+
+TEST(TuningFile, FrictionVelocityLagRoundTripsAndSelectsTheRuntimeModel) {
+  Tuning t = sample();
+  ASSERT_EQ(t.friction.size(), 1u);
+  EXPECT_EQ(t.friction[0].memory_time, 0.0);
+  EXPECT_EQ(t.friction[0].runtime_model, "static_b4");
+  EXPECT_FALSE(tuning_to_json(t)["friction"]["joints"][0].contains("velocity_lag"));
+  t.friction[0].memory_time = 0.031;
+  const Json j = tuning_to_json(t);
+  EXPECT_EQ(j["friction"]["joints"][0]["velocity_lag"]["time_constant"], 0.031);
+  const auto p = (std::filesystem::temp_directory_path() / ("teletune_lag_" + std::to_string(::getpid()) + ".json")).string();
+  write_file_atomically(p, j.dump(2));
+  const Tuning u = load_tuning(p);
+  std::filesystem::remove(p);
+  ASSERT_EQ(u.friction.size(), 1u);
+  EXPECT_EQ(u.friction[0].memory_time, 0.031);
+  EXPECT_EQ(u.friction[0].runtime_model, "frictional_memory");
+  EXPECT_EQ(tuning_to_json(u).dump(), j.dump());
 }
 
 TEST(TuningFile, AddSectionKeepsHistoryAndRefusesToOverwriteInput) {

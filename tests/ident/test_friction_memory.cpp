@@ -4,12 +4,18 @@
 // memory, and model selection ranking it first where it is the truth.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <string>
+#include <unistd.h>
 #include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "teletune/control/friction_ff.hpp"
+#include "teletune/control_io/factory.hpp"
+#include "teletune/control_io/tuning.hpp"
+#include "teletune/core/atomic_file.hpp"
 #include "teletune/ident/friction_joint.hpp"
 #include "teletune/ident/friction_select.hpp"
 #include "teletune/ident/synth_friction.hpp"
@@ -173,4 +179,49 @@ TEST(FrictionMemory, HeldOutTailIsScoredFromTheStateTheHeadLeft) {
   EXPECT_NEAR(rms_in(warm), brute.rms, 1e-15);
   EXPECT_LE(rms_in(warm), rms_in(cold));
   EXPECT_EQ(warm.models.size(), cold.models.size());
+}
+
+TEST(FrictionMemory, WhatIsValidatedIsWhatTheFactoryRuns) {
+  // The chain a user takes to the robot: fit the memory model, write it to a tuning file, load the
+  // file, build the runtime feed-forward, step it over the log. Its torques are the prediction the
+  // model was validated with, bit for bit (one code path: memory_friction steps the same class).
+  const auto truth = planted_static();
+  FrictionData d = spline_motion(20.0, 0.004, 7);
+  d.tau_f = memory_friction(truth, 0.04, d, 0.004);
+  add_noise(d.tau_f, 0.005, 21);
+  const FrictionFitResult st = fit_friction(d, nullptr);
+  const JointFrictionFit jf = refit_memory_joint(st, d, 0.004, FrictionFitOptions{});
+  ASSERT_GT(jf.memory_time, 0.02);
+  tuning_file::Tuning t;
+  t.sample_time = 0.004;
+  t.master = {1.0, 4.0, 4.0};
+  t.L = {1.0, 10.0, 20.0, 1.0};
+  t.H = {2.0, 40.0, 200.0, 2.0};
+  tuning_file::FrictionJoint f;
+  f.model = jf.model;
+  f.simplified = st.simple;
+  f.memory_time = jf.memory_time;
+  t.friction.push_back(f);
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("teletune_memory_chain_" + std::to_string(::getpid()) + ".json")).string();
+  write_file_atomically(path, tuning_file::tuning_to_json(t).dump(2));
+  tuning_file::Controllers c = tuning_file::load_controllers(path);
+  std::filesystem::remove(path);
+  ASSERT_EQ(c.friction.size(), 1u);
+  EXPECT_EQ(c.friction[0].runtime.memory_time(), jf.memory_time);
+  // The log without time stamps: the runtime steps at the file's sample time, the log's dt.
+  FrictionData u = d;
+  u.t.clear();
+  const std::vector<double> validated = memory_friction(jf.model, jf.memory_time, u, 0.004);
+  for (std::size_t k = 0; k < u.size(); ++k) ASSERT_EQ(c.friction[0].step(u.q[k], u.qd[k]), validated[k]) << k;
+  // And the runtime model carries the validated accuracy: down to the noise, far below the static
+  // curve evaluated at the raw velocity (what ran before the lag was in the file).
+  c.friction[0].runtime.reset();
+  std::vector<double> ff(u.size()), stat(u.size());
+  for (std::size_t k = 0; k < u.size(); ++k)
+    ff[k] = c.friction[0].step(u.q[k], u.qd[k]), stat[k] = c.friction[0].torque(u.q[k], u.qd[k]);
+  std::printf("runtime feed-forward RMS %.5g N m (noise 0.005); the static curve of the same part %.5g N m\n",
+              rms_of(ff, d.tau_f), rms_of(stat, d.tau_f));
+  EXPECT_LT(rms_of(ff, d.tau_f), 0.0056);
+  EXPECT_GT(rms_of(stat, d.tau_f), 2 * rms_of(ff, d.tau_f));
 }

@@ -81,3 +81,33 @@ def test_gate_and_errors(tuning, tmp_path):
     (tmp_path / "broken.json").write_text("{")
     with pytest.raises(teletune.InputError):
         teletune.load_controllers(tmp_path / "broken.json")
+
+
+def test_friction_feed_forward_with_velocity_lag(tuning, tmp_path):
+    # A friction section with frictional memory: step() is the static curve (B.4) at the velocity
+    # through the lag v <- a v + (1 - a) qd, a = exp(-T / T_L), written out here independently.
+    doc = json.loads(tuning.read_text())
+    pos = dict(kappa=0.02, tau_c=0.14, tau_s=0.17, alpha=4.0, eta=0.0)
+    neg = dict(kappa=0.025, tau_c=-0.10, tau_s=-0.19, alpha=4.0, eta=0.0)
+    doc["friction"] = {"model": "B.7", "joints": [{"joint": 1, "positive": pos, "negative": neg, "q_o": 0,
+                                                    "qd_threshold": 0.0, "velocity_lag": {"time_constant": 0.03}}]}
+    path = tmp_path / "lag.json"
+    path.write_text(json.dumps(doc))
+    f = teletune.load_controllers(path).friction[0]
+    assert f.memory_time == 0.03
+    T = doc["sample_time"]
+    a = math.exp(-T / 0.03)
+
+    def curve(qd):
+        s = pos if qd >= 0 else neg
+        return s["tau_c"] + (s["tau_s"] - s["tau_c"]) * math.exp(-s["alpha"] * abs(qd)) + s["kappa"] * qd
+
+    v = None
+    for k in range(300):
+        qd = math.sin(0.05 * k)
+        v = qd if v is None else a * v + (1 - a) * qd
+        assert f.step(0.0, qd) == pytest.approx(curve(v), abs=1e-12)
+        assert f.torque(0.0, qd) == pytest.approx(curve(qd), abs=1e-12)  # the curve without the lag
+    assert f.step(math.nan, 0.5) == 0.0  # non-finite input: no feed-forward
+    f.reset()
+    assert f.step(0.0, 0.7) == pytest.approx(curve(0.7), abs=1e-12)  # primed again by the first sample

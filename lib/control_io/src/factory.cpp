@@ -201,7 +201,7 @@ Controllers build_controllers(const Tuning& t, const std::string& file, const Fa
         loc.json_path = fmt::format("/friction/joints/{}", i);
         throw InputError(loc, fmt::format("rejected by the feed-forward: {} is not usable", bad));
       }
-    c.friction.push_back({f.joint, f.model, f.simplified});
+    c.friction.push_back({f.joint, f.model, f.simplified, control::FrictionCompensator(f.model, f.memory_time, t.sample_time)});
   }
   return c;
 }

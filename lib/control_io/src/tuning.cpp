@@ -175,7 +175,7 @@ std::vector<FrictionJoint> read_friction(const JsonView& sec) {
   for (std::size_t i = 0; i < joints.size(); ++i) {
     JsonView j = joints.at(i);
     j.only_keys({"joint", "positive", "negative", "q_o", "qd_threshold", "simplified", "validation_rms",
-                 "not_identified", "std"});
+                 "not_identified", "std", "velocity_lag", "selection"});
     FrictionJoint f;
     f.joint = (j.has("joint") && !j.json()["joint"].is_null()) ? j.integer("joint") : static_cast<int>(i) + 1;
     f.model.positive = read_side(j.at("positive"), false);
@@ -197,6 +197,16 @@ std::vector<FrictionJoint> read_friction(const JsonView& sec) {
       f.qd_threshold_simple = s.has("qd_threshold") ? nonneg(s, "qd_threshold") : 0.001;
       f.simplified.qd_threshold = f.qd_threshold_simple;
     }
+    if (j.has("velocity_lag")) {
+      JsonView lag = j.at("velocity_lag");
+      lag.only_keys({"time_constant", "units"});
+      const double T = lag.number("time_constant");
+      if (!(T > 0) || !(T <= 10.0))
+        lag.fail(fmt::format("expected a lag 0 < T_L <= 10 s, got {}", T), "time_constant");
+      f.memory_time = T;
+      f.runtime_model = "frictional_memory";
+    }
+    if (j.has("selection") && !j.json()["selection"].is_object()) j.fail("expected an object", "selection");
     if (j.has("not_identified")) {
       const Json& ni = j.json()["not_identified"];
       if (!ni.is_array()) j.fail("expected an array", "not_identified");
@@ -329,17 +339,20 @@ Json tuning_to_json(const Tuning& t) {
     auto side = [](const control::FrictionSide& s) {
       return Json{{"kappa", s.kappa}, {"tau_c", s.tau_c}, {"tau_s", s.tau_s}, {"alpha", s.alpha}, {"eta", s.eta}};
     };
-    for (const auto& f : t.friction)
-      arr.push_back(Json{{"joint", f.joint},
-                         {"positive", side(f.model.positive)},
-                         {"negative", side(f.model.negative)},
-                         {"q_o", f.model.q_o},
-                         {"qd_threshold", f.model.qd_threshold},
-                         {"simplified",
-                          {{"positive", {{"kappa", f.simplified.positive.kappa}, {"tau_c", f.simplified.positive.tau_c}}},
-                           {"negative", {{"kappa", f.simplified.negative.kappa}, {"tau_c", f.simplified.negative.tau_c}}},
-                           {"qd_threshold", f.qd_threshold_simple}}},
-                         {"not_identified", f.not_identified}});
+    for (const auto& f : t.friction) {
+      Json e{{"joint", f.joint},
+             {"positive", side(f.model.positive)},
+             {"negative", side(f.model.negative)},
+             {"q_o", f.model.q_o},
+             {"qd_threshold", f.model.qd_threshold},
+             {"simplified",
+              {{"positive", {{"kappa", f.simplified.positive.kappa}, {"tau_c", f.simplified.positive.tau_c}}},
+               {"negative", {{"kappa", f.simplified.negative.kappa}, {"tau_c", f.simplified.negative.tau_c}}},
+               {"qd_threshold", f.qd_threshold_simple}}},
+             {"not_identified", f.not_identified}};
+      if (f.memory_time > 0) e["velocity_lag"] = {{"time_constant", f.memory_time}, {"units", "s"}};
+      arr.push_back(e);
+    }
     j["friction"] = {{"model", "B.7"}, {"joints", arr}};
   }
   if (!t.smc.is_null()) j["smc"] = t.smc;

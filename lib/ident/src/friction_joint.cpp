@@ -194,21 +194,21 @@ JointFrictionFit refit_maxwell_slip_joint(const FrictionFitResult& stat, const M
 }
 
 namespace {
-// v_L of memory_friction.
+// The step before sample k >= 1 (its time stamps, else dt); throws when there is neither.
+double step_before(const FrictionData& d, std::size_t k, double dt) {
+  const double h = d.t.empty() ? 0.0 : d.t[k] - d.t[k - 1];
+  if (!(h > 0) && !(dt > 0))
+    throw std::invalid_argument(fmt::format(
+        "memory_friction: sample {} has no time step (t does not increase or is absent) and dt = {} s", k, dt));
+  return h;
+}
+
+// v_L of memory_friction, by the runtime's lag (control::VelocityLag).
 std::vector<double> lagged_velocity(const FrictionData& d, double T, double dt) {
   const std::size_t n = d.qd.size();
   std::vector<double> v(n);
-  if (n == 0) return v;
-  const double a_dt = std::exp(-dt / T);
-  v[0] = d.qd[0];
-  for (std::size_t k = 1; k < n; ++k) {
-    const double h = d.t.empty() ? 0.0 : d.t[k] - d.t[k - 1];
-    if (!(h > 0) && !(dt > 0))
-      throw std::invalid_argument(fmt::format(
-          "memory_friction: sample {} has no time step (t does not increase or is absent) and dt = {} s", k, dt));
-    const double a = h > 0 ? std::exp(-h / T) : a_dt;
-    v[k] = a * v[k - 1] + (1 - a) * d.qd[k];
-  }
+  control::VelocityLag lag(T, dt);
+  for (std::size_t k = 0; k < n; ++k) v[k] = lag.update(d.qd[k], k == 0 ? dt : step_before(d, k, dt));
   return v;
 }
 }  // namespace
@@ -218,8 +218,10 @@ std::vector<double> memory_friction(const control::FrictionModel& m, double T, c
   if (d.q.size() != n || (!d.t.empty() && d.t.size() != n))
     throw std::invalid_argument("memory_friction: q, qd (and t) of the same size needed");
   if (!(T > 0)) throw std::invalid_argument(fmt::format("memory_friction: T_L = {} s must be > 0", T));
-  std::vector<double> f = lagged_velocity(d, T, dt);
-  for (std::size_t k = 0; k < n; ++k) f[k] = control::friction_torque(m, d.q[k], f[k]);
+  // The runtime feed-forward itself (what a tuning file with a velocity lag configures), over the log.
+  control::FrictionCompensator ff(m, T, dt);
+  std::vector<double> f(n);
+  for (std::size_t k = 0; k < n; ++k) f[k] = ff.step(d.q[k], d.qd[k], k == 0 ? dt : step_before(d, k, dt));
   return f;
 }
 

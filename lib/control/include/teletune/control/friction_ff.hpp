@@ -16,6 +16,11 @@
 //
 // Simplified model (6.13): the same with tau_s = tau_c and eta = 0, i.e. Coulomb + viscous per
 // side with the linear interpolation inside +-qd_th (only kappa, tau_c and qd_threshold are used).
+//
+// Frictional memory (Hess and Soom 1990; Armstrong-Helouvry, Dupont and Canudas de Wit 1994): in
+// sliding, friction follows the velocity through a lag. The full model is evaluated at the lagged
+// velocity v_L of T_L dv_L/dt = qd - v_L (VelocityLag, FrictionCompensator). Identification
+// (teletune::ident::memory_friction) runs these same classes over a log.
 #include <cmath>
 
 namespace teletune::control {
@@ -82,5 +87,79 @@ inline double friction_torque_simplified(const FrictionModel& m, double qd) noex
   const double tn = m.negative.tau_c - m.negative.kappa * th;
   return 0.5 * ((tp - tn) / th * qd + tp + tn);
 }
+
+/// First-order lag of the velocity, T_L dv_L/dt = qd - v_L, discretised exactly for qd held
+/// over the step h (the sample qd[k] applies from t[k-1] to t[k]):
+///   v_L[k] = a v_L[k-1] + (1 - a) qd[k],   a = exp(-h / T_L).
+/// The first finite sample sets v_L = qd (no transient from rest). T_L = 0 is no lag (v_L = qd).
+/// Non-finite qd: the state is kept and its last value returned (0 before the first sample).
+/// A step h that is not finite and > 0 is replaced by the nominal step (the controller's sample
+/// time); with neither, the state is held.
+class VelocityLag {
+ public:
+  VelocityLag() noexcept = default;
+  /// time_constant T_L [s] (>= 0, else treated as 0), nominal_step h0 [s] (> 0 for update(qd)).
+  VelocityLag(double time_constant, double nominal_step) noexcept
+      : T_(std::isfinite(time_constant) && time_constant > 0 ? time_constant : 0.0),
+        h0_(std::isfinite(nominal_step) && nominal_step > 0 ? nominal_step : 0.0),
+        a0_(coefficient(h0_)) {}
+
+  /// v_L after a step of h [s] with the velocity qd [rad/s].
+  double update(double qd, double h) noexcept {
+    if (!std::isfinite(qd)) return v_;
+    if (!primed_) {
+      primed_ = true;
+      return v_ = qd;
+    }
+    const double a = (std::isfinite(h) && h > 0) ? (h == h0_ ? a0_ : coefficient(h)) : a0_;
+    return v_ = a * v_ + (1.0 - a) * qd;
+  }
+  /// v_L after one nominal step.
+  double update(double qd) noexcept { return update(qd, h0_); }
+  void reset() noexcept {
+    v_ = 0.0;
+    primed_ = false;
+  }
+  double value() const noexcept { return v_; }
+  double time_constant() const noexcept { return T_; }
+  double nominal_step() const noexcept { return h0_; }
+
+ private:
+  // a = exp(-h / T_L); 0 without lag; 1 (hold) without a step.
+  double coefficient(double h) const noexcept {
+    if (!(T_ > 0)) return 0.0;
+    if (!(h > 0)) return 1.0;
+    return std::exp(-h / T_);
+  }
+  double T_ = 0.0, h0_ = 0.0, a0_ = 0.0, v_ = 0.0;
+  bool primed_ = false;
+};
+
+/// The runtime friction feed-forward of one joint: the full model (B.4)/(B.7) at the velocity
+/// through the lag (frictional memory), or at the velocity itself when T_L = 0 (static model).
+/// Non-finite q or qd: returns 0 (no feed-forward) and leaves the lag's state unchanged.
+class FrictionCompensator {
+ public:
+  FrictionCompensator() noexcept = default;
+  FrictionCompensator(const FrictionModel& model, double memory_time, double sample_time) noexcept
+      : model_(model), lag_(memory_time, sample_time) {}
+
+  /// Friction torque [N m] after a step of h [s] (h <= 0 or non-finite: the sample time).
+  double step(double q, double qd, double h) noexcept {
+    if (!std::isfinite(q) || !std::isfinite(qd)) return 0.0;
+    return friction_torque(model_, q, lag_.update(qd, h));
+  }
+  /// Friction torque [N m] after one sample time.
+  double step(double q, double qd) noexcept { return step(q, qd, lag_.nominal_step()); }
+  void reset() noexcept { lag_.reset(); }
+
+  const FrictionModel& model() const noexcept { return model_; }
+  double memory_time() const noexcept { return lag_.time_constant(); }
+  bool has_memory() const noexcept { return lag_.time_constant() > 0; }
+
+ private:
+  FrictionModel model_;
+  VelocityLag lag_;
+};
 
 }  // namespace teletune::control

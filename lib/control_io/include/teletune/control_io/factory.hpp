@@ -29,7 +29,8 @@
 //                 continuous ("adaptation") law on profiles L, H; mode, observer and contact
 //                 thresholds from FactoryOptions, T = sample_time, master impedance and kp from
 //                 the file; in mode fixed it holds the slave_profile chosen
-//   friction      one feed-forward per joint of "friction" (full (B.4)+(B.7) and simplified (6.13))
+//   friction      one feed-forward per joint of "friction" (full (B.4)+(B.7), with its velocity lag
+//                 when the file has one, and simplified (6.13))
 // Variable impedance in the loop, at the slave (the scheduler retargets the running slave SMC
 // bumplessly through DeviceSmc::set_target, which keeps its state):
 //   c.scheduler->step(slave_signals, *c.slave);  c.slave->step(slave_signals);  f_s = c.slave->force();
@@ -137,6 +138,13 @@ struct FrictionFeedForward {
   int joint = 1;
   control::FrictionModel model;       ///< (B.4) with smoothing (B.7)
   control::FrictionModel simplified;  ///< (6.13)
+  /// The model the file selected for run time: `model` driven by the velocity through its lag
+  /// ("velocity_lag", frictional memory) when the file has one, else `model` itself; stepped at the
+  /// file's sample_time. This is what identification validated (ident::memory_friction runs it).
+  control::FrictionCompensator runtime;
+  /// The selected runtime model, one step [N m] (non-finite q or qd: 0, the lag's state kept).
+  double step(double q, double qd) noexcept { return runtime.step(q, qd); }
+  /// The static curve (B.4)/(B.7) at qd, without the lag.
   double torque(double q, double qd) const noexcept { return control::friction_torque(model, q, qd); }
   double torque_simplified(double qd) const noexcept {
     return control::friction_torque_simplified(simplified, qd);

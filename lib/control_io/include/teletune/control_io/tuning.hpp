@@ -67,6 +67,10 @@ struct FrictionJoint {
   control::FrictionModel model;       ///< (B.4) with smoothing (B.7)
   control::FrictionModel simplified;  ///< (6.13): kappa, tau_c per side (tau_s = tau_c, alpha = eta = 0)
   double qd_threshold_simple = 0.001; ///< (6.13) threshold [rad/s]
+  /// Frictional memory ("velocity_lag": {"time_constant"}): the lag T_L [s] of the velocity that
+  /// drives `model` at run time (control::FrictionCompensator); 0 = none, the static model runs.
+  double memory_time = 0.0;
+  std::string runtime_model = "static_b4";  ///< "static_b4" or "frictional_memory" (from memory_time)
   std::vector<std::string> not_identified;  ///< parameters the log could not identify
 };
 

@@ -60,7 +60,9 @@ JointFrictionFit refit_maxwell_slip_joint(const FrictionFitResult& stat, const M
 /// model. On real arms the lag also takes in what the velocity map cannot see: joint elasticity
 /// and the torque sensor's filter between the friction and the logged torque. An empty vector for
 /// empty data; std::invalid_argument for T_L <= 0, bad sizes, or a step without time (dt <= 0
-/// and t absent or not increasing there).
+/// and t absent or not increasing there). The prediction is the runtime feed-forward itself,
+/// control::FrictionCompensator, stepped over the log: what is validated is what a tuning file
+/// with this velocity lag runs.
 std::vector<double> memory_friction(const control::FrictionModel& stat, double time_constant, const FrictionData& d,
                                     double dt);
 
