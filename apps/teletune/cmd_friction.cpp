@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "commands.hpp"
 #include "teletune/control_io/tuning_file.hpp"
@@ -324,8 +325,8 @@ struct IdentifyFrictionCmd {
       throw UsageError(fmt::format("--diff-bandwidth {} must be > 0 [rad/s] (or omitted: 0.1 pi/dt)", diff.bandwidth));
     opt.refine = !no_refine;
     if (fit_dynamic) fit_lugre = fit_gms = fit_memory = true;
-    if (feed_forward != "auto" && feed_forward != "static" && feed_forward != "memory")
-      throw UsageError(fmt::format("--feed-forward {}: expected auto, static or memory", feed_forward));
+    if (feed_forward != "auto" && feed_forward != "static" && feed_forward != "simplified" && feed_forward != "memory")
+      throw UsageError(fmt::format("--feed-forward {}: expected auto, static, simplified or memory", feed_forward));
     if (feed_forward == "memory" && !(fit_memory && opt.refine))
       throw UsageError("--feed-forward memory needs the frictional-memory fit (--memory or --dynamic, without --no-refine)");
     if (const std::string why = gms_opt.validate(); !why.empty()) throw UsageError("--gms-elements: " + why);
@@ -742,7 +743,7 @@ struct IdentifyFrictionCmd {
       if (!out_file.empty()) {
         const RuntimeChoice c = runtime_choice(r);
         fmt::print("  feed-forward in {}: {}{} ({}){}\n", out_file, c.name,
-                   c.memory ? fmt::format(", T_L = {:.4g} s", r.memory_joint->memory_time) : std::string(), c.by,
+                   c.memory() ? fmt::format(", T_L = {:.4g} s", r.memory_joint->memory_time) : std::string(), c.by,
                    !c.best.empty() && c.best != c.name
                        ? fmt::format("; the best model, {} ({:.4g} N m vs {:.4g}), is not run by the feed-forward",
                                      c.best, c.best_rms, c.rms)
@@ -886,56 +887,62 @@ struct IdentifyFrictionCmd {
   }
 
   // The model a model/tuning file carries for the runtime feed-forward, among those it runs
-  // (control::FrictionCompensator: static_b4, frictional_memory). auto: the frictional memory when
-  // it was fitted and scores a lower RMS than the static model on the validation data (held out:
-  // the automatic split or --validate); else the static model.
+  // (control::FrictionCompensator: static_b4, simplified_613, frictional_memory). auto: the one with
+  // the lowest RMS on the validation data (held out: the automatic split or --validate), the
+  // frictional memory only where it was fitted and its lag did not end on a bound (on the lower one
+  // it is no lag: a static model refitted, not a memory); without validation data, the static model.
   struct RuntimeChoice {
-    bool memory = false;
     std::string name = "static_b4", by;
     double rms = kNaN, static_rms = kNaN;  // on the validation data [N m]
     std::string best;                      // the best model of all there
     double best_rms = kNaN;
     bool held_out = false;
+    bool memory() const { return name == "frictional_memory"; }
   };
   RuntimeChoice runtime_choice(const JointRun& r) const {
     RuntimeChoice c;
-    const FrictionModelScore *st = nullptr, *mem = nullptr;
+    auto score = [&](const char* name) -> const FrictionModelScore* {
+      if (r.selection)
+        for (const auto& m : r.selection->models)
+          if (m.name == name) return &m;
+      return nullptr;
+    };
     if (r.selection) {
-      for (const auto& m : r.selection->models) {
-        if (m.name == "static_b4") st = &m;
-        if (m.name == "frictional_memory") mem = &m;
-      }
       c.best = r.selection->best;
       c.best_rms = r.selection->models.empty() ? kNaN : r.selection->models.front().rms;
       c.held_out = (r.split && r.split->first > 0) || validate_file != log_file;
     }
-    if (st) c.static_rms = st->rms;
+    const char* how = c.held_out ? "held-out" : "in-sample";
+    if (const auto* st = score("static_b4")) c.static_rms = st->rms;
     if (feed_forward == "memory" && r.memory_joint) {
-      c.memory = true, c.by = "--feed-forward memory";
-    } else if (feed_forward == "static") {
-      c.by = "--feed-forward static";
-    } else if (!r.memory_joint) {
-      c.by = "static model (no frictional-memory fit: --memory or --dynamic)";
-    } else if (!st || !mem) {
-      c.by = "static model (no validation data to score the frictional memory on)";
-    } else if (mem->rms < st->rms) {
-      c.memory = true;
-      c.by = fmt::format("lower {} RMS than the static model", c.held_out ? "held-out" : "in-sample");
+      c.name = "frictional_memory", c.by = "--feed-forward memory";
+    } else if (feed_forward == "static" || feed_forward == "simplified") {
+      c.name = feed_forward == "static" ? "static_b4" : "simplified_613";
+      c.by = "--feed-forward " + feed_forward;
+    } else if (!r.selection) {
+      c.by = "static model (no validation data to choose on)";
     } else {
-      c.by = fmt::format("frictional memory not lower in {} RMS than the static model", c.held_out ? "held-out" : "in-sample");
+      std::vector<std::string> candidates = {"static_b4", "simplified_613"};
+      std::string left_out;
+      if (!r.memory_joint)
+        left_out = "; frictional memory not fitted (--memory or --dynamic)";
+      else if (r.memory_joint->at_bound)
+        left_out = fmt::format("; frictional memory left out: its lag T_L = {:.3g} s ended on a bound", r.memory_joint->memory_time);
+      else
+        candidates.push_back("frictional_memory");
+      double best = kNaN;
+      for (const auto& n : candidates)
+        if (const auto* m = score(n.c_str()); m && !(m->rms >= best)) best = m->rms, c.name = n;
+      c.by = fmt::format("lowest {} RMS of the runtime models ({}){}", how, fmt::join(candidates, ", "), left_out);
     }
-    if (c.memory) {
-      c.name = "frictional_memory";
-      c.rms = mem ? mem->rms : kNaN;
-    } else {
-      c.rms = c.static_rms;
-    }
+    const auto* chosen = score(c.name.c_str());
+    c.rms = chosen ? chosen->rms : kNaN;
     return c;
   }
   Json runtime_choice_json(const RuntimeChoice& c, const JointRun& r) const {
     Json j{{"runtime_model", c.name}, {"by", c.by}, {"rms", json_number(c.rms)}, {"static_b4_rms", json_number(c.static_rms)},
            {"held_out", c.held_out}};
-    if (c.memory && r.memory_joint) j["time_constant"] = json_number(r.memory_joint->memory_time);
+    if (c.memory() && r.memory_joint) j["time_constant"] = json_number(r.memory_joint->memory_time);
     if (!c.best.empty()) {
       j["best"] = c.best, j["best_rms"] = json_number(c.best_rms);
       j["best_runs_at_runtime"] = c.best == c.name;
@@ -953,11 +960,14 @@ struct IdentifyFrictionCmd {
       j["joint"] = r.joint ? Json(r.joint) : Json(nullptr);
       const RuntimeChoice c = runtime_choice(r);
       // The static part of the runtime model: the joint refit's, with its lag, for the memory.
-      Json m = model_json(c.memory ? r.memory_joint->model : r.fit.model);
+      Json m = model_json(c.memory() ? r.memory_joint->model : r.fit.model);
       for (auto& [k, v] : m.items()) j[k] = v;
-      if (c.memory) j["velocity_lag"] = {{"time_constant", json_number(r.memory_joint->memory_time)}, {"units", "s"}};
+      if (c.memory()) j["velocity_lag"] = {{"time_constant", json_number(r.memory_joint->memory_time)}, {"units", "s"}};
+      j["runtime_model"] = c.name;
       j["simplified"] = simple_json(r.fit.simple);
-      j["validation_rms"] = c.memory ? json_number(c.rms) : (r.validation ? json_number(r.validation->rms) : Json(nullptr));
+      // [N m] of the runtime model on the validation data (the static model's without a selection)
+      j["validation_rms"] = std::isfinite(c.rms) ? json_number(c.rms)
+                                                 : (r.validation ? json_number(r.validation->rms) : Json(nullptr));
       j["selection"] = runtime_choice_json(c, r);
       Json notes = Json::array();
       for (int k = 0; k < kNumFrictionParams; ++k) {
@@ -1139,10 +1149,10 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
                 "the lag T_L [s] fitted jointly with the static part (scored as frictional_memory)");
     a->add_flag("--dynamic", cmd->fit_dynamic, "Fit every dynamic model (--lugre --maxwell-slip --memory)");
     a->add_option("--feed-forward", cmd->feed_forward,
-                  "Runtime model the output file carries: auto (the frictional memory where it was fitted and "
-                  "scores a lower validation RMS than the static model, else static), static, or memory (needs "
-                  "--memory)")
-        ->check(CLI::IsMember({"auto", "static", "memory"}))
+                  "Runtime model the output file carries (runtime_model): auto (of static B.4, simplified 6.13 "
+                  "and, where fitted, frictional memory, the lowest validation RMS; static without validation "
+                  "data), static, simplified, or memory (needs --memory)")
+        ->check(CLI::IsMember({"auto", "static", "simplified", "memory"}))
         ->capture_default_str();
     a->add_option("--position-model", cmd->position_model,
                   "Opt-in term for a RIGID-BODY-MODEL error (not friction), fitted jointly with each model: "

@@ -385,8 +385,9 @@ struct CheckConfigCmd {
                  t.friction.empty() ? "no" : "yes", t.smc.is_null() ? "no" : "yes");
       for (const auto& f : t.friction)
         fmt::print("  friction joint {} runtime feed-forward {}{}\n", f.joint, f.runtime_model,
-                   f.memory_time > 0 ? fmt::format(" (static part driven by a velocity lag T_L = {:.4g} s)", f.memory_time)
-                                     : std::string(" (B.4)/(B.7) at the measured velocity"));
+                   f.memory_time > 0 ? fmt::format(" ((B.4)/(B.7) driven by a velocity lag T_L = {:.4g} s)", f.memory_time)
+                   : f.runtime_model == "simplified_613" ? std::string(" ((6.13) at the measured velocity)")
+                                                         : std::string(" ((B.4)/(B.7) at the measured velocity)"));
       if (!checks.empty())
         fmt::print("  smc gain checks  sufficient conditions (a failed one is a warning, not exit 4):\n");
       for (const auto& c : checks) {

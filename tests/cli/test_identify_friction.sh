@@ -317,7 +317,8 @@ import json, sys
 j = json.load(open(sys.argv[1]))['friction']['joints'][0]
 lag, sel = j['velocity_lag'], j['selection']
 assert abs(lag['time_constant'] - 0.03) <= 0.0015 and lag['units'] == 's', lag
-assert sel['runtime_model'] == 'frictional_memory' and sel['held_out'] and sel['best_runs_at_runtime'], sel
+assert j['runtime_model'] == sel['runtime_model'] == 'frictional_memory' and sel['held_out'], sel
+assert sel['best_runs_at_runtime'], sel
 assert j['validation_rms'] == sel['rms'] < 0.5 * sel['static_b4_rms'], (j['validation_rms'], sel)
 PY
 expect_exit 0 $TT check-config mem_tun.json --json
@@ -330,8 +331,12 @@ expect_grep "runtime feed-forward frictional_memory" out.txt
 expect_exit 0 $TT identify friction --log memory.csv --inertia $J --memory --feed-forward static -o mem_static.json
 /usr/bin/python3 -c "
 import json; j=json.load(open('mem_static.json'))['friction']['joints'][0]
-assert 'velocity_lag' not in j and j['selection']['runtime_model'] == 'static_b4', j['selection']
+assert 'velocity_lag' not in j and j['runtime_model'] == j['selection']['runtime_model'] == 'static_b4', j['selection']
 assert j['selection']['best'] == 'frictional_memory' and not j['selection']['best_runs_at_runtime'], j['selection']"
+expect_exit 0 $TT identify friction --log memory.csv --inertia $J --memory --feed-forward simplified -o mem_simple.json
+/usr/bin/python3 -c "
+import json; j=json.load(open('mem_simple.json'))['friction']['joints'][0]
+assert 'velocity_lag' not in j and j['runtime_model'] == 'simplified_613', j['selection']"
 expect_exit 2 $TT identify friction --log memory.csv --inertia $J --feed-forward memory -o mem_refused.json
 expect_grep "feed-forward memory needs" err.txt
 test ! -e mem_refused.json || { echo "FAIL: a refused run left an output file"; exit 1; }

@@ -50,6 +50,33 @@ assert models["static_b4"]["rms"] < 0.5 * rms_tau, (models["static_b4"]["rms"], 
 assert j["consistency"]["position_term_suspect"], j["consistency"]
 PY
 
+# What the tuning file carries on this real joint (--dynamic, held out on the other log): the
+# runtime model with the lowest held-out RMS among those the feed-forward runs, recomputed here
+# from validation.models; a frictional memory whose lag ended on a bound is not one of them; the
+# stated validation_rms is that model's.
+expect_exit 0 $TT identify friction --log $R/tiago_arm1/arm1_fit.csv --inertia 0 \
+  --validate $R/tiago_arm1/arm1_validation.csv --dynamic --json --tuning $SRC/data/replay/tuning.json -o tiago_ff.json
+/usr/bin/python3 - out.txt tiago_ff.json <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))["joints"][0]
+f = json.load(open(sys.argv[2]))["friction"]["joints"][0]
+rms = {m["name"]: m["rms"] for m in j["validation"]["models"]}
+runnable = ["static_b4", "simplified_613"]
+if not j["frictional_memory"]["at_bound"]:
+    runnable.append("frictional_memory")
+want = min(runnable, key=lambda n: rms[n])
+assert f["runtime_model"] == want == j["feed_forward"]["runtime_model"], (f["runtime_model"], want, rms)
+assert f["validation_rms"] == rms[want], (f["validation_rms"], rms[want])
+assert ("velocity_lag" in f) == (want == "frictional_memory"), f.keys()
+sel = f["selection"]
+assert sel["best"] == j["validation"]["best"] and sel["best_runs_at_runtime"] == (sel["best"] == want), sel
+print("TIAGo runtime model", want, rms[want], "N m held out; best of all", sel["best"], sel["best_rms"])
+PY
+expect_exit 0 $TT check-config tiago_ff.json --json
+/usr/bin/python3 -c "
+import json; c=json.load(open('out.txt'))['friction_feed_forward'][0]; f=json.load(open('tiago_ff.json'))['friction']['joints'][0]
+assert c['runtime_model'] == f['runtime_model'], (c, f['runtime_model'])"
+
 # --- actuator: Dynamixel XL330 on a pendulum, goal_position -> position, time stamps jittered
 # (median 5.3 ms): refused without --resample, identified on a 5 ms grid.
 B=$R/bam_xl330

@@ -196,6 +196,26 @@ TEST(Factory, BuildsEveryConfiguredController) {
   // Without "velocity_lag" the runtime model is the static curve itself.
   EXPECT_FALSE(c.friction[0].runtime.has_memory());
   EXPECT_EQ(c.friction[0].step(0.0, 1.0), c.friction[0].torque(0.0, 1.0));
+  // runtime_model simplified_613: the runtime model is the simplified curve (6.13).
+  {
+    Tuning ts = base_tuning();
+    ts.friction[0].runtime_model = "simplified_613";
+    Controllers cs = build_controllers(ts, "s.json");
+    EXPECT_EQ(cs.friction[0].runtime.curve(), tc::FrictionCurve::kSimplified);
+    for (double qd : {-1.0, -0.0005, 0.0, 0.0007, 2.0})
+      EXPECT_EQ(cs.friction[0].step(0.3, qd), cs.friction[0].torque_simplified(qd)) << qd;
+  }
+  // A Tuning built in code with a lag its runtime model would not run is refused, naming the key.
+  {
+    Tuning tb = base_tuning();
+    tb.friction[0].memory_time = 0.03;  // runtime_model left at static_b4
+    try {
+      build_controllers(tb, "b.json");
+      ADD_FAILURE() << "accepted a velocity lag on static_b4";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.where().json_path, "/friction/joints/0/runtime_model");
+    }
+  }
 
   // profile L by default, and a file without "smc" builds no sliding controller
   Tuning u = base_tuning();

@@ -210,6 +210,17 @@ TEST(TuningFile, Rejections) {
     d["friction"]["joints"][0]["selection"] = "frictional_memory";
     expect_rejected(d, "/friction/joints/0/selection");
   }
+  for (const char* m : {"lugre", "frictional_memory"}) {  // unknown; memory without its lag
+    Json d = good;
+    d["friction"]["joints"][0]["runtime_model"] = m;
+    expect_rejected(d, "/friction/joints/0/runtime_model");
+  }
+  {
+    Json d = good;  // a lag that the named model would not run
+    d["friction"]["joints"][0]["velocity_lag"] = {{"time_constant", 0.03}};
+    d["friction"]["joints"][0]["runtime_model"] = "static_b4";
+    expect_rejected(d, "/friction/joints/0/runtime_model");
+  }
 }
 
 TEST(TuningFile, FrictionVelocityLagRoundTripsAndSelectsTheRuntimeModel) {
@@ -219,6 +230,7 @@ TEST(TuningFile, FrictionVelocityLagRoundTripsAndSelectsTheRuntimeModel) {
   EXPECT_EQ(t.friction[0].runtime_model, "static_b4");
   EXPECT_FALSE(tuning_to_json(t)["friction"]["joints"][0].contains("velocity_lag"));
   t.friction[0].memory_time = 0.031;
+  t.friction[0].runtime_model = "frictional_memory";
   const Json j = tuning_to_json(t);
   EXPECT_EQ(j["friction"]["joints"][0]["velocity_lag"]["time_constant"], 0.031);
   const auto p = (std::filesystem::temp_directory_path() / ("teletune_lag_" + std::to_string(::getpid()) + ".json")).string();
@@ -229,6 +241,17 @@ TEST(TuningFile, FrictionVelocityLagRoundTripsAndSelectsTheRuntimeModel) {
   EXPECT_EQ(u.friction[0].memory_time, 0.031);
   EXPECT_EQ(u.friction[0].runtime_model, "frictional_memory");
   EXPECT_EQ(tuning_to_json(u).dump(), j.dump());
+  // A file without "runtime_model" (before it existed): frictional_memory from its velocity_lag.
+  Json old = j;
+  old["friction"]["joints"][0].erase("runtime_model");
+  EXPECT_EQ(tuning_from_json(old, "old.json").friction[0].runtime_model, "frictional_memory");
+  old["friction"]["joints"][0].erase("velocity_lag");
+  EXPECT_EQ(tuning_from_json(old, "old.json").friction[0].runtime_model, "static_b4");
+  // simplified_613 round-trips.
+  Tuning s = u;
+  s.friction[0].memory_time = 0.0;
+  s.friction[0].runtime_model = "simplified_613";
+  EXPECT_EQ(tuning_from_json(tuning_to_json(s), "s.json").friction[0].runtime_model, "simplified_613");
 }
 
 TEST(TuningFile, AddSectionKeepsHistoryAndRefusesToOverwriteInput) {

@@ -201,6 +201,7 @@ TEST(FrictionMemory, WhatIsValidatedIsWhatTheFactoryRuns) {
   f.model = jf.model;
   f.simplified = st.simple;
   f.memory_time = jf.memory_time;
+  f.runtime_model = "frictional_memory";
   t.friction.push_back(f);
   const std::string path = (std::filesystem::temp_directory_path() /
                             ("teletune_memory_chain_" + std::to_string(::getpid()) + ".json")).string();

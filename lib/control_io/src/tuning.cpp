@@ -175,7 +175,7 @@ std::vector<FrictionJoint> read_friction(const JsonView& sec) {
   for (std::size_t i = 0; i < joints.size(); ++i) {
     JsonView j = joints.at(i);
     j.only_keys({"joint", "positive", "negative", "q_o", "qd_threshold", "simplified", "validation_rms",
-                 "not_identified", "std", "velocity_lag", "selection"});
+                 "not_identified", "std", "velocity_lag", "runtime_model", "selection"});
     FrictionJoint f;
     f.joint = (j.has("joint") && !j.json()["joint"].is_null()) ? j.integer("joint") : static_cast<int>(i) + 1;
     f.model.positive = read_side(j.at("positive"), false);
@@ -205,6 +205,20 @@ std::vector<FrictionJoint> read_friction(const JsonView& sec) {
         lag.fail(fmt::format("expected a lag 0 < T_L <= 10 s, got {}", T), "time_constant");
       f.memory_time = T;
       f.runtime_model = "frictional_memory";
+    }
+    if (j.has("runtime_model")) {
+      const Json& rm = j.json()["runtime_model"];
+      const std::string m = rm.is_string() ? rm.get<std::string>() : std::string();
+      if (m != "static_b4" && m != "simplified_613" && m != "frictional_memory")
+        j.fail(fmt::format("expected \"static_b4\", \"simplified_613\" or \"frictional_memory\", got {}", rm.dump()),
+               "runtime_model");
+      if ((m == "frictional_memory") != (f.memory_time > 0))
+        j.fail(m == "frictional_memory" ? "frictional_memory needs \"velocity_lag\": {\"time_constant\": T_L}"
+                                        : fmt::format("\"velocity_lag\" is only run by frictional_memory, not {}", m),
+               "runtime_model");
+      if (m == "simplified_613" && !j.has("simplified"))
+        j.fail("simplified_613 needs the \"simplified\" model", "runtime_model");
+      f.runtime_model = m;
     }
     if (j.has("selection") && !j.json()["selection"].is_object()) j.fail("expected an object", "selection");
     if (j.has("not_identified")) {
@@ -351,6 +365,7 @@ Json tuning_to_json(const Tuning& t) {
                {"qd_threshold", f.qd_threshold_simple}}},
              {"not_identified", f.not_identified}};
       if (f.memory_time > 0) e["velocity_lag"] = {{"time_constant", f.memory_time}, {"units", "s"}};
+      e["runtime_model"] = f.runtime_model;
       arr.push_back(e);
     }
     j["friction"] = {{"model", "B.7"}, {"joints", arr}};

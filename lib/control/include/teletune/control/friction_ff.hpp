@@ -135,19 +135,27 @@ class VelocityLag {
   bool primed_ = false;
 };
 
-/// The runtime friction feed-forward of one joint: the full model (B.4)/(B.7) at the velocity
-/// through the lag (frictional memory), or at the velocity itself when T_L = 0 (static model).
+/// Which curve a FrictionCompensator evaluates.
+enum class FrictionCurve : int {
+  kFull = 0,        ///< (B.4) with the smoothing (B.7): friction_torque
+  kSimplified = 1,  ///< (6.13): friction_torque_simplified (kappa, tau_c, qd_threshold only)
+};
+
+/// The runtime friction feed-forward of one joint: the curve at the velocity through the lag
+/// (frictional memory), or at the velocity itself when T_L = 0 (the static or simplified model).
 /// Non-finite q or qd: returns 0 (no feed-forward) and leaves the lag's state unchanged.
 class FrictionCompensator {
  public:
   FrictionCompensator() noexcept = default;
-  FrictionCompensator(const FrictionModel& model, double memory_time, double sample_time) noexcept
-      : model_(model), lag_(memory_time, sample_time) {}
+  FrictionCompensator(const FrictionModel& model, double memory_time, double sample_time,
+                      FrictionCurve curve = FrictionCurve::kFull) noexcept
+      : model_(model), lag_(memory_time, sample_time), curve_(curve) {}
 
   /// Friction torque [N m] after a step of h [s] (h <= 0 or non-finite: the sample time).
   double step(double q, double qd, double h) noexcept {
     if (!std::isfinite(q) || !std::isfinite(qd)) return 0.0;
-    return friction_torque(model_, q, lag_.update(qd, h));
+    const double v = lag_.update(qd, h);
+    return curve_ == FrictionCurve::kSimplified ? friction_torque_simplified(model_, v) : friction_torque(model_, q, v);
   }
   /// Friction torque [N m] after one sample time.
   double step(double q, double qd) noexcept { return step(q, qd, lag_.nominal_step()); }
@@ -156,10 +164,12 @@ class FrictionCompensator {
   const FrictionModel& model() const noexcept { return model_; }
   double memory_time() const noexcept { return lag_.time_constant(); }
   bool has_memory() const noexcept { return lag_.time_constant() > 0; }
+  FrictionCurve curve() const noexcept { return curve_; }
 
  private:
   FrictionModel model_;
   VelocityLag lag_;
+  FrictionCurve curve_ = FrictionCurve::kFull;
 };
 
 }  // namespace teletune::control

@@ -138,9 +138,10 @@ struct FrictionFeedForward {
   int joint = 1;
   control::FrictionModel model;       ///< (B.4) with smoothing (B.7)
   control::FrictionModel simplified;  ///< (6.13)
-  /// The model the file selected for run time: `model` driven by the velocity through its lag
-  /// ("velocity_lag", frictional memory) when the file has one, else `model` itself; stepped at the
-  /// file's sample_time. This is what identification validated (ident::memory_friction runs it).
+  /// The model the file selected for run time ("runtime_model"): `model` driven by the velocity
+  /// through its lag ("velocity_lag", frictional memory), `model` itself (static_b4) or `simplified`
+  /// (simplified_613); stepped at the file's sample_time. This is what identification validated
+  /// (ident::memory_friction runs the same class).
   control::FrictionCompensator runtime;
   /// The selected runtime model, one step [N m] (non-finite q or qd: 0, the lag's state kept).
   double step(double q, double qd) noexcept { return runtime.step(q, qd); }

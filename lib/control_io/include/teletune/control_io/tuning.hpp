@@ -68,9 +68,12 @@ struct FrictionJoint {
   control::FrictionModel simplified;  ///< (6.13): kappa, tau_c per side (tau_s = tau_c, alpha = eta = 0)
   double qd_threshold_simple = 0.001; ///< (6.13) threshold [rad/s]
   /// Frictional memory ("velocity_lag": {"time_constant"}): the lag T_L [s] of the velocity that
-  /// drives `model` at run time (control::FrictionCompensator); 0 = none, the static model runs.
+  /// drives `model` at run time (control::FrictionCompensator); 0 = none.
   double memory_time = 0.0;
-  std::string runtime_model = "static_b4";  ///< "static_b4" or "frictional_memory" (from memory_time)
+  /// What the runtime feed-forward runs ("runtime_model"): "static_b4" (`model`), "simplified_613"
+  /// (`simplified`) or "frictional_memory" (`model` through the lag). Absent in the file:
+  /// frictional_memory with a velocity_lag, else static_b4.
+  std::string runtime_model = "static_b4";
   std::vector<std::string> not_identified;  ///< parameters the log could not identify
 };
 
