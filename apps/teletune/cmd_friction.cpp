@@ -234,8 +234,11 @@ struct IdentifyFrictionCmd {
       double dt = sample_time.value_or(0.0);
       bool have_t = !sample_time && std::find(t.names.begin(), t.names.end(), col(tcol, j)) != t.names.end();
       if (have_t) {
+        // One pass: the steps for the sampling report (median, jitter), stopped where time does not
+        // increase; the column itself is then moved into d.t where only this joint reads it.
         const auto& tc = t.column(col(tcol, j));
         std::vector<double> steps;
+        steps.reserve(tc.size());
         for (std::size_t i = 1; i < tc.size(); ++i) {
           if (!(tc[i] > tc[i - 1])) {
             if (need_dt || dynamic())
@@ -250,20 +253,17 @@ struct IdentifyFrictionCmd {
           }
           steps.push_back(tc[i] - tc[i - 1]);
         }
-      }
-      if (have_t) {
-        const auto& tc = t.column(col(tcol, j));
-        std::vector<double> steps;
-        for (std::size_t i = 1; i < tc.size(); ++i) steps.push_back(tc[i] - tc[i - 1]);
-        const auto [mn, mx] = std::minmax_element(steps.begin(), steps.end());
-        L.min_step = *mn;
-        L.max_step = *mx;
-        L.steps = steps.size();
-        std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
-        dt = steps[steps.size() / 2];
-        L.max_jitter = std::max(L.max_step - dt, dt - L.min_step);
-        L.time_column = col(tcol, j);
-        d.t = tc;
+        if (have_t) {
+          const auto [mn, mx] = std::minmax_element(steps.begin(), steps.end());
+          L.min_step = *mn;
+          L.max_step = *mx;
+          L.steps = steps.size();
+          std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+          dt = steps[steps.size() / 2];
+          L.max_jitter = std::max(L.max_step - dt, dt - L.min_step);
+          L.time_column = col(tcol, j);
+          d.t = take(col(tcol, j));
+        }
       } else if (need_dt || dynamic()) {
         if (!sample_time)
           throw InputError({file}, fmt::format("no time column '{}' (give --time COL or --sample-time T)", col(tcol, j)));
