@@ -64,6 +64,25 @@ T* opt_ptr(std::optional<T>& o) {
   return o ? &*o : nullptr;
 }
 
+// What the master and slave sliding-mode controllers share beside step(): reset, target, outputs.
+template <class C>
+void def_device_smc(py::class_<C>& cls) {
+  cls.def("reset", &C::reset)
+      .def(
+          "set_target",
+          [](C& c, double ms, double bs, double ks) { return c.set_target(teletune::control::ImpedanceTarget{ms, bs, ks}); },
+          py::arg("mbar"), py::arg("bbar"), py::arg("kbar"))
+      .def("force", &C::force)
+      .def("v", &C::v)
+      .def("v_eq", &C::v_eq)
+      .def("Sigma", &C::Sigma)
+      .def_property_readonly("predictive", &C::predictive)
+      .def("target", [](const C& c) {
+        const auto& t = c.target();
+        return py::make_tuple(t.mbar, t.bbar, t.kbar);
+      }, "The desired impedance (mbar [kg], bbar [N s/m], kbar [N/m]).");
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_controllers, m) {
@@ -74,51 +93,26 @@ PYBIND11_MODULE(_controllers, m) {
       .value("saturated", teletune::control::StepStatus::kSaturated)
       .value("model_fault", teletune::control::StepStatus::kModelFault);
 
-  auto target = [](double ms, double bs, double ks) { return teletune::control::ImpedanceTarget{ms, bs, ks}; };
-  py::class_<MasterSmcController>(m, "MasterSmc")
-      .def(
+  py::class_<MasterSmcController> master_smc(m, "MasterSmc");
+  master_smc.def(
           "step",
           [](MasterSmcController& c, double x, double xd, double fh, double fe_d) {
             return c.step(teletune::control::MasterSignals{x, xd, fh, fe_d});
           },
           py::arg("x"), py::arg("xd"), py::arg("fh"), py::arg("fe_d"),
           "One sample: master position x [m], speed xd [m/s], operator force fh [N], delayed environment "
-          "force fe_d [N]; returns the StepStatus. The command is force().")
-      .def("reset", &MasterSmcController::reset)
-      .def(
-          "set_target", [target](MasterSmcController& c, double ms, double bs, double ks) { return c.set_target(target(ms, bs, ks)); },
-          py::arg("mbar"), py::arg("bbar"), py::arg("kbar"))
-      .def("force", &MasterSmcController::force)
-      .def("v", &MasterSmcController::v)
-      .def("v_eq", &MasterSmcController::v_eq)
-      .def("Sigma", &MasterSmcController::Sigma)
-      .def_property_readonly("predictive", &MasterSmcController::predictive)
-      .def("target", [](const MasterSmcController& c) {
-        const auto& t = c.target();
-        return py::make_tuple(t.mbar, t.bbar, t.kbar);
-      }, "The desired impedance (mbar [kg], bbar [N s/m], kbar [N/m]).");
-  py::class_<SlaveSmcController>(m, "SlaveSmc")
-      .def(
+          "force fe_d [N]; returns the StepStatus. The command is force().");
+  def_device_smc(master_smc);
+  py::class_<SlaveSmcController> slave_smc(m, "SlaveSmc");
+  slave_smc.def(
           "step",
           [](SlaveSmcController& c, double xs, double xsd, double xm_d, double xmd_d, double fh_d, double fe,
              double fe_dd) { return c.step(teletune::control::SlaveSignals{xs, xsd, xm_d, xmd_d, fh_d, fe, fe_dd}); },
           py::arg("xs"), py::arg("xsd"), py::arg("xm_d"), py::arg("xmd_d"), py::arg("fh_d"), py::arg("fe"),
           py::arg("fe_dd"),
           "One sample of the slave's measurements and the received master signals (SI units); returns the "
-          "StepStatus. The command is force().")
-      .def("reset", &SlaveSmcController::reset)
-      .def(
-          "set_target", [target](SlaveSmcController& c, double ms, double bs, double ks) { return c.set_target(target(ms, bs, ks)); },
-          py::arg("mbar"), py::arg("bbar"), py::arg("kbar"))
-      .def("force", &SlaveSmcController::force)
-      .def("v", &SlaveSmcController::v)
-      .def("v_eq", &SlaveSmcController::v_eq)
-      .def("Sigma", &SlaveSmcController::Sigma)
-      .def_property_readonly("predictive", &SlaveSmcController::predictive)
-      .def("target", [](const SlaveSmcController& c) {
-        const auto& t = c.target();
-        return py::make_tuple(t.mbar, t.bbar, t.kbar);
-      }, "The desired impedance (mbar [kg], bbar [N s/m], kbar [N/m]).");
+          "StepStatus. The command is force().");
+  def_device_smc(slave_smc);
   py::class_<teletune::control::PassivityObserver>(m, "PassivityObserver")
       .def("step", &teletune::control::PassivityObserver::step, py::arg("f_h"), py::arg("v_h"), py::arg("f_e"),
            py::arg("v_e"))

@@ -119,12 +119,12 @@ class OeCost final : public ceres::CostFunction {
           for (int i = 0; i < kParams; ++i) jac[0][k * kParams + static_cast<std::size_t>(i)] = grad[i];
         });
       else
-        simulate<double>(params[0], [&](std::size_t k, double out) { r[k] = out - y_[k]; });
+        simulate(params[0], [&](std::size_t k, double out) { r[k] = out - y_[k]; });
       return true;
     }
     if (!want_jac) {  // cost only: any residuals with the same sum of squares
       double ss = 0;
-      simulate<double>(params[0], [&](std::size_t k, double out) {
+      simulate(params[0], [&](std::size_t k, double out) {
         const double e = out - y_[k];
         ss += e * e;
       });
@@ -224,18 +224,13 @@ class OeCost final : public ceres::CostFunction {
   }
 
   /// Runs the model over the log, calling out(k, C x[k]) for each sample.
-  template <class T, class Out>
+  template <class Out>
   void simulate(const double* q, Out&& out) const {
-    T p[kParams];
-    for (int i = 0; i < kParams; ++i) {
-      p[i] = T(q[i]);
-      if constexpr (!std::is_same_v<T, double>) p[i].v[i] = 1.0;
-    }
-    Eigen::Matrix<T, N, N> Ad;
-    Eigen::Matrix<T, N, 1> Bd;
-    Eigen::Matrix<T, 1, N> C;
-    discretise<T, N>(p, Ts_, Ad, Bd, C);
-    Eigen::Matrix<T, N, 1> x = Eigen::Matrix<T, N, 1>::Zero();
+    Eigen::Matrix<double, N, N> Ad;
+    Eigen::Matrix<double, N, 1> Bd;
+    Eigen::Matrix<double, 1, N> C;
+    discretise<double, N>(q, Ts_, Ad, Bd, C);
+    Eigen::Matrix<double, N, 1> x = Eigen::Matrix<double, N, 1>::Zero();
     const long d = delay_;
     for (std::size_t k = 0; k < n_; ++k) {
       out(k, (C * x)(0, 0));
