@@ -325,8 +325,11 @@ struct IdentifyFrictionCmd {
       throw UsageError(fmt::format("--diff-bandwidth {} must be > 0 [rad/s] (or omitted: 0.1 pi/dt)", diff.bandwidth));
     opt.refine = !no_refine;
     if (fit_dynamic) fit_lugre = fit_gms = fit_memory = true;
-    if (feed_forward != "auto" && feed_forward != "static" && feed_forward != "simplified" && feed_forward != "memory")
-      throw UsageError(fmt::format("--feed-forward {}: expected auto, static, simplified or memory", feed_forward));
+    if (feed_forward != "auto" && feed_forward != "static" && feed_forward != "simplified" && feed_forward != "memory" &&
+        feed_forward != "lugre")
+      throw UsageError(fmt::format("--feed-forward {}: expected auto, static, simplified, memory or lugre", feed_forward));
+    if (feed_forward == "lugre" && !fit_lugre)
+      throw UsageError("--feed-forward lugre needs the LuGre fit (--lugre or --dynamic)");
     if (feed_forward == "memory" && !(fit_memory && opt.refine))
       throw UsageError("--feed-forward memory needs the frictional-memory fit (--memory or --dynamic, without --no-refine)");
     if (const std::string why = gms_opt.validate(); !why.empty()) throw UsageError("--gms-elements: " + why);
@@ -743,7 +746,14 @@ struct IdentifyFrictionCmd {
       if (!out_file.empty()) {
         const RuntimeChoice c = runtime_choice(r);
         fmt::print("  feed-forward in {}: {}{} ({}){}\n", out_file, c.name,
-                   c.memory() ? fmt::format(", T_L = {:.4g} s", r.memory_joint->memory_time) : std::string(), c.by,
+                   c.memory() ? fmt::format(", T_L = {:.4g} s", r.memory_joint->memory_time)
+                   : c.name == "lugre_joint"
+                       ? fmt::format(", sigma0 = {:.4g} N m/rad, sigma1 = {:.4g} N m s/rad", r.lugre_joint->lugre.sigma0,
+                                     r.lugre_joint->lugre.sigma1)
+                   : c.name == "lugre" ? fmt::format(", sigma0 = {:.4g} N m/rad, sigma1 = {:.4g} N m s/rad",
+                                                     r.lugre->params.sigma0, r.lugre->params.sigma1)
+                                       : std::string(),
+                   c.by,
                    !c.best.empty() && c.best != c.name
                        ? fmt::format("; the best model, {} ({:.4g} N m vs {:.4g}), is not run by the feed-forward",
                                      c.best, c.best_rms, c.rms)
@@ -916,6 +926,8 @@ struct IdentifyFrictionCmd {
     if (const auto* st = score("static_b4")) c.static_rms = st->rms;
     if (feed_forward == "memory" && r.memory_joint) {
       c.name = "frictional_memory", c.by = "--feed-forward memory";
+    } else if (feed_forward == "lugre" && (r.lugre_joint || r.lugre)) {
+      c.name = r.lugre_joint ? "lugre_joint" : "lugre", c.by = "--feed-forward lugre";
     } else if (feed_forward == "static" || feed_forward == "simplified") {
       c.name = feed_forward == "static" ? "static_b4" : "simplified_613";
       c.by = "--feed-forward " + feed_forward;
@@ -930,6 +942,14 @@ struct IdentifyFrictionCmd {
         left_out = fmt::format("; frictional memory left out: its lag T_L = {:.3g} s ended on a bound", r.memory_joint->memory_time);
       else
         candidates.push_back("frictional_memory");
+      if (r.lugre && r.lugre->at_bound)
+        left_out += fmt::format("; lugre left out: sigma0 = {:.3g} N m/rad ended on a bound", r.lugre->params.sigma0);
+      else if (r.lugre)
+        candidates.push_back("lugre");
+      if (r.lugre_joint && r.lugre_joint->at_bound)
+        left_out += fmt::format("; lugre_joint left out: sigma0 = {:.3g} N m/rad ended on a bound", r.lugre_joint->lugre.sigma0);
+      else if (r.lugre_joint)
+        candidates.push_back("lugre_joint");
       double best = kNaN;
       for (const auto& n : candidates)
         if (const auto* m = score(n.c_str()); m && !(m->rms >= best)) best = m->rms, c.name = n;
@@ -943,6 +963,8 @@ struct IdentifyFrictionCmd {
     Json j{{"runtime_model", c.name}, {"by", c.by}, {"rms", json_number(c.rms)}, {"static_b4_rms", json_number(c.static_rms)},
            {"held_out", c.held_out}};
     if (c.memory() && r.memory_joint) j["time_constant"] = json_number(r.memory_joint->memory_time);
+    if (c.name == "lugre_joint") j["sigma0"] = json_number(r.lugre_joint->lugre.sigma0), j["sigma1"] = json_number(r.lugre_joint->lugre.sigma1);
+    if (c.name == "lugre") j["sigma0"] = json_number(r.lugre->params.sigma0), j["sigma1"] = json_number(r.lugre->params.sigma1);
     if (!c.best.empty()) {
       j["best"] = c.best, j["best_rms"] = json_number(c.best_rms);
       j["best_runs_at_runtime"] = c.best == c.name;
@@ -960,9 +982,15 @@ struct IdentifyFrictionCmd {
       j["joint"] = r.joint ? Json(r.joint) : Json(nullptr);
       const RuntimeChoice c = runtime_choice(r);
       // The static part of the runtime model: the joint refit's, with its lag, for the memory.
-      Json m = model_json(c.memory() ? r.memory_joint->model : r.fit.model);
+      const bool lj = c.name == "lugre_joint", lg = c.name == "lugre";
+      Json m = model_json(c.memory() ? r.memory_joint->model : (lj ? r.lugre_joint->model : r.fit.model));
       for (auto& [k, v] : m.items()) j[k] = v;
       if (c.memory()) j["velocity_lag"] = {{"time_constant", json_number(r.memory_joint->memory_time)}, {"units", "s"}};
+      if (lj || lg) {
+        const LugreParams& p = lj ? r.lugre_joint->lugre : r.lugre->params;
+        j["lugre"] = {{"sigma0", json_number(p.sigma0)}, {"sigma1", json_number(p.sigma1)},
+                      {"units", "sigma0 N m/rad, sigma1 N m s/rad"}};
+      }
       j["runtime_model"] = c.name;
       j["simplified"] = simple_json(r.fit.simple);
       // [N m] of the runtime model on the validation data (the static model's without a selection)
@@ -1150,9 +1178,10 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
     a->add_flag("--dynamic", cmd->fit_dynamic, "Fit every dynamic model (--lugre --maxwell-slip --memory)");
     a->add_option("--feed-forward", cmd->feed_forward,
                   "Runtime model the output file carries (runtime_model): auto (of static B.4, simplified 6.13 "
-                  "and, where fitted, frictional memory, the lowest validation RMS; static without validation "
-                  "data), static, simplified, or memory (needs --memory)")
-        ->check(CLI::IsMember({"auto", "static", "simplified", "memory"}))
+                  "and, where fitted, frictional memory and LuGre, the lowest validation RMS; a dynamic model "
+                  "whose parameter ended on a bound left out; static without validation data), static, "
+                  "simplified, memory (needs --memory) or lugre (needs --lugre; the joint refit where done)")
+        ->check(CLI::IsMember({"auto", "static", "simplified", "memory", "lugre"}))
         ->capture_default_str();
     a->add_option("--position-model", cmd->position_model,
                   "Opt-in term for a RIGID-BODY-MODEL error (not friction), fitted jointly with each model: "

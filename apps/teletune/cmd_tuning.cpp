@@ -359,7 +359,8 @@ struct CheckConfigCmd {
       j["sections"] = {{"actuator", !t.actuator.empty()}, {"friction", !t.friction.empty()}, {"smc", !t.smc.is_null()}};
       Json fr = Json::array();
       for (const auto& f : t.friction)
-        fr.push_back({{"joint", f.joint}, {"runtime_model", f.runtime_model}, {"velocity_lag", json_number(f.memory_time)}});
+        fr.push_back({{"joint", f.joint}, {"runtime_model", f.runtime_model}, {"velocity_lag", json_number(f.memory_time)},
+                      {"lugre_sigma0", json_number(f.lugre_sigma0)}, {"lugre_sigma1", json_number(f.lugre_sigma1)}});
       j["friction_feed_forward"] = fr;
       Json sc = Json::array();
       for (const auto& c : checks)
@@ -386,6 +387,8 @@ struct CheckConfigCmd {
       for (const auto& f : t.friction)
         fmt::print("  friction joint {} runtime feed-forward {}{}\n", f.joint, f.runtime_model,
                    f.memory_time > 0 ? fmt::format(" ((B.4)/(B.7) driven by a velocity lag T_L = {:.4g} s)", f.memory_time)
+                   : f.lugre_sigma0 > 0 ? fmt::format(" (LuGre on (B.4), driven by the position: sigma0 = {:.4g} N m/rad, "
+                                                      "sigma1 = {:.4g} N m s/rad)", f.lugre_sigma0, f.lugre_sigma1)
                    : f.runtime_model == "simplified_613" ? std::string(" ((6.13) at the measured velocity)")
                                                          : std::string(" ((B.4)/(B.7) at the measured velocity)"));
       if (!checks.empty())

@@ -341,6 +341,9 @@ expect_exit 2 $TT identify friction --log memory.csv --inertia $J --feed-forward
 expect_grep "feed-forward memory needs" err.txt
 test ! -e mem_refused.json || { echo "FAIL: a refused run left an output file"; exit 1; }
 expect_exit 2 $TT identify friction --log memory.csv --inertia $J --memory --feed-forward lugre -o mem_refused.json
+expect_grep "feed-forward lugre needs" err.txt
+expect_exit 2 $TT identify friction --log memory.csv --inertia $J --memory --feed-forward bogus -o mem_refused.json
+test ! -e mem_refused.json || { echo "FAIL: a refused run left an output file"; exit 1; }
 # --dynamic fits it too; without --memory/--dynamic there is no such key.
 expect_exit 0 $TT identify friction --log $D/torque_j7.csv --inertia $J --dynamic --json
 /usr/bin/python3 -c "

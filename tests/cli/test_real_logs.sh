@@ -64,14 +64,33 @@ rms = {m["name"]: m["rms"] for m in j["validation"]["models"]}
 runnable = ["static_b4", "simplified_613"]
 if not j["frictional_memory"]["at_bound"]:
     runnable.append("frictional_memory")
+if not j["lugre"]["at_bound"]:
+    runnable.append("lugre")
+if not j["lugre"]["joint"]["at_bound"]:
+    runnable.append("lugre_joint")
 want = min(runnable, key=lambda n: rms[n])
 assert f["runtime_model"] == want == j["feed_forward"]["runtime_model"], (f["runtime_model"], want, rms)
 assert f["validation_rms"] == rms[want], (f["validation_rms"], rms[want])
 assert ("velocity_lag" in f) == (want == "frictional_memory"), f.keys()
+assert ("lugre" in f) == want.startswith("lugre"), f.keys()
 sel = f["selection"]
 assert sel["best"] == j["validation"]["best"] and sel["best_runs_at_runtime"] == (sel["best"] == want), sel
 print("TIAGo runtime model", want, rms[want], "N m held out; best of all", sel["best"], sel["best_rms"])
 PY
+# In-sample (--validate the fitting log) a LuGre model is the written one here: its sigmas are in
+# the file and check-config reads them back as the runtime model.
+expect_exit 0 $TT identify friction --log $R/tiago_arm1/arm1_fit.csv --inertia 0 \
+  --validate $R/tiago_arm1/arm1_fit.csv --dynamic --json --tuning $SRC/data/replay/tuning.json -o tiago_in.json
+/usr/bin/python3 - out.txt tiago_in.json <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))["joints"][0]
+f = json.load(open(sys.argv[2]))["friction"]["joints"][0]
+assert f["runtime_model"] in ("lugre", "lugre_joint"), f["selection"]
+src = j["lugre"]["joint"] if f["runtime_model"] == "lugre_joint" else j["lugre"]
+assert f["lugre"]["sigma0"] == src["sigma0"] and f["lugre"]["sigma1"] == src["sigma1"], (f["lugre"], src)
+PY
+expect_exit 0 $TT check-config tiago_in.json
+expect_grep "runtime feed-forward lugre" out.txt
 expect_exit 0 $TT check-config tiago_ff.json --json
 /usr/bin/python3 -c "
 import json; c=json.load(open('out.txt'))['friction_feed_forward'][0]; f=json.load(open('tiago_ff.json'))['friction']['joints'][0]

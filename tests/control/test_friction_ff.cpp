@@ -198,3 +198,71 @@ TEST(FrictionMemoryFF, NonFiniteInputGivesZeroAndKeepsTheState) {
   tc::VelocityLag fresh(T, h);
   EXPECT_EQ(c.step(0.0, 0.9), tc::friction_torque(m, 0.0, fresh.update(0.9)));
 }
+
+// Position-driven LuGre at run time (PositionLugre).
+TEST(PositionLugreFF, SteadySlidingIsTheStaticModelAndTheBristleLawIsExact) {
+  const auto m = table_b1();
+  const double h = 0.001, sigma0 = 200.0;
+  tc::PositionLugre lg(m, sigma0, 0.0, h);
+  // Constant speed 0.3 rad/s for 2 s: the bristles saturate (s -> 1), the torque is (B.4) of the
+  // positive branch (no smoothing: far above qd_threshold).
+  double q = 0.0, tau = 0.0;
+  for (int k = 0; k < 2000; ++k, q += 0.3 * h) tau = lg.step(q, 0.3);
+  EXPECT_NEAR(lg.state(), 1.0, 1e-12);
+  EXPECT_NEAR(tau, tc::friction_torque(m, q - 0.3 * h, 0.3), 1e-12);
+  // Brute force of ds/d|x| = (sgn(dx) - s) / delta: a symmetric model without spring or Stribeck
+  // (D = g constant, M = 0 at qd = 0) stepped by tiny increments, against fine Euler in x.
+  tc::FrictionModel c;
+  c.positive = {0.0, 0.2, 0.2, 0.0, 0.0};
+  c.negative = {0.0, -0.2, -0.2, 0.0, 0.0};
+  c.qd_threshold = 0.0;
+  tc::PositionLugre b(c, sigma0, 0.0, h);
+  b.reset(-0.5);
+  const double delta = 0.2 / sigma0;
+  double s = -0.5, x = 0.0;
+  b.step(x, 0.0);
+  for (int k = 0; k < 400; ++k) {
+    const double dq = (k < 250 ? 1.0 : -1.0) * 2e-5;  // a reversal at k = 250
+    x += dq;
+    const double sg = dq > 0 ? 1.0 : -1.0, dx = std::fabs(dq) / 100;  // RK4 in the travel |x|, 100 substeps
+    auto f = [&](double y) { return (sg - y) / delta; };
+    for (int i = 0; i < 100; ++i) {
+      const double k1 = f(s), k2 = f(s + 0.5 * dx * k1), k3 = f(s + 0.5 * dx * k2), k4 = f(s + dx * k3);
+      s += dx / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    ASSERT_NEAR(b.step(x, 0.0), 0.2 * s, 1e-9) << k;
+  }
+}
+
+TEST(PositionLugreFF, DampingIsTheBackwardDifferenceAndBadInputIsSafe) {
+  const auto m = table_b1();
+  const double h = 0.002, sigma0 = 150.0, sigma1 = 0.8;
+  tc::PositionLugre with(m, sigma0, sigma1, h), without(m, sigma0, 0.0, h);
+  double s_prev = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    const double t = k * h, q = 0.01 * std::sin(3 * t), qd = 0.03 * std::cos(3 * t);
+    const double a = with.step(q, qd), b = without.step(q, qd);
+    double M, D;
+    tc::detail::branch_mid_gap(m, q, qd, M, D);
+    const double delta = tc::detail::gap_floor(D) / sigma0;
+    ASSERT_EQ(with.state(), without.state());
+    ASSERT_NEAR(a - b, k == 0 ? 0.0 : sigma1 * delta * (with.state() - s_prev) / h, 1e-12) << k;
+    s_prev = with.state();
+  }
+  // Non-finite input: 0, and the state is kept (the next good sample continues from it).
+  tc::PositionLugre ref = with;
+  for (double bad : {double(NAN), double(INFINITY)}) {
+    EXPECT_EQ(with.step(bad, 0.1), 0.0);
+    EXPECT_EQ(with.step(0.0, bad), 0.0);
+  }
+  EXPECT_EQ(with.step(0.02, 0.01), ref.step(0.02, 0.01));
+  // reset(s0) clamps; the compensator forwards to it.
+  with.reset(3.0);
+  with.step(0.0, 0.0);
+  EXPECT_EQ(with.state(), 1.0);
+  tc::FrictionCompensator fc = tc::FrictionCompensator::lugre(m, sigma0, sigma1, h);
+  tc::PositionLugre direct(m, sigma0, sigma1, h);
+  for (int k = 0; k < 50; ++k) ASSERT_EQ(fc.step(0.001 * k, 0.5), direct.step(0.001 * k, 0.5));
+  EXPECT_TRUE(fc.has_lugre());
+  EXPECT_EQ(fc.step(NAN, 0.0), 0.0);
+}

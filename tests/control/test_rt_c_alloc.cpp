@@ -254,6 +254,7 @@ TEST(RtCAlloc, EstimatorsAndFeedForward) {
   fm.positive = {0.0214, 0.1386, 0.1714, 4.0, 0.0183};
   fm.negative = {0.0253, -0.1008, -0.1870, 4.0, 0.0147};
   FrictionCompensator ffm(fm, 0.03, 0.004);
+  FrictionCompensator ffl = FrictionCompensator::lugre(fm, 300.0, 0.5, 0.004);
   MomentumObserver<3> mo({});
   Planar arm;
   Eigen::Matrix3d B, C;
@@ -270,7 +271,8 @@ TEST(RtCAlloc, EstimatorsAndFeedForward) {
       dd.step(sig(k, 1));
       sd.step(sig(k, 2));
       sink += dd.derivative() + sd.derivative() + friction_torque(fm, sig(k, 0), 0.01 * sig(k, 1)) +
-              friction_torque_simplified(fm, 0.01 * sig(k, 2)) + ffm.step(sig(k, 0), 0.01 * sig(k, 3));
+              friction_torque_simplified(fm, 0.01 * sig(k, 2)) + ffm.step(sig(k, 0), 0.01 * sig(k, 3)) +
+              ffl.step(sig(k, 0), 0.01 * sig(k, 3));
       q << sig(k, 0), sig(k, 1), sig(k, 2);
       qd << sig(k, 3), sig(k, 4), sig(k, 5);
       arm.inertia(q, B);

@@ -99,6 +99,7 @@ TEST(RtSafety, NoAllocationInAnyStep) {
   fm.positive = {0.0214, 0.1386, 0.1714, 4.0, 0.0183};
   fm.negative = {0.0253, -0.1008, -0.1870, 4.0, 0.0147};
   tc::FrictionCompensator ffm(fm, 0.03, 0.004);
+  tc::FrictionCompensator ffl = tc::FrictionCompensator::lugre(fm, 300.0, 0.5, 0.004);
   tc::MasterImpedanceController mi({});
   tc::SlaveImpedanceController si({});
   tc::MasterSmcConfig smc_cfg;
@@ -136,7 +137,7 @@ TEST(RtSafety, NoAllocationInAnyStep) {
       sd.step(b);
       sink += dd.derivative() + sd.derivative();
       sink += tc::friction_torque(fm, a, 0.01 * b) + tc::friction_torque_simplified(fm, 0.01 * c) +
-              ffm.step(a, 0.01 * d);
+              ffm.step(a, 0.01 * d) + ffl.step(a, 0.01 * d);
       const tc::MasterSignals ms{a, b, c, d};
       const tc::SlaveSignals ss{a, b, c, d, a * b, c * d, a - d};
       mi.step(ms);

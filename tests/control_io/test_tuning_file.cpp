@@ -216,6 +216,18 @@ TEST(TuningFile, Rejections) {
     expect_rejected(d, "/friction/joints/0/runtime_model");
   }
   {
+    Json d = good;  // LuGre parameters without the model that runs them, and the reverse
+    d["friction"]["joints"][0]["lugre"] = {{"sigma0", 100.0}, {"sigma1", 0.1}};
+    expect_rejected(d, "/friction/joints/0/runtime_model");
+    d["friction"]["joints"][0]["runtime_model"] = "static_b4";
+    expect_rejected(d, "/friction/joints/0/runtime_model");
+    d["friction"]["joints"][0]["lugre"]["sigma0"] = -1.0;
+    d["friction"]["joints"][0]["runtime_model"] = "lugre_joint";
+    expect_rejected(d, "/friction/joints/0/lugre/sigma0");
+    d["friction"]["joints"][0].erase("lugre");
+    expect_rejected(d, "/friction/joints/0/runtime_model");
+  }
+  {
     Json d = good;  // a lag that the named model would not run
     d["friction"]["joints"][0]["velocity_lag"] = {{"time_constant", 0.03}};
     d["friction"]["joints"][0]["runtime_model"] = "static_b4";
@@ -252,6 +264,14 @@ TEST(TuningFile, FrictionVelocityLagRoundTripsAndSelectsTheRuntimeModel) {
   s.friction[0].memory_time = 0.0;
   s.friction[0].runtime_model = "simplified_613";
   EXPECT_EQ(tuning_from_json(tuning_to_json(s), "s.json").friction[0].runtime_model, "simplified_613");
+  // lugre_joint with its sigmas round-trips.
+  s.friction[0].runtime_model = "lugre_joint";
+  s.friction[0].lugre_sigma0 = 120.0;
+  s.friction[0].lugre_sigma1 = 0.3;
+  const Tuning l = tuning_from_json(tuning_to_json(s), "l.json");
+  EXPECT_EQ(l.friction[0].runtime_model, "lugre_joint");
+  EXPECT_EQ(l.friction[0].lugre_sigma0, 120.0);
+  EXPECT_EQ(l.friction[0].lugre_sigma1, 0.3);
 }
 
 TEST(TuningFile, AddSectionKeepsHistoryAndRefusesToOverwriteInput) {

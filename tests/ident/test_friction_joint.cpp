@@ -3,10 +3,16 @@
 // forward-simulated data, the split against a brute-force search, MATLAB's fit % in closed form.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <random>
+#include <string>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
+#include "teletune/control_io/factory.hpp"
+#include "teletune/control_io/tuning.hpp"
+#include "teletune/core/atomic_file.hpp"
 #include "teletune/ident/friction_joint.hpp"
 #include "teletune/ident/friction_select.hpp"
 #include "teletune/ident/synth_friction.hpp"
@@ -61,6 +67,62 @@ TEST(FrictionJoint, LugreJointRefitRecoversPlantedStaticAndDynamicParameters) {
   // Against the noise-free friction the joint model is closer than the staged one.
   EXPECT_LT(rms_of(lugre_friction_position(jf.model, jf.lugre, d, 0.004), clean),
             rms_of(lugre_friction_position(st.model, lg.params, d, 0.004), clean));
+}
+
+TEST(FrictionJoint, LugreJointIsWhatTheFactoryRuns) {
+  // The chain to the robot for LuGre: fit, write the tuning file (runtime_model lugre_joint), load
+  // it, step the factory's feed-forward over the log: the validated prediction, bit for bit.
+  const auto truth = planted_static();
+  FrictionData d = spline_motion(20.0, 0.004, 8);
+  d.tau_f = lugre_friction_position(truth, LugreParams{150.0, 0.5}, d, 0.004);
+  add_noise(d.tau_f, 0.005, 14);
+  const FrictionFitResult st = fit_friction(d, nullptr);
+  const JointFrictionFit jf = refit_lugre_joint(st, fit_lugre_sigmas(st.model, d, 0.004), d, 0.004);
+  ASSERT_FALSE(jf.at_bound);
+  tuning_file::Tuning t;
+  t.sample_time = 0.004;
+  t.master = {1.0, 4.0, 4.0};
+  t.L = {1.0, 10.0, 20.0, 1.0};
+  t.H = {2.0, 40.0, 200.0, 2.0};
+  tuning_file::FrictionJoint f;
+  f.model = jf.model;
+  f.simplified = st.simple;
+  f.lugre_sigma0 = jf.lugre.sigma0;
+  f.lugre_sigma1 = jf.lugre.sigma1;
+  f.runtime_model = "lugre_joint";
+  t.friction.push_back(f);
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("teletune_lugre_chain_" + std::to_string(::getpid()) + ".json")).string();
+  write_file_atomically(path, tuning_file::tuning_to_json(t).dump(2));
+  tuning_file::Controllers c = tuning_file::load_controllers(path);
+  std::filesystem::remove(path);
+  ASSERT_EQ(c.friction.size(), 1u);
+  ASSERT_TRUE(c.friction[0].runtime.has_lugre());
+  // From relaxed bristles (no logged torque to start from), at the file's sample time.
+  FrictionData u = d;
+  u.t.clear();
+  u.tau_f.clear();
+  const std::vector<double> validated = lugre_friction_position(jf.model, jf.lugre, u, 0.004);
+  std::vector<double> ff(u.size());
+  for (std::size_t k = 0; k < u.size(); ++k) {
+    ff[k] = c.friction[0].step(u.q[k], u.qd[k]);
+    ASSERT_EQ(ff[k], validated[k]) << k;
+  }
+  std::printf("runtime LuGre feed-forward RMS %.5g N m (noise 0.005), its static curve %.5g N m\n", rms_of(ff, d.tau_f),
+              [&] {
+                std::vector<double> s(u.size());
+                for (std::size_t k = 0; k < u.size(); ++k) s[k] = c.friction[0].torque(u.q[k], u.qd[k]);
+                return rms_of(s, d.tau_f);
+              }());
+  // The runtime carries the validated accuracy: its RMS is the fit's own (which started from the
+  // first logged torque, the runtime from relaxed bristles: within 1 %), far below the static curve.
+  std::printf("the fit's own RMS %.5g N m\n", jf.rms);
+  EXPECT_NEAR(rms_of(ff, d.tau_f), jf.rms, 0.01 * jf.rms);
+  EXPECT_LT(rms_of(ff, d.tau_f), 0.5 * [&] {
+    std::vector<double> s(u.size());
+    for (std::size_t k = 0; k < u.size(); ++k) s[k] = c.friction[0].torque(u.q[k], u.qd[k]);
+    return rms_of(s, d.tau_f);
+  }());
 }
 
 TEST(FrictionJoint, MaxwellSlipJointRefitRecoversPlantedParameters) {

@@ -201,18 +201,23 @@ Controllers build_controllers(const Tuning& t, const std::string& file, const Fa
         loc.json_path = fmt::format("/friction/joints/{}", i);
         throw InputError(loc, fmt::format("rejected by the feed-forward: {} is not usable", bad));
       }
-    const bool simple = f.runtime_model == "simplified_613", memory = f.runtime_model == "frictional_memory";
-    if ((!simple && !memory && f.runtime_model != "static_b4") || memory != (f.memory_time > 0)) {
+    const std::string& rm = f.runtime_model;
+    const bool simple = rm == "simplified_613", memory = rm == "frictional_memory",
+               lugre = rm == "lugre" || rm == "lugre_joint";
+    if ((!simple && !memory && !lugre && rm != "static_b4") || memory != (f.memory_time > 0) ||
+        lugre != (f.lugre_sigma0 > 0) || !(f.lugre_sigma1 >= 0)) {
       InputLocation loc(file);
       loc.json_path = fmt::format("/friction/joints/{}/runtime_model", i);
-      throw InputError(loc, fmt::format("runtime model \"{}\" with a velocity lag of {} s: frictional_memory and only it "
-                                        "needs a lag > 0 (static_b4, simplified_613 have none)",
-                                        f.runtime_model, f.memory_time));
+      throw InputError(loc, fmt::format("runtime model \"{}\" with a velocity lag of {} s and LuGre sigma0 = {}, sigma1 = {}: "
+                                        "frictional_memory and only it needs a lag > 0, lugre and lugre_joint and only "
+                                        "they need sigma0 > 0 (and sigma1 >= 0)",
+                                        rm, f.memory_time, f.lugre_sigma0, f.lugre_sigma1));
     }
-    c.friction.push_back({f.joint, f.model, f.simplified,
-                          simple ? control::FrictionCompensator(f.simplified, 0.0, t.sample_time,
-                                                                control::FrictionCurve::kSimplified)
-                                 : control::FrictionCompensator(f.model, f.memory_time, t.sample_time)});
+    c.friction.push_back(
+        {f.joint, f.model, f.simplified,
+         simple  ? control::FrictionCompensator(f.simplified, 0.0, t.sample_time, control::FrictionCurve::kSimplified)
+         : lugre ? control::FrictionCompensator::lugre(f.model, f.lugre_sigma0, f.lugre_sigma1, t.sample_time)
+                 : control::FrictionCompensator(f.model, f.memory_time, t.sample_time)});
   }
   return c;
 }

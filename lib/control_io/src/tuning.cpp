@@ -175,7 +175,7 @@ std::vector<FrictionJoint> read_friction(const JsonView& sec) {
   for (std::size_t i = 0; i < joints.size(); ++i) {
     JsonView j = joints.at(i);
     j.only_keys({"joint", "positive", "negative", "q_o", "qd_threshold", "simplified", "validation_rms",
-                 "not_identified", "std", "velocity_lag", "runtime_model", "selection"});
+                 "not_identified", "std", "velocity_lag", "lugre", "runtime_model", "selection"});
     FrictionJoint f;
     f.joint = (j.has("joint") && !j.json()["joint"].is_null()) ? j.integer("joint") : static_cast<int>(i) + 1;
     f.model.positive = read_side(j.at("positive"), false);
@@ -206,20 +206,37 @@ std::vector<FrictionJoint> read_friction(const JsonView& sec) {
       f.memory_time = T;
       f.runtime_model = "frictional_memory";
     }
+    if (j.has("lugre")) {
+      JsonView lg = j.at("lugre");
+      lg.only_keys({"sigma0", "sigma1", "units"});
+      f.lugre_sigma0 = lg.number("sigma0");
+      f.lugre_sigma1 = lg.number("sigma1");
+      if (!(f.lugre_sigma0 > 0)) lg.fail(fmt::format("expected a bristle stiffness > 0 [N m/rad], got {}", f.lugre_sigma0), "sigma0");
+      if (!(f.lugre_sigma1 >= 0)) lg.fail(fmt::format("expected a bristle damping >= 0 [N m s/rad], got {}", f.lugre_sigma1), "sigma1");
+    }
     if (j.has("runtime_model")) {
       const Json& rm = j.json()["runtime_model"];
       const std::string m = rm.is_string() ? rm.get<std::string>() : std::string();
-      if (m != "static_b4" && m != "simplified_613" && m != "frictional_memory")
-        j.fail(fmt::format("expected \"static_b4\", \"simplified_613\" or \"frictional_memory\", got {}", rm.dump()),
+      if (m != "static_b4" && m != "simplified_613" && m != "frictional_memory" && m != "lugre" && m != "lugre_joint")
+        j.fail(fmt::format("expected \"static_b4\", \"simplified_613\", \"frictional_memory\", \"lugre\" or "
+                           "\"lugre_joint\", got {}",
+                           rm.dump()),
                "runtime_model");
       if ((m == "frictional_memory") != (f.memory_time > 0))
         j.fail(m == "frictional_memory" ? "frictional_memory needs \"velocity_lag\": {\"time_constant\": T_L}"
                                         : fmt::format("\"velocity_lag\" is only run by frictional_memory, not {}", m),
                "runtime_model");
+      const bool lugre = m == "lugre" || m == "lugre_joint";
+      if (lugre != (f.lugre_sigma0 > 0))
+        j.fail(lugre ? m + " needs \"lugre\": {\"sigma0\", \"sigma1\"}"
+                     : fmt::format("\"lugre\" is only run by lugre and lugre_joint, not {}", m),
+               "runtime_model");
       if (m == "simplified_613" && !j.has("simplified"))
         j.fail("simplified_613 needs the \"simplified\" model", "runtime_model");
       f.runtime_model = m;
     }
+    if (!j.has("runtime_model") && f.lugre_sigma0 > 0)
+      j.fail("\"lugre\" without \"runtime_model\" (lugre or lugre_joint)", "runtime_model");
     if (j.has("selection") && !j.json()["selection"].is_object()) j.fail("expected an object", "selection");
     if (j.has("not_identified")) {
       const Json& ni = j.json()["not_identified"];
@@ -365,6 +382,8 @@ Json tuning_to_json(const Tuning& t) {
                {"qd_threshold", f.qd_threshold_simple}}},
              {"not_identified", f.not_identified}};
       if (f.memory_time > 0) e["velocity_lag"] = {{"time_constant", f.memory_time}, {"units", "s"}};
+      if (f.lugre_sigma0 > 0)
+        e["lugre"] = {{"sigma0", f.lugre_sigma0}, {"sigma1", f.lugre_sigma1}, {"units", "sigma0 N m/rad, sigma1 N m s/rad"}};
       e["runtime_model"] = f.runtime_model;
       arr.push_back(e);
     }

@@ -154,33 +154,17 @@ std::vector<double> lugre_friction_position(const control::FrictionModel& m, con
   std::vector<double> out(n);
   if (n == 0) return out;
   const auto h = detail::sample_steps(d, dt);
-  // Normalised bristle state s = sigma0 z / |D| in [-1, 1]; tau_f = M + D s + sigma1 z'.
-  std::vector<double> s(n), scale(n), M(n), D(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    detail::branch_mid_gap(m, d.q[k], d.qd[k], M[k], D[k]);
-    scale[k] = detail::gap_floor(D[k]) / p.sigma0;  // presliding length delta = |D| / sigma0
+  // The runtime feed-forward itself (control::PositionLugre), stepped over the log from the bristle
+  // state the first logged torque implies.
+  control::PositionLugre lugre(m, p.sigma0, p.sigma1, dt > 0 ? dt : 0.0);
+  double s0 = 0.0;
+  if (!d.tau_f.empty()) {
+    double M0 = 0, D0 = 0;
+    detail::branch_mid_gap(m, d.q[0], d.qd[0], M0, D0);
+    s0 = std::clamp((d.tau_f[0] - M0) / (D0 >= 0 ? 1.0 : -1.0) / detail::gap_floor(D0), -1.0, 1.0);
   }
-  s[0] = d.tau_f.empty() ? 0.0 : std::clamp((d.tau_f[0] - M[0]) / (D[0] >= 0 ? 1.0 : -1.0) / detail::gap_floor(D[0]), -1.0, 1.0);
-  for (std::size_t k = 0; k + 1 < n; ++k) {
-    const double dq = d.q[k + 1] - d.q[k];
-    if (dq == 0) {
-      s[k + 1] = s[k];
-      continue;
-    }
-    const double sg = dq > 0 ? 1.0 : -1.0;
-    const double delta = 0.5 * (scale[k] + scale[k + 1]);
-    s[k + 1] = sg + (s[k] - sg) * std::exp(-std::abs(dq) / delta);
-  }
-  for (std::size_t k = 0; k < n; ++k) {
-    double zdot = 0;
-    if (n > 1) {
-      const std::size_t a = k == 0 ? 0 : k - 1, b = k + 1 == n ? k : k + 1;
-      double span = 0;
-      for (std::size_t i = a; i < b; ++i) span += h[i];
-      if (span > 0) zdot = scale[k] * (s[b] - s[a]) / span;
-    }
-    out[k] = M[k] + D[k] * s[k] + p.sigma1 * zdot;
-  }
+  lugre.reset(s0);
+  for (std::size_t k = 0; k < n; ++k) out[k] = lugre.step(d.q[k], d.qd[k], k == 0 ? 0.0 : h[k - 1]);
   return out;
 }
 

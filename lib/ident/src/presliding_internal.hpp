@@ -15,14 +15,9 @@ namespace teletune::ident::detail {
 // B+ = M + D, B- = M - D. A presliding state s in [-1, 1] gives tau_f = M + D s: s = +-1 in steady
 // sliding is the static model of that direction; the switch between the branches (Coulomb,
 // Stribeck, and the spring and viscous terms of the two sides) follows the bristles, not sgn(qd).
-inline void branch_mid_gap(const control::FrictionModel& m, double q, double qd, double& M, double& D) noexcept {
-  const double bp = control::detail::friction_branch(m.positive, q, m.q_o, qd);
-  const double bn = control::detail::friction_branch(m.negative, q, m.q_o, qd);
-  M = 0.5 * (bp + bn);
-  D = 0.5 * (bp - bn);
-}
-// |D| floored: the presliding scale of the bristle equation.
-inline double gap_floor(double D) noexcept { return std::max(std::abs(D), 1e-12); }
+// The runtime's own (control::PositionLugre uses them): one definition.
+using control::detail::branch_mid_gap;
+using control::detail::gap_floor;
 
 // Median (0 for an empty vector).
 double median_or_zero(std::vector<double> v);

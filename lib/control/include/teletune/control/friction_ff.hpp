@@ -61,6 +61,16 @@ inline double friction_branch(const FrictionSide& s, double q, double q_o, doubl
   return s.tau_c + (s.tau_s - s.tau_c) * std::exp(-s.alpha * std::fabs(qd)) + s.kappa * qd +
          s.eta * (q + q_o);
 }
+// The two branches of (B.4) at (q, qd), unsmoothed, as midpoint M and half gap D: B+ = M + D,
+// B- = M - D (the position-driven LuGre's normalisation).
+inline void branch_mid_gap(const FrictionModel& m, double q, double qd, double& M, double& D) noexcept {
+  const double bp = friction_branch(m.positive, q, m.q_o, qd);
+  const double bn = friction_branch(m.negative, q, m.q_o, qd);
+  M = 0.5 * (bp + bn);
+  D = 0.5 * (bp - bn);
+}
+// |D| floored: the presliding scale of the bristle equation.
+inline double gap_floor(double D) noexcept { return std::fabs(D) > 1e-12 ? std::fabs(D) : 1e-12; }
 }  // namespace detail
 
 /// (B.4) with the smoothing (B.7) below qd_threshold. Non-finite q or qd: returns 0 (no
@@ -135,6 +145,66 @@ class VelocityLag {
   bool primed_ = false;
 };
 
+/// LuGre (B.3) driven by the position increments, normalised on the two branches of the static
+/// model (ident::lugre_friction_position): with M, D the midpoint and half gap of the branches at
+/// (q, qd), the bristle state s = sigma0 z / |D| in [-1, 1] follows
+///   ds/dx = (sgn(dx) - s) / delta,  delta = |D| / sigma0,
+/// solved exactly over each sample's position increment dq (delta averaged over its two ends):
+///   s <- sgn(dq) + (s - sgn(dq)) exp(-|dq| / delta),
+/// and tau_f = M + D s + sigma1 z',  z' = delta (s - s_prev) / h (backward difference: causal).
+/// In steady sliding (s = +-1) it is (B.4) of the direction. The first sample sets s = s0 (reset();
+/// 0 = relaxed) with z' = 0. Non-finite q or qd: returns 0 and keeps the state. A step h that is not
+/// finite and > 0 is replaced by the nominal step; with neither, z' = 0.
+class PositionLugre {
+ public:
+  PositionLugre() noexcept = default;
+  /// sigma0 [N m/rad] > 0 (else the model is the static one: s = sgn of the last motion),
+  /// sigma1 [N m s/rad] >= 0, nominal_step [s].
+  PositionLugre(const FrictionModel& model, double sigma0, double sigma1, double nominal_step) noexcept
+      : model_(model),
+        sigma0_(std::isfinite(sigma0) && sigma0 > 0 ? sigma0 : 0.0),
+        sigma1_(std::isfinite(sigma1) && sigma1 > 0 ? sigma1 : 0.0),
+        h0_(std::isfinite(nominal_step) && nominal_step > 0 ? nominal_step : 0.0) {}
+
+  double step(double q, double qd, double h) noexcept {
+    if (!std::isfinite(q) || !std::isfinite(qd)) return 0.0;
+    double M = 0, D = 0;
+    detail::branch_mid_gap(model_, q, qd, M, D);
+    const double delta = sigma0_ > 0 ? detail::gap_floor(D) / sigma0_ : 0.0;
+    double zdot = 0.0;
+    if (!primed_) {
+      primed_ = true;
+    } else {
+      const double dq = q - q_prev_, s_prev = s_;
+      if (dq != 0) {
+        const double sg = dq > 0 ? 1.0 : -1.0;
+        const double d = 0.5 * (delta_prev_ + delta);
+        s_ = d > 0 ? sg + (s_ - sg) * std::exp(-std::fabs(dq) / d) : sg;
+      }
+      const double hh = (std::isfinite(h) && h > 0) ? h : h0_;
+      if (hh > 0) zdot = delta * (s_ - s_prev) / hh;
+    }
+    q_prev_ = q;
+    delta_prev_ = delta;
+    return M + D * s_ + sigma1_ * zdot;
+  }
+  double step(double q, double qd) noexcept { return step(q, qd, h0_); }
+  /// The next sample primes again, from the bristle state s0 (clamped to [-1, 1]; NaN = 0).
+  void reset(double s0 = 0.0) noexcept {
+    s_ = std::isfinite(s0) ? (s0 > 1.0 ? 1.0 : (s0 < -1.0 ? -1.0 : s0)) : 0.0;
+    primed_ = false;
+  }
+  double state() const noexcept { return s_; }
+  double sigma0() const noexcept { return sigma0_; }
+  double sigma1() const noexcept { return sigma1_; }
+
+ private:
+  FrictionModel model_;
+  double sigma0_ = 0.0, sigma1_ = 0.0, h0_ = 0.0;
+  double s_ = 0.0, q_prev_ = 0.0, delta_prev_ = 0.0;
+  bool primed_ = false;
+};
+
 /// Which curve a FrictionCompensator evaluates.
 enum class FrictionCurve : int {
   kFull = 0,        ///< (B.4) with the smoothing (B.7): friction_torque
@@ -150,16 +220,31 @@ class FrictionCompensator {
   FrictionCompensator(const FrictionModel& model, double memory_time, double sample_time,
                       FrictionCurve curve = FrictionCurve::kFull) noexcept
       : model_(model), lag_(memory_time, sample_time), curve_(curve) {}
+  /// LuGre driven by the position (PositionLugre) on the static model `model`.
+  static FrictionCompensator lugre(const FrictionModel& model, double sigma0, double sigma1,
+                                   double sample_time) noexcept {
+    FrictionCompensator c(model, 0.0, sample_time);
+    c.lugre_ = PositionLugre(model, sigma0, sigma1, sample_time);
+    c.has_lugre_ = true;
+    return c;
+  }
 
   /// Friction torque [N m] after a step of h [s] (h <= 0 or non-finite: the sample time).
   double step(double q, double qd, double h) noexcept {
     if (!std::isfinite(q) || !std::isfinite(qd)) return 0.0;
+    if (has_lugre_) return lugre_.step(q, qd, h);
     const double v = lag_.update(qd, h);
     return curve_ == FrictionCurve::kSimplified ? friction_torque_simplified(model_, v) : friction_torque(model_, q, v);
   }
   /// Friction torque [N m] after one sample time.
   double step(double q, double qd) noexcept { return step(q, qd, lag_.nominal_step()); }
-  void reset() noexcept { lag_.reset(); }
+  /// Back to the initial state (LuGre: relaxed bristles, or s0).
+  void reset(double s0 = 0.0) noexcept {
+    lag_.reset();
+    lugre_.reset(s0);
+  }
+  bool has_lugre() const noexcept { return has_lugre_; }
+  const PositionLugre& lugre_state() const noexcept { return lugre_; }
 
   const FrictionModel& model() const noexcept { return model_; }
   double memory_time() const noexcept { return lag_.time_constant(); }
@@ -170,6 +255,8 @@ class FrictionCompensator {
   FrictionModel model_;
   VelocityLag lag_;
   FrictionCurve curve_ = FrictionCurve::kFull;
+  PositionLugre lugre_;
+  bool has_lugre_ = false;
 };
 
 }  // namespace teletune::control

@@ -70,9 +70,13 @@ struct FrictionJoint {
   /// Frictional memory ("velocity_lag": {"time_constant"}): the lag T_L [s] of the velocity that
   /// drives `model` at run time (control::FrictionCompensator); 0 = none.
   double memory_time = 0.0;
+  /// Position-driven LuGre ("lugre": {"sigma0", "sigma1"}) on `model` (control::PositionLugre):
+  /// bristle stiffness [N m/rad] and damping [N m s/rad]; 0 = none.
+  double lugre_sigma0 = 0.0, lugre_sigma1 = 0.0;
   /// What the runtime feed-forward runs ("runtime_model"): "static_b4" (`model`), "simplified_613"
-  /// (`simplified`) or "frictional_memory" (`model` through the lag). Absent in the file:
-  /// frictional_memory with a velocity_lag, else static_b4.
+  /// (`simplified`), "frictional_memory" (`model` through the lag), "lugre" or "lugre_joint"
+  /// (`model` with the LuGre bristles; the names of identify friction's selection). Absent in the
+  /// file: frictional_memory with a velocity_lag, else static_b4.
   std::string runtime_model = "static_b4";
   std::vector<std::string> not_identified;  ///< parameters the log could not identify
 };

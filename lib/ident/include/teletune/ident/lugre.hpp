@@ -53,8 +53,10 @@ SynthFrictionLog synth_lugre_log(const SynthJoint& joint, const LugreParams& p,
 /// In steady sliding (s = +-1) it is the static model (B.4) of the direction; through a reversal
 /// the switch between the branches (Coulomb, Stribeck, and the viscous and spring terms of the two
 /// sides) follows the bristles, not the sign of a noisy qd. For a symmetric model without spring
-/// (M = kappa qd, D = g) it is (B.3) with z' = qd - sigma0 |qd| z / g. z' is the central difference
-/// of z over the time stamps (d.t, else dt). s starts at (tau_f[0] - M) / D clipped (0 without tau_f).
+/// (M = kappa qd, D = g) it is (B.3) with z' = qd - sigma0 |qd| z / g. z' is the backward
+/// difference of z over the time stamps (d.t, else dt): causal, as at run time. s starts at
+/// (tau_f[0] - M) / D clipped (0 without tau_f). The prediction is the runtime feed-forward itself,
+/// control::PositionLugre, stepped over the log.
 std::vector<double> lugre_friction_position(const control::FrictionModel& stat, const LugreParams& p,
                                             const FrictionData& d, double dt);
 
