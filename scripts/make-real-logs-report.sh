@@ -129,6 +129,15 @@ p("**Verdict.** " + (
   + "The effort also contains the arm's inertia as seen by arm_1, which changes with the other joints "
     "(not modelled by a constant J), so this is friction plus coupling, not friction alone."))
 p()
+def ff_sentence(ff, where):
+    s = f"{where}: `{ff['runtime_model']}` ({ff['by']}; RMS {f3(ff['rms'])} N m)"
+    if not ff.get("best_runs_at_runtime", True):
+        s += f"; the best model, `{ff['best']}` ({f3(ff['best_rms'])} N m), is not one the runtime runs"
+    return s
+p("**What a tuning file carries** (`identify friction --feed-forward auto -o`, the model the runtime "
+  "feed-forward steps, as validated): " + ff_sentence(rout["feed_forward"], "held out on 37-80 s") + "; "
+  + ff_sentence(rin["feed_forward"], "in-sample on 0-37 s") + ".")
+p()
 
 rev_best = min(m["rms"] for m in rrev["validation"]["models"])
 p(f"Friction, reversed split: estimated on the slow strokes (37-80 s) and validated on 0-37 s, the best model's RMS is "
