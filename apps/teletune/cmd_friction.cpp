@@ -897,10 +897,11 @@ struct IdentifyFrictionCmd {
   }
 
   // The model a model/tuning file carries for the runtime feed-forward, among those it runs
-  // (control::FrictionCompensator: static_b4, simplified_613, frictional_memory). auto: the one with
-  // the lowest RMS on the validation data (held out: the automatic split or --validate), the
-  // frictional memory only where it was fitted and its lag did not end on a bound (on the lower one
-  // it is no lag: a static model refitted, not a memory); without validation data, the static model.
+  // (control::FrictionCompensator: static_b4, simplified_613, frictional_memory, lugre,
+  // lugre_joint). auto: the one with the lowest RMS on the validation data (held out: the automatic
+  // split or --validate), a dynamic model only where it was fitted and its parameter (T_L, sigma0)
+  // did not end on a bound (a lag on the lower one is no lag: a static model refitted, not a
+  // memory); without validation data, the static model.
   struct RuntimeChoice {
     std::string name = "static_b4", by;
     double rms = kNaN, static_rms = kNaN;  // on the validation data [N m]
