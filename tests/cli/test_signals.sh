@@ -96,8 +96,10 @@ interrupt "identify actuator" INT after:0.3 \
   "$TT" identify actuator --log act.csv --input-col tau_fw --output-col tau --delay 1 -o model.json --curve c.csv
 absent model.json; absent c.csv
 "$TT" synth friction --experiment sweep --seed 2 --duration 2000 --digits 7 -o fr.csv
+# --dynamic: the static fit alone of these 5e5 rows ends in ~0.35 s (too close to 0.3 s); the
+# dynamic models' fits take tens of seconds.
 interrupt "identify friction" TERM after:0.3 \
-  "$TT" identify friction --log fr.csv --inertia 0.01 -o fmodel.json
+  "$TT" identify friction --log fr.csv --inertia 0.01 --dynamic -o fmodel.json
 absent fmodel.json
 
 # --- simulate: a long run with a trace file
@@ -106,9 +108,10 @@ echo "previous" >trace.csv; keep trace.csv
 interrupt "simulate" TERM after:0.3 "$TT" simulate long.json -o trace.csv
 unchanged trace.csv
 
-# --- replay of a long log (2e5 samples, written by awk: a simulation would take seconds)
+# --- replay of a long log (6e5 samples, written by awk: a simulation would take seconds; 2e5 samples
+# replay in ~0.5 s since jemalloc, too close to the signal at 0.3 s)
 awk 'BEGIN { print "t,x_m,v_m,f_h,x_s,v_s,f_e,u_s"
-  for (k = 0; k < 200000; k++) { t = k * 0.004; s = sin(0.2 * t); c = cos(0.2 * t)
+  for (k = 0; k < 600000; k++) { t = k * 0.004; s = sin(0.2 * t); c = cos(0.2 * t)
     printf "%.3f,%.6g,%.6g,%.6g,%.6g,%.6g,0,0\n", t, 0.05 * s, 0.01 * c, 2 * s, 0.05 * s, 0.01 * c } }' >replay_log.csv
 interrupt "replay" INT after:0.3 "$TT" replay --log replay_log.csv --tuning "$SRC/data/replay/tuning.json" -o replay.csv
 absent replay.csv
