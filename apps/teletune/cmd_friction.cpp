@@ -429,6 +429,7 @@ struct IdentifyFrictionCmd {
         po.static_fit = &r.fit;  // the models without the term are the starts (not refitted)
         po.lugre_joint = r.lugre_joint ? &*r.lugre_joint : nullptr;
         po.maxwell_slip_joint = r.gms_joint ? &*r.gms_joint : nullptr;
+        po.memory_joint = r.memory_joint ? &*r.memory_joint : nullptr;
         po.lugre_staged = r.lugre ? &*r.lugre : nullptr;
         r.position = fit_friction_with_position(est, po);
         r.fit.warnings.push_back(std::string("--position-model ") + position.name() + ": " + kPositionTermNote);

@@ -255,6 +255,21 @@ names = [m['name'] for m in j['validation']['models']]
 assert 'static_b4+gravity' in names and 'static_b4' in names, names
 print('planted a1 0.04 b1 0.02 ->', f['coefficients'], 'held out', f['validation_rms'], 'without', f['validation_rms_without'])
 PY
+# With --memory the frictional-memory model gets the term too (frictional_memory+gravity), scored
+# beside the rest; the runtime choice never takes a model with the term (it is not friction).
+expect_exit 0 $TT identify friction --log gravity_err.csv --inertia $J --memory --position-model gravity --json
+/usr/bin/python3 - out.txt <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))['joints'][0]
+fit = {f['name']: f for f in j['position_model']['fits']}
+assert 'frictional_memory+gravity' in fit, list(fit)
+f = fit['frictional_memory+gravity']
+assert f['base'] == 'frictional_memory' and f['parameters'] == j['frictional_memory']['parameters'] + 2, f
+names = [m['name'] for m in j['validation']['models']]
+assert 'frictional_memory+gravity' in names and 'frictional_memory' in names, names
+assert '+' not in j['feed_forward']['runtime_model'], j['feed_forward']
+print('frictional_memory+gravity', f['coefficients'], 'held out', f['validation_rms'], 'without', f['validation_rms_without'])
+PY
 expect_exit 0 $TT identify friction --log gravity_err.csv --inertia $J --position-model fourier:2 --json
 /usr/bin/python3 -c "
 import json; f=json.load(open('out.txt'))['joints'][0]['position_model']['fits'][0]

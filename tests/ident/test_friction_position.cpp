@@ -133,6 +133,49 @@ TEST(FrictionPosition, RecoversPlantedGravityErrorAndFrictionTogether) {
   EXPECT_EQ(sel.best, "static_b4+gravity");
 }
 
+TEST(FrictionPosition, MemoryBaseRecoversPlantedLagAndGravityError) {
+  // tau_f = the static friction driven by a lagged velocity (frictional memory, T_L = 0.05 s,
+  // the runtime compensator itself) + a sin q + b cos q + noise. With memory asked for, the
+  // frictional_memory+gravity fit recovers T_L, a and b, its RMS is the noise's, and it ranks
+  // above the memory model without the term and the static model with it.
+  const auto truth = planted_static();
+  FrictionData d = spline_motion(40.0, 0.004, 4);
+  const double a = 0.15, b = -0.1, T = 0.05, dt = 0.004;
+  d.tau_f = memory_friction(truth, T, d, dt);
+  for (std::size_t i = 0; i < d.size(); ++i) d.tau_f[i] += a * std::sin(d.q[i]) + b * std::cos(d.q[i]);
+  add_noise(d.tau_f, 0.005, 11);
+  const FrictionFitResult base = fit_friction(d, nullptr);
+  const JointFrictionFit memory = refit_memory_joint(base, d, dt, FrictionFitOptions{});
+  PositionFitOptions o;
+  o.spec = parse_position_model("gravity");
+  o.dt = dt;
+  o.static_fit = &base;
+  o.memory_joint = &memory;
+  const auto fits = fit_friction_with_position(d, o);
+  ASSERT_EQ(fits.size(), 2u);  // static_b4+gravity, frictional_memory+gravity
+  const auto& f = fits.back();
+  ASSERT_EQ(f.name(), "frictional_memory+gravity");
+  ASSERT_TRUE(f.joint.has_value());
+  std::printf("T_L %.5f a %.5f b %.5f, RMS %.5f, without the term %.5f, static+gravity %.5f\n", f.joint->memory_time,
+              f.term.coef[0], f.term.coef[1], f.rms, f.rms_without, fits.front().rms);
+  EXPECT_NEAR(f.joint->memory_time, T, 0.1 * T);
+  EXPECT_NEAR(f.term.coef[0], a, 0.01);
+  EXPECT_NEAR(f.term.coef[1], b, 0.01);
+  EXPECT_NEAR(f.rms, 0.005, 0.0005);
+  EXPECT_GT(f.rms_without, 2 * f.rms);
+  EXPECT_EQ(f.parameters, static_cast<std::size_t>(memory.parameters) + 2u);
+  // Its prediction is the memory model's with the term added: the same code path as without it.
+  const auto pred = predict_with_position(f, d, dt);
+  const auto bare = memory_friction(f.joint->model, f.joint->memory_time, d, dt);
+  for (std::size_t i = 0; i < d.size(); i += 97) EXPECT_DOUBLE_EQ(pred[i], bare[i] + position_torque(f.term, d.q[i]));
+  DynamicFrictionFits dyn;
+  dyn.dt = dt;
+  dyn.memory_joint = &memory;
+  FrictionModelSelection sel = select_friction_model(base, d, dyn);
+  add_position_scores(sel, fits, d, dt, base.model.qd_threshold);
+  EXPECT_EQ(sel.best, "frictional_memory+gravity");
+}
+
 TEST(FrictionPosition, OffChangesNothing) {
   const auto truth = planted_static();
   FrictionData d = spline_motion(20.0, 0.004, 3);

@@ -299,4 +299,38 @@ JointFrictionFit refit_memory_joint(const FrictionFitResult& stat, const Frictio
   return r;
 }
 
+JointFrictionFit refine_memory_with_term(const FrictionFitResult& stat, const JointFrictionFit& start,
+                                         const std::vector<double>& phi, std::size_t m, std::vector<double>& coef,
+                                         const FrictionData& d, double dt, const JointFrictionFitOptions& o) {
+  check(d, "refine_memory_with_term");
+  if (!(dt > 0)) throw std::invalid_argument("refine_memory_with_term: dt must be > 0");
+  if (phi.size() != d.size() * m || coef.size() != m || !(start.memory_time > 0))
+    throw std::invalid_argument("refine_memory_with_term: the basis, its coefficients or the start's T_L are wrong");
+  constexpr double kTmin = 1e-4, kTmax = 10.0;
+  const StaticMap sm(stat, o.min_speed);
+  const std::size_t ns = sm.idx.size();
+  std::vector<double> x = sm.start(start.model), lo = sm.lo, hi = sm.hi;
+  x.push_back(std::log(std::clamp(start.memory_time, kTmin, kTmax)));
+  lo.push_back(std::log(kTmin)), hi.push_back(std::log(kTmax));
+  for (double c : coef) x.push_back(c), lo.push_back(-kInf), hi.push_back(kInf);
+  const control::FrictionModel& base = start.model;
+  auto predict = [&, ns, m](const double* xx) {
+    std::vector<double> f = memory_friction(sm.apply(base, xx), std::exp(xx[ns]), d, dt);
+    for (std::size_t i = 0; i < f.size(); ++i)
+      for (std::size_t c = 0; c < m; ++c) f[i] += xx[ns + 1 + c] * phi[i * m + c];
+    return f;
+  };
+  std::size_t iterations = 0;
+  JointFrictionFit r = solve_keep_better(predict, d, x, lo, hi, sm, base, rms_of(predict(x.data()), d.tau_f),
+                                         o.max_iterations, iterations);
+  r.memory_time = std::exp(x[ns]);
+  r.at_bound = near_bound(x[ns], lo[ns], hi[ns]);
+  r.parameters = static_cast<int>(ns + 1);  // the model's own; the caller adds the term's m
+  if (r.improved) coef.assign(x.begin() + static_cast<std::ptrdiff_t>(ns + 1), x.end());
+  r.message = fmt::format("frictional memory + static (B.4) + additive term jointly: {} iterations, RMS {:.4g} -> "
+                          "{:.4g} N m, T_L = {:.4g} s{}",
+                          iterations, r.rms_staged, r.rms, r.memory_time, r.improved ? "" : " (not lower: start kept)");
+  return r;
+}
+
 }  // namespace teletune::ident

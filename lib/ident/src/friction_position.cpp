@@ -134,6 +134,7 @@ std::vector<double> base_prediction(const std::string& base, const FrictionFitRe
                                     const std::optional<JointFrictionFit>& joint, const FrictionData& d, double dt) {
   if (base == "lugre_joint") return lugre_friction_position(joint->model, joint->lugre, d, dt);
   if (base == "maxwell_slip_joint") return maxwell_slip_friction(joint->model, joint->maxwell_slip, d);
+  if (base == "frictional_memory") return memory_friction(joint->model, joint->memory_time, d, dt);
   std::vector<double> p(d.size());
   for (std::size_t i = 0; i < d.size(); ++i) p[i] = control::friction_torque(fit.model, d.q[i], d.qd[i]);
   return p;
@@ -275,6 +276,11 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
       }
       return refit_lugre_joint(st, fit_lugre_sigmas(st.model, c, o.dt, o.lugre_options), c, o.dt, o.joint_options);
     }
+    if (base == "frictional_memory") {
+      // Its own grid of T_L from st (the warm static part), so no warm lag is needed.
+      (void)warm;
+      return refit_memory_joint(st, c, o.dt, o.friction, o.joint_options);
+    }
     MaxwellSlipFitOptions go = o.maxwell_slip_options;
     go.min_speed = o.friction.min_speed;
     if (warm) {
@@ -316,12 +322,31 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
       f.joint = std::move(j), f.term = std::move(t), best = f.term.rms_after;
       if (small) break;
     }
+    if (base == "frictional_memory") {
+      // The memory model and the term together (block descent stops short where the term is
+      // nearly collinear with the spring eta q), then the coefficients in closed form.
+      const std::size_t nc = o.spec.size();
+      std::vector<double> phi(d.size() * nc);
+      for (std::size_t i = 0; i < d.size(); ++i) position_basis(o.spec, d.q[i], &phi[i * nc]);
+      std::vector<double> coef = f.term.coef;
+      JointFrictionFit j = refine_memory_with_term(base_fit, *f.joint, phi, nc, coef, d, o.dt, o.joint_options);
+      if (j.improved) {
+        pred = memory_friction(j.model, j.memory_time, d, o.dt);
+        for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - pred[i];
+        PositionTerm t = fit_rows(o.spec, d.q, r, {});
+        if (t.rms_after < best) {
+          j.parameters = f.joint->parameters;
+          f.joint = std::move(j), f.term = std::move(t), best = f.term.rms_after;
+        }
+      }
+    }
     f.rms = best;
     f.parameters = static_cast<std::size_t>(f.joint->parameters) + o.spec.size();
     return f;
   };
   if (o.lugre || o.lugre_joint) out.push_back(dynamic("lugre_joint", o.lugre_joint));
   if (o.maxwell_slip || o.maxwell_slip_joint) out.push_back(dynamic("maxwell_slip_joint", o.maxwell_slip_joint));
+  if (o.memory || o.memory_joint) out.push_back(dynamic("frictional_memory", o.memory_joint));
   return out;
 }
 

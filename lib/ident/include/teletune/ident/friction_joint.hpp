@@ -74,4 +74,17 @@ JointFrictionFit refit_memory_joint(const FrictionFitResult& stat, const Frictio
                                     const FrictionFitOptions& static_options,
                                     const JointFrictionFitOptions& options = {});
 
+/// Frictional memory and an additive term linear in its coefficients, all at once: x = the free
+/// (B.4) parameters of `start.model` (the statuses of `stat`), log T_L (from start.memory_time,
+/// within [1e-4 s, 10 s]) and the m coefficients `coef` of the basis `phi` (row-major, d.size() x m:
+/// the prediction is memory_friction(...) + phi coef). A local search from `start` and `coef`,
+/// which it replaces only if the RMS over all samples falls (`improved`; `coef` updated then).
+/// Block descent between the two (refit the model, then the coefficients) crawls where the term is
+/// nearly collinear with the static spring eta q; this solves them together.
+/// std::invalid_argument for bad sizes or dt <= 0.
+JointFrictionFit refine_memory_with_term(const FrictionFitResult& stat, const JointFrictionFit& start,
+                                         const std::vector<double>& phi, std::size_t m, std::vector<double>& coef,
+                                         const FrictionData& data, double dt,
+                                         const JointFrictionFitOptions& options = {});
+
 }  // namespace teletune::ident

@@ -7,7 +7,7 @@
 //   fourier:N   p(q) = sum_{k=1..N} a_k sin(k q) + b_k cos(k q) (coupled joints, cogging, a bent cable)
 // linear in its coefficients. No constant term: the static model's asymmetric Coulomb levels
 // already hold an offset. Static model: one least-squares problem over its free parameters and
-// the coefficients. Dynamic models (the joint LuGre / Maxwell-slip refits): block descent, the
+// the coefficients. Dynamic models (the joint LuGre / Maxwell-slip / frictional-memory refits): block descent, the
 // model refitted (warm) on tau_f - p(q), then the coefficients in closed form on its residual,
 // while the RMS falls; also started from the static model fitted with the term.
 //
@@ -64,6 +64,7 @@ struct PositionFitOptions {
   PositionModelSpec spec;
   FrictionFitOptions friction;            ///< the static fit (B.4)
   bool lugre = false, maxwell_slip = false;  ///< also the joint static + dynamic refits
+  bool memory = false;                    ///< also frictional memory (refit_memory_joint)
   LugreFitOptions lugre_options;
   MaxwellSlipFitOptions maxwell_slip_options;
   JointFrictionFitOptions joint_options;
@@ -76,13 +77,15 @@ struct PositionFitOptions {
   const FrictionFitResult* static_fit = nullptr;
   const JointFrictionFit* lugre_joint = nullptr;
   const JointFrictionFit* maxwell_slip_joint = nullptr;
+  const JointFrictionFit* memory_joint = nullptr;
   const LugreFitResult* lugre_staged = nullptr;  ///< its sigma0 bounds bound the warm-started refits
 };
 
 /// One friction model with its position term. Dynamic bases: the static part of `joint` is the
 /// joint refit's (the static part stays `fit`, the base static fit without the term).
 struct PositionFrictionFit {
-  std::string base;                        ///< "static_b4", "lugre_joint", "maxwell_slip_joint"
+  std::string base;                        ///< "static_b4", "lugre_joint", "maxwell_slip_joint",
+                                           ///< "frictional_memory"
   PositionTerm term;
   FrictionFitResult fit;                   ///< the static part fitted on tau_f - p(q)
   std::optional<JointFrictionFit> joint;   ///< the joint dynamic refit (dynamic bases)
