@@ -42,26 +42,6 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
 # MATLAB .mat logs (MAT5 and 7.3/HDF5) read by lib/core's CsvReader (private to lib/core).
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
-# jemalloc for the teletune executable only (apps/teletune/main.cpp sets its options): its
-# transparent huge pages make the page faults of a large log's columns ~10x fewer (issue 15,
-# reports/benchmarks.md section 3). Off under the sanitizers, which must own malloc themselves.
-if(TELETUNE_SANITIZE)
-  set(_jemalloc_default OFF)
-else()
-  set(_jemalloc_default ON)
-endif()
-option(TELETUNE_JEMALLOC "Link the teletune executable with jemalloc (libjemalloc-dev)" ${_jemalloc_default})
-if(TELETUNE_JEMALLOC AND TELETUNE_SANITIZE)
-  message(FATAL_ERROR "TELETUNE_JEMALLOC=ON and TELETUNE_SANITIZE=ON: the sanitizers replace malloc; "
-    "configure with -DTELETUNE_JEMALLOC=OFF")
-endif()
-if(TELETUNE_JEMALLOC)
-  pkg_check_modules(JEMALLOC IMPORTED_TARGET jemalloc)
-  if(NOT JEMALLOC_FOUND)
-    message(FATAL_ERROR "TELETUNE_JEMALLOC=ON but jemalloc was not found: install libjemalloc-dev "
-      "(scripts/install-deps.sh) or configure with -DTELETUNE_JEMALLOC=OFF")
-  endif()
-endif()
 
 # Version and git revision, baked in at configure time.
 execute_process(COMMAND git rev-parse --short=12 HEAD

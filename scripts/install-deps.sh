@@ -16,7 +16,6 @@ PKGS=(
   libssl-dev               # SHA-256 of inputs (provenance)
   libmatio-dev             # MATLAB .mat logs (MAT5 and 7.3/HDF5)
   liborocos-kdl-dev        # rigid-body dynamics of the generic N-DOF serial arm (simulate)
-  libjemalloc-dev          # the teletune executable's allocator (huge pages for large logs)
   libgtest-dev libbenchmark-dev      # tests and benchmarks
   python3-numpy python3-scipy        # peer comparisons (tests/peers, /usr/bin/python3)
   pybind11-dev python3-dev python3-pytest  # the Python module (python/) and its tests (tests/python)

@@ -381,19 +381,6 @@ def section_friction():
         return dict(wall=wall, cpu=cpu, j=json.loads(r.stdout)["joints"][0])
     tt = best(one_tt)
     log(f"friction: teletune {tt['wall']:.2f} s")
-    # The executable's allocator: jemalloc with transparent huge pages (apps/teletune/main.cpp), or the
-    # system's malloc (-DTELETUNE_JEMALLOC=OFF). With jemalloc, the same command once more without
-    # huge pages (MALLOC_CONF=thp:default) shows what they are worth.
-    ldd = subprocess.run(["ldd", TT], capture_output=True, text=True).stdout
-    jem = "libjemalloc" in ldd
-    tt_nothp = None
-    if jem:
-        def one_nothp():
-            r, wall, cpu = child([TT, "identify", "friction", "--log", logp, "--inertia", str(inertia), "--holdout", "0",
-                                  "--json"], capture_output=True, text=True, env={**os.environ, "MALLOC_CONF": "thp:default"})
-            return dict(wall=wall, cpu=cpu)
-        tt_nothp = best(one_nothp)
-        log(f"friction: teletune without huge pages {tt_nothp['wall']:.2f} s")
     j = tt["j"]
     names = friction_scipy.NAMES
     x0 = np.array([j["initial_guess"][s][k] for s in ("positive", "negative") for k in names])
@@ -444,21 +431,13 @@ def section_friction():
          "the fit, in-process (no covariance).", "",
          "| implementation | wall [s] | CPU [s] | read wall / CPU [s] | fit wall / CPU [s] | robust cost | ratio scipy/teletune wall | ratio CPU |",
          "|---|---|---|---|---|---|---|---|",
-         f"| teletune ({'jemalloc, huge pages' if jem else 'system malloc'}) | {tt['wall']:.3f} | {tt['cpu']:.3f} | (not separable) | (not separable) | {cost_tt:.10g} | | |",
-         *([f"| teletune, jemalloc without huge pages (`MALLOC_CONF=thp:default`) | {tt_nothp['wall']:.3f} | "
-            f"{tt_nothp['cpu']:.3f} | (not separable) | (not separable) | | {sp['wall'] / tt_nothp['wall']:.2f}x | "
-            f"{sp['cpu'] / tt_nothp['cpu']:.2f}x |"] if tt_nothp else []),
+         f"| teletune | {tt['wall']:.3f} | {tt['cpu']:.3f} | (not separable) | (not separable) | {cost_tt:.10g} | | |",
          f"| scipy {scipy.__version__} | {sp['wall']:.3f} | {sp['cpu']:.3f} | {sp['read_wall']:.3f} / {sp['read_cpu']:.3f} | "
          f"{sp['fit_wall']:.3f} / {sp['fit_cpu']:.3f} | {cost_sp:.10g} | {r_wall:.2f}x | {r_cpu:.2f}x |", "",
          f"Agreement: largest parameter difference {dev:.1e} standard deviations (teletune {j['fit']['iterations']} "
          f"Ceres iterations, scipy {sp['r'].nfev} evaluations, status {sp['r'].status}); robust cost teletune - scipy = {cost_tt - cost_sp:+.2e} "
          f"({'equal to 1e-9 relative, or teletune lower' if better else 'scipy lower'}). scipy's fit alone vs "
          f"teletune end to end: {sp['fit_wall'] / tt['wall']:.2f}x wall.", fit_alone,
-         ("Allocator: the executable links jemalloc with `thp:always` (apps/teletune/main.cpp): the 1e6-sample "
-          "columns fault in 2 MiB pages instead of 4 KiB ones"
-          + (f"; without huge pages the same run takes {tt_nothp['wall'] / tt['wall']:.2f}x the wall and "
-             f"{tt_nothp['cpu'] / tt['cpu']:.2f}x the CPU time." if tt_nothp else ".")) if jem else
-         "Allocator: the system's malloc (this build has -DTELETUNE_JEMALLOC=OFF).",
          f"Target (>= {TARGET:g}x, equal or better accuracy): {yes(met)} ({r_wall:.2f}x wall, {r_cpu:.2f}x CPU end to end).",
          ""]
     if not met:

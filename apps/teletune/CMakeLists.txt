@@ -45,11 +45,6 @@ add_executable(teletune ${_exe_src})
 target_link_libraries(teletune PRIVATE teletune_cli_base teletune_plot_lazy ${CMAKE_DL_LIBS})
 target_link_options(teletune PRIVATE -Wl,--as-needed)
 target_compile_definitions(teletune PRIVATE TELETUNE_PLUGIN_RELDIR="${TELETUNE_PLUGIN_RELDIR}")
-if(TELETUNE_JEMALLOC)
-  # First among the libraries, so its malloc is the process's (the plug-ins' too).
-  target_link_libraries(teletune PRIVATE PkgConfig::JEMALLOC)
-  target_compile_definitions(teletune PRIVATE TELETUNE_JEMALLOC=1)
-endif()
 # Exports its symbols: the plotting plug-in binds to this executable's lib/core.
 set_target_properties(teletune PROPERTIES ENABLE_EXPORTS ON)
 # Building teletune builds its plug-ins (the CLI tests run the executable only).

@@ -18,6 +18,7 @@
 #include "teletune/core/atomic_file.hpp"
 #include "teletune/core/csv.hpp"
 #include "teletune/core/error.hpp"
+#include "teletune/core/memory.hpp"
 #include "teletune/core/joints.hpp"
 #include "teletune/core/json.hpp"
 #include "teletune/ident/friction_fit.hpp"
@@ -238,7 +239,7 @@ struct IdentifyFrictionCmd {
         // increase; the column itself is then moved into d.t where only this joint reads it.
         const auto& tc = t.column(col(tcol, j));
         std::vector<double> steps;
-        steps.reserve(tc.size());
+        reserve_huge(steps, tc.size());
         for (std::size_t i = 1; i < tc.size(); ++i) {
           if (!(tc[i] > tc[i - 1])) {
             if (need_dt || dynamic())

@@ -9,18 +9,6 @@
 #include "plugin_loader.hpp"
 #include "teletune/core/error.hpp"
 
-#ifdef TELETUNE_JEMALLOC
-// jemalloc's options, read by jemalloc at its first allocation (before main). thp:always: jemalloc
-// advises transparent huge pages (madvise) for its memory, so the columns of a 1e6-row log fault
-// in 2 MiB pages, not 4 KiB ones (20k page faults -> ~2k on `identify friction` of 1e6 rows;
-// reports/benchmarks.md, section 3). The kernel's setting decides ("never" leaves 4 KiB pages).
-// MALLOC_CONF in the environment still overrides these.
-extern "C" {
-// NOLINTNEXTLINE: the name and type jemalloc looks up.
-const char* malloc_conf = "thp:always,metadata_thp:auto";
-}
-#endif
-
 int main(int argc, char** argv) {
   teletune::cli::set_process_args(argc, argv);
   if (teletune::cli::is_plugin_command(teletune::cli::command_word(argc, argv))) return teletune::cli::run_in_plugin();

@@ -34,9 +34,6 @@ endforeach()
 # Issue 17: the lean executable's table of plug-in commands against their registration.
 teletune_test(cli_test_command_table SOURCES test_command_table.cpp ${PROJECT_SOURCE_DIR}/apps/teletune/command_table.cpp
               LIBS teletune::cli)
-if(TELETUNE_JEMALLOC)
-  set_tests_properties(cli_test_fast_start PROPERTIES ENVIRONMENT TELETUNE_EXPECT_JEMALLOC=1)
-endif()
 # Fast start (tests/cli/test_fast_start.sh) reads the lean executable's NEEDED entries and the
 # loader's log: the same under the sanitizers. Slurm shards: cli_test_slurm_shard.
 # Issue 15: teletune's friction models against the published fits of the NNFM data set (Franka

@@ -12,19 +12,6 @@ for heavy in ceres glog gflags nlopt fftw plplot cairo matio hdf5 curl crypto ss
   if echo "$needed" | grep -qi "$heavy"; then fail "the lean executable links $heavy: $(echo $needed)"; fi
 done
 
-# The allocator (issue 15): with -DTELETUNE_JEMALLOC=ON (the default outside the sanitizers) the
-# executable links jemalloc and sets thp:always, in the light commands and in the plug-in's alike.
-if [ "${TELETUNE_EXPECT_JEMALLOC:-0}" = 1 ]; then
-  echo "$needed" | grep -q '^libjemalloc' || fail "built with TELETUNE_JEMALLOC but not linked: $(echo $needed)"
-  for args in "--version" "synth friction --duration 0.01 -o jm.csv"; do
-    MALLOC_CONF=confirm_conf:true "$TT" $args > /dev/null 2> jm.txt || fail "teletune $args failed"
-    grep -q 'Set conf value: thp:always' jm.txt || fail "teletune $args: jemalloc without thp:always: $(cat jm.txt)"
-  done
-  rm -f jm.csv jm.txt
-else
-  if echo "$needed" | grep -q jemalloc; then fail "built without TELETUNE_JEMALLOC but links $(echo $needed)"; fi
-fi
-
 # Every command is listed by the lean executable's help, the plug-in's among them.
 expect_exit 0 "$TT" --help
 for c in stability transparency passivity sweep margin tune check-config smc-gains identify synth simulate replay pipeline zwidth; do

@@ -109,7 +109,7 @@ interrupt "simulate" TERM after:0.3 "$TT" simulate long.json -o trace.csv
 unchanged trace.csv
 
 # --- replay of a long log (6e5 samples, written by awk: a simulation would take seconds; 2e5 samples
-# replay in ~0.5 s since jemalloc, too close to the signal at 0.3 s)
+# replay in ~0.5 s since huge pages, too close to the signal at 0.3 s)
 awk 'BEGIN { print "t,x_m,v_m,f_h,x_s,v_s,f_e,u_s"
   for (k = 0; k < 600000; k++) { t = k * 0.004; s = sin(0.2 * t); c = cos(0.2 * t)
     printf "%.3f,%.6g,%.6g,%.6g,%.6g,%.6g,0,0\n", t, 0.05 * s, 0.01 * c, 2 * s, 0.05 * s, 0.01 * c } }' >replay_log.csv

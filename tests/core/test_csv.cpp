@@ -291,8 +291,9 @@ TEST(CsvFast, ProgressAndReserve) {
   EXPECT_EQ(calls.back().second, s.size());
   for (std::size_t k = 1; k < calls.size(); ++k) EXPECT_GE(calls[k].first, calls[k - 1].first);
   // The row-count estimate (bytes per row of the first chunk, whose rows are shorter here)
-  // reserves at most ~10 % more than needed.
-  EXPECT_LE(t.column("t").capacity(), t.rows() * 110 / 100);
+  // reserves at most ~10 % more than needed, plus reserve_huge's 2 MiB of slack (address space
+  // for the huge-page advice, never written: teletune/core/memory.hpp).
+  EXPECT_LE(t.column("t").capacity(), t.rows() * 110 / 100 + (std::size_t{2} << 20) / sizeof(double));
 }
 
 // JSON hardening (lib/core/src/json.cpp) lives beside the CSV tests: one core test program.

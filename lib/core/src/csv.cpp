@@ -1,4 +1,5 @@
 #include "teletune/core/csv.hpp"
+#include "teletune/core/memory.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -499,20 +500,6 @@ class RowParser {
 
 /// Asks for transparent huge pages on a large column buffer: ~500 times fewer page faults while
 /// it fills (the kernel may ignore it).
-void advise_huge_pages(void* p, std::size_t bytes) {
-#ifdef MADV_HUGEPAGE
-  constexpr std::uintptr_t kHuge = 2u << 20;
-  if (bytes < 2 * kHuge) return;
-  const auto a = reinterpret_cast<std::uintptr_t>(p);
-  const std::uintptr_t b = (a + kHuge - 1) & ~(kHuge - 1);
-  const std::uintptr_t e = (a + bytes) & ~(kHuge - 1);
-  if (e > b) (void)::madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
-#else
-  (void)p;
-  (void)bytes;
-#endif
-}
-
 struct FdCloser {
   int fd;
   ~FdCloser() {
@@ -709,6 +696,7 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
   // overwritten by read(2)).
   std::size_t buf_size = 2 * chunk;
   std::unique_ptr<char[]> buf(new char[buf_size]);
+  advise_huge_pages(buf.get(), buf_size);
   std::size_t have = 0;  // bytes of a pending partial line at buf start
   std::size_t bytes = data_offset_;
   std::size_t next_progress = bytes + kProgressStep;
@@ -755,12 +743,8 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
       double est = static_cast<double>(t.line_of_row.size()) + 1.02 * rest / per_row + 16;
       est = std::min(est, static_cast<double>(t.line_of_row.size()) + rest / static_cast<double>(ncols) + 16);
       const auto n = static_cast<std::size_t>(est);
-      for (auto& c : t.columns) {
-        c.reserve(n);
-        advise_huge_pages(c.data(), c.capacity() * sizeof(double));
-      }
-      t.line_of_row.reserve(n);
-      advise_huge_pages(t.line_of_row.data(), t.line_of_row.capacity() * sizeof(std::size_t));
+      for (auto& c : t.columns) reserve_huge(c, n);
+      reserve_huge(t.line_of_row, n);
     }
     if (have > 0) std::memmove(buf.get(), pos, have);
     if (progress && bytes >= next_progress) {

@@ -15,6 +15,7 @@
 
 #include "friction_internal.hpp"
 #include "teletune/core/error.hpp"
+#include "teletune/core/memory.hpp"
 
 namespace teletune::ident {
 namespace detail {
@@ -33,10 +34,10 @@ void split_sides(const FrictionData& d, double min_speed, std::size_t run_offset
   std::size_t np = 0, nn = 0;
   for (double v : d.qd) np += v >= min_speed, nn += v <= -min_speed;
   for (auto [S, n] : {std::pair<SideSamples*, std::size_t>{&pos, np}, {&neg, nn}}) {
-    S->q.reserve(S->q.size() + n);
-    S->qd.reserve(S->qd.size() + n);
-    S->y.reserve(S->y.size() + n);
-    S->qdd.reserve(S->qdd.size() + n);
+    reserve_huge(S->q, S->q.size() + n);
+    reserve_huge(S->qd, S->qd.size() + n);
+    reserve_huge(S->y, S->y.size() + n);
+    reserve_huge(S->qdd, S->qdd.size() + n);
   }
   (void)run_offset;
   int prev = 0;
@@ -72,7 +73,7 @@ double& side_param(control::FrictionModel& m, int p) {
 
 std::vector<double> FitState::residuals_at(const Params& pp) const {
   std::vector<double> r;
-  r.reserve(side[0].qd.size() + side[1].qd.size());
+  reserve_huge(r, side[0].qd.size() + side[1].qd.size());
   for (int s = 0; s < 2; ++s) {
     if (!has[s]) continue;
     const double* sp = &pp[static_cast<std::size_t>(s * kSideParams)];
@@ -95,11 +96,13 @@ std::vector<double> friction_from_log(const std::vector<double>& tau, const std:
   if (qdd.size() != n || (!gravity.empty() && gravity.size() != n) ||
       (!model_torque.empty() && model_torque.size() != n))
     throw std::invalid_argument("friction_from_log: column sizes differ");
-  std::vector<double> f(n);
+  std::vector<double> f;
+  reserve_huge(f, n);
   for (std::size_t i = 0; i < n; ++i) {
-    f[i] = tau[i] - inertia * qdd[i];
-    if (!gravity.empty()) f[i] -= gravity[i];
-    if (!model_torque.empty()) f[i] -= model_torque[i];
+    double v = tau[i] - inertia * qdd[i];
+    if (!gravity.empty()) v -= gravity[i];
+    if (!model_torque.empty()) v -= model_torque[i];
+    f.push_back(v);
   }
   return f;
 }
@@ -326,7 +329,7 @@ double choose_loss_scale(const FitState& fs, const FrictionFitOptions& opt) {
   if (!(scale > 0)) {
     // 1.4826 x the median |initial residual| (mad_sigma of residuals_at), in one pass and one buffer.
     std::vector<double> a;
-    a.reserve(fs.side[0].qd.size() + fs.side[1].qd.size());
+    reserve_huge(a, fs.side[0].qd.size() + fs.side[1].qd.size());
     double ymax = 0;
     for (int s = 0; s < 2; ++s) {
       if (!fs.has[s]) continue;
