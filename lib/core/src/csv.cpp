@@ -719,6 +719,22 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
     bytes += static_cast<std::size_t>(got);
     const char* const b = buf.get();
     const char* const end = b + have + static_cast<std::size_t>(got);
+    if (!reserved && !eof && total > bytes) {
+      // Reserve before the first read is parsed, from its bytes per line (+2 %), bounded by the
+      // rows the rest of the file could hold at all (one byte per field): the columns are then
+      // filled in place, in huge pages (reserve_huge), with no growth copies of the first part.
+      reserved = true;
+      const auto lines = static_cast<std::size_t>(std::count(b, end, '\n'));
+      if (lines > 0) {
+        const double per_row = static_cast<double>(end - b) / static_cast<double>(lines);
+        const double rest = static_cast<double>(total - bytes);
+        double est = static_cast<double>(lines) + 1.02 * rest / per_row + 16;
+        est = std::min(est, static_cast<double>(lines) + rest / static_cast<double>(ncols) + 16);
+        const auto n = static_cast<std::size_t>(est);
+        for (auto& c : t.columns) reserve_huge(c, n);
+        reserve_huge(t.line_of_row, n);
+      }
+    }
     const char* pos;
     const char* last_nl =
         parallel ? static_cast<const char*>(::memrchr(b, '\n', static_cast<std::size_t>(end - b))) : nullptr;
@@ -734,18 +750,6 @@ CsvTable CsvReader::read(const std::vector<std::string>& names) {
       break;
     }
     if (have > kMaxLine) throw InputError({path_, rp.lineno + 1}, "line longer than 1 MiB");
-    if (!reserved && total > bytes && !t.line_of_row.empty()) {
-      // Reserve from the bytes per row of the first chunk (+2 %), bounded by the rows the rest
-      // of the file could hold at all (one byte per field).
-      reserved = true;
-      const double per_row = static_cast<double>(pos - b) / static_cast<double>(t.line_of_row.size());
-      const double rest = static_cast<double>(total - bytes + have);
-      double est = static_cast<double>(t.line_of_row.size()) + 1.02 * rest / per_row + 16;
-      est = std::min(est, static_cast<double>(t.line_of_row.size()) + rest / static_cast<double>(ncols) + 16);
-      const auto n = static_cast<std::size_t>(est);
-      for (auto& c : t.columns) reserve_huge(c, n);
-      reserve_huge(t.line_of_row, n);
-    }
     if (have > 0) std::memmove(buf.get(), pos, have);
     if (progress && bytes >= next_progress) {
       progress(bytes, total);
