@@ -15,7 +15,6 @@
 #include <unordered_set>
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -498,8 +497,6 @@ class RowParser {
   std::vector<std::vector<double>*> dest_;  // per file column: output column or null
 };
 
-/// Asks for transparent huge pages on a large column buffer: ~500 times fewer page faults while
-/// it fills (the kernel may ignore it).
 struct FdCloser {
   int fd;
   ~FdCloser() {

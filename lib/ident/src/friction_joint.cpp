@@ -225,11 +225,13 @@ std::vector<double> memory_friction(const control::FrictionModel& m, double T, c
   return f;
 }
 
+// The frictional-memory lag T_L is searched within [kTmin, kTmax] [s].
+constexpr double kTmin = 1e-4, kTmax = 10.0;
+
 JointFrictionFit refit_memory_joint(const FrictionFitResult& stat, const FrictionData& d, double dt,
                                     const FrictionFitOptions& static_options, const JointFrictionFitOptions& o) {
   check(d, "refit_memory_joint");
   if (!(dt > 0)) throw std::invalid_argument("refit_memory_joint: dt must be > 0");
-  constexpr double kTmin = 1e-4, kTmax = 10.0;
   // Two starts on a grid of T_L (4 points per decade from max(dt/2, kTmin) to 2 s), each the T_L
   // with the lowest RMS over all samples: (a) the static model as fitted; (b) the static model
   // fitted again (fit_friction, the same options) to the lagged velocity v_L. The refit is a local
@@ -306,7 +308,6 @@ JointFrictionFit refine_memory_with_term(const FrictionFitResult& stat, const Jo
   if (!(dt > 0)) throw std::invalid_argument("refine_memory_with_term: dt must be > 0");
   if (phi.size() != d.size() * m || coef.size() != m || !(start.memory_time > 0))
     throw std::invalid_argument("refine_memory_with_term: the basis, its coefficients or the start's T_L are wrong");
-  constexpr double kTmin = 1e-4, kTmax = 10.0;
   const StaticMap sm(stat, o.min_speed);
   const std::size_t ns = sm.idx.size();
   std::vector<double> x = sm.start(start.model), lo = sm.lo, hi = sm.hi;
