@@ -13,7 +13,8 @@ case3_* (joint 2) and case4_* (joint 7), slow / middle / high speed, it runs
 the published models' predictions, their RMS over the same samples. Held out: fitted on slow,
 validated on middle. Writes a markdown table (stdout, or --out FILE).
 
-Exit codes: 0 ok, 1 a teletune run failed, 2 bad command line, 77 the data set is absent and could
+Exit codes: 0 ok, 1 a teletune run failed (or, with --require-pinn, a log's best model is above the
+PINN's RMS over all samples; the table is written first), 2 bad command line, 77 the data set is absent and could
 not be cloned (ctest SKIP_RETURN_CODE).
 """
 import argparse
@@ -118,8 +119,11 @@ def main():
     ap.add_argument("--cache", default=os.path.join(tempfile.gettempdir(), "teletune-nnfm"),
                     help="where to clone and extract (default: $TMPDIR/teletune-nnfm)")
     ap.add_argument("--no-clone", action="store_true", help="never clone: skip (77) when the data set is absent")
-    ap.add_argument("--position-model", default="gravity",
-                    help="also fit with this term (teletune --position-model; 'off' = not)")
+    ap.add_argument("--position-model", default="poly:3",
+                    help="also fit with this term (teletune --position-model; default poly:3, 'off' = not)")
+    ap.add_argument("--require-pinn", action="store_true",
+                    help="exit 1 unless, on every log, the best model (with the term when one is given) has an "
+                    "RMS over all samples at most the PINN's over the same samples (issue 15's goal)")
     ap.add_argument("--out", help="write the markdown table here (default stdout)")
     a = ap.parse_args()
     if not os.access(a.teletune, os.X_OK):
@@ -215,6 +219,16 @@ def main():
         os.replace(tmp, a.out)
     else:
         sys.stdout.write(text)
+    if a.require_pinn:
+        above = [(r["name"], best_of(r["models"], bool(term)), r["pub"]["PINN"]) for r in results]
+        above = [(n, k, v, p) for n, (k, v), p in above if not v <= p]
+        for n, k, v, p in above:
+            print(f"compare-nnfm: {n}: best model {k} {v:.4f} N m is above the PINN's {p:.4f} N m over all samples",
+                  file=sys.stderr)
+        if above:
+            return 1
+        print(f"compare-nnfm: on all {len(results)} logs the best model is at or below the PINN's RMS over all samples",
+              file=sys.stderr)
     return 0
 
 

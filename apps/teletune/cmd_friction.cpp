@@ -434,6 +434,14 @@ struct IdentifyFrictionCmd {
         po.lugre_staged = r.lugre ? &*r.lugre : nullptr;
         r.position = fit_friction_with_position(est, po);
         r.fit.warnings.push_back(std::string("--position-model ") + position.name() + ": " + kPositionTermNote);
+        for (const auto& f : r.position)
+          if (f.term.cancellation() > kCancellingRatio)
+            r.fit.warnings.push_back(fmt::format(
+                "{}: coefficients up to {:.3g} N m cancel to a term within [{:.3g}, {:.3g}] N m over q in [{:.4g}, {:.4g}] rad "
+                "(collinear basis over this short range): judge p(q), not the coefficients; poly:N is the "
+                "well-conditioned basis",
+                f.name(), f.term.cancellation() * std::max(std::abs(f.term.p_min), std::abs(f.term.p_max)),
+                f.term.p_min, f.term.p_max, f.term.q_min, f.term.q_max));
       }
       if (val) {
         // In-sample scores too (fit % and RMS on the estimation samples), beside the held-out ones.
@@ -658,14 +666,20 @@ struct IdentifyFrictionCmd {
       Json fj = {{"name", p.name()}, {"base", p.base}, {"coefficients", c}, {"std", sd},
                  {"iterations", p.iterations}, {"parameters", p.parameters}, {"rms_fit", json_number(p.rms)},
                  {"rms_fit_samples", p.base == "static_b4" ? "moving" : "all"},
-                 {"validation_rms", rms_of(p.name())}, {"validation_rms_without", rms_of(p.base)}};
+                 {"validation_rms", rms_of(p.name())}, {"validation_rms_without", rms_of(p.base)},
+                 // What the term amounts to where it was fitted (the coefficients of a collinear
+                 // basis can be far larger: coefficients_cancel).
+                 {"q_fitted", {json_number(p.term.q_min), json_number(p.term.q_max)}},
+                 {"term_range", {json_number(p.term.p_min), json_number(p.term.p_max)}},
+                 {"coefficients_cancel", p.term.cancellation() > kCancellingRatio}};
+      if (p.term.spec.kind == PositionModelKind::kLegendre)
+        fj["q_range"] = {json_number(p.term.spec.q_lo), json_number(p.term.spec.q_hi)};
       const Json a = fj["validation_rms"], b = fj["validation_rms_without"];
       fj["helps_validation"] = a.is_number() && b.is_number() ? Json(a.get<double>() < b.get<double>()) : Json(nullptr);
       fits.push_back(fj);
     }
     return {{"model", position.name()},
-            {"basis", position.kind == PositionModelKind::kGravity ? "a1 sin q + b1 cos q"
-                                                                   : "sum_k a_k sin(k q) + b_k cos(k q)"},
+            {"basis", position.basis()},
             {"units", "N m"}, {"note", kPositionTermNote}, {"fits", fits}};
   }
 
@@ -1188,7 +1202,9 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
         ->capture_default_str();
     a->add_option("--position-model", cmd->position_model,
                   "Opt-in term for a RIGID-BODY-MODEL error (not friction), fitted jointly with each model: "
-                  "off (default), gravity (a sin q + b cos q) or fourier:N; scored as <model>+<term>");
+                  "off (default), gravity (a sin q + b cos q), fourier:N (N = 1..8) or poly:N (Legendre "
+                  "polynomials of degree 2..N over the log's q range, N = 2..8: well conditioned over a short "
+                  "range); scored as <model>+<term>");
     a->add_flag("--json", cmd->json, "Write the result as one JSON object on stdout");
     a->add_option("--curve", cmd->curve_file, "CSV: qd, q, measured friction, model (B.7), simplified (6.13)");
     a->add_option("--plot", cmd->plot_file, "Friction-velocity (Fig. B.11) and friction-position maps (PNG, SVG or PDF)");

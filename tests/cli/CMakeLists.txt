@@ -40,6 +40,7 @@ teletune_test(cli_test_command_table SOURCES test_command_table.cpp ${PROJECT_SO
 # Panda joints 2 and 7; not shipped, no license): scripts/compare-nnfm.py on the git directory of
 # that repository, given by -DTELETUNE_NNFM_GITDIR=DIR or the NNFM_GITDIR environment variable at
 # test time; never clones. Skipped (77) when the data set is absent. ~10 min (16 identify runs).
+# --require-pinn: fails unless the best model (with poly:3) is at or below the PINN on all six logs.
 set(TELETUNE_NNFM_GITDIR "" CACHE PATH "git directory of the NNFM data set (commit a343d3a) for cli_compare_nnfm")
 set(_nnfm_dir)
 if(TELETUNE_NNFM_GITDIR)
@@ -47,6 +48,6 @@ if(TELETUNE_NNFM_GITDIR)
 endif()
 add_test(NAME cli_compare_nnfm
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/compare-nnfm.py --teletune $<TARGET_FILE:teletune>
-                 --no-clone --cache ${CMAKE_CURRENT_BINARY_DIR}/nnfm --out ${CMAKE_CURRENT_BINARY_DIR}/nnfm/table.md
-                 ${_nnfm_dir})
+                 --no-clone --require-pinn --cache ${CMAKE_CURRENT_BINARY_DIR}/nnfm
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/nnfm/table.md ${_nnfm_dir})
 set_tests_properties(cli_compare_nnfm PROPERTIES LABELS "cli;release-only" SKIP_RETURN_CODE 77 TIMEOUT 1800 COST 100)

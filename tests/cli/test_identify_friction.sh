@@ -274,8 +274,38 @@ expect_exit 0 $TT identify friction --log gravity_err.csv --inertia $J --positio
 /usr/bin/python3 -c "
 import json; f=json.load(open('out.txt'))['joints'][0]['position_model']['fits'][0]
 assert set(f['coefficients']) == {'a1', 'b1', 'a2', 'b2'}, f['coefficients']"
+# Every fit reports where it was fitted and what the term amounts to there (q_fitted, term_range),
+# and whether its coefficients cancel (far larger than the term: a collinear basis over a short
+# range, ident_test_friction_position). Over this log's 8 rad the Fourier basis is well
+# conditioned: not flagged, no warning. poly:3 (Legendre over the log's range, which the JSON
+# gives): coefficients the size of the term.
+/usr/bin/python3 - out.txt <<'PY'
+import json, sys
+f = json.load(open(sys.argv[1]))['joints'][0]['position_model']['fits'][0]
+lo, hi = f['term_range']
+assert f['q_fitted'][1] - f['q_fitted'][0] > 6, f
+assert f['coefficients_cancel'] is False and max(map(abs, f['coefficients'].values())) <= 10 * max(abs(lo), abs(hi)), f
+assert abs(hi - 0.0447) < 0.005 and abs(lo + 0.0447) < 0.005, f  # |0.04 sin q + 0.02 cos q| <= 0.0447
+PY
+if grep -q "cancel to a term within" err.txt; then echo "FAIL: fourier:2 flagged as cancelling over 8 rad"; cat err.txt; exit 1; fi
+expect_exit 0 $TT identify friction --log gravity_err.csv --inertia $J --position-model poly:3 --json
+/usr/bin/python3 - out.txt <<'PY'
+import json, sys
+pm = json.load(open(sys.argv[1]))['joints'][0]['position_model']
+assert pm['model'] == 'poly3' and 'Legendre' in pm['basis'], pm
+f = pm['fits'][0]
+assert f['name'] == 'static_b4+poly3' and set(f['coefficients']) == {'c2', 'c3'}, f
+assert f['coefficients_cancel'] is False, f
+assert f['q_range'] == f['q_fitted'] or f['q_range'][0] <= f['q_fitted'][0] <= f['q_fitted'][1] <= f['q_range'][1], f
+lo, hi = f['term_range']
+assert max(map(abs, f['coefficients'].values())) <= 2 * max(abs(lo), abs(hi)), f
+print('poly3', f['coefficients'], 'term range', f['term_range'], 'over q', f['q_range'])
+PY
+if grep -q "cancel to a term within" err.txt; then echo "FAIL: poly:3 flagged as cancelling"; cat err.txt; exit 1; fi
 expect_exit 2 $TT identify friction --log gravity_err.csv --inertia $J --position-model fourier:0
 expect_grep "position-model" err.txt
+expect_exit 2 $TT identify friction --log gravity_err.csv --inertia $J --position-model poly:1
+expect_grep "poly:N" err.txt
 expect_exit 2 $TT identify friction --log gravity_err.csv --inertia $J --position-model bogus
 expect_grep "position-model" err.txt
 

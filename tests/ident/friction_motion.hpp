@@ -1,13 +1,14 @@
 #pragma once
 // Shared setup of the dynamic-friction tests (test_presliding.cpp, test_friction_joint.cpp,
 // test_friction_memory.cpp): a position-controlled spline motion with reversals, seeded noise, the
-// planted static model of the refits, and the RMS of a difference.
+// planted static model of the refits, a noisy LuGre forward simulation, and the RMS of a difference.
 #include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
 
 #include "teletune/ident/friction_fit.hpp"
+#include "teletune/ident/lugre.hpp"
 #include "teletune/ident/synth_friction.hpp"
 
 namespace teletune::ident::test {
@@ -42,6 +43,30 @@ inline control::FrictionModel planted_static() {
   auto m = table_b1_model();
   m.positive.alpha = m.negative.alpha = 0.5;
   return m;
+}
+
+// LuGre physics (forward simulation of J qdd = tau - tau_f, B.3, with sigma0 = 200, sigma1 = 1) over
+// 12 s at 2 ms with torque noise 0.01 N m, then noise 0.01 rad/s on the logged velocity (what makes
+// sgn(qd) useless at rest): the log for the "does not degenerate" tests. data.tau_f = tau - J qdd
+// (noisy); log.tau_f is the true friction.
+struct NoisyLugreLog {
+  LugreParams truth{200.0, 1.0};
+  double dt = 0.002;
+  SynthFrictionLog log;
+  FrictionData data;
+};
+inline NoisyLugreLog noisy_lugre_log() {
+  NoisyLugreLog r;
+  SynthJoint j;
+  SynthFrictionOptions o;
+  o.duration = 12;
+  o.dt = r.dt;
+  o.noise_tau = 0.01;
+  r.log = synth_lugre_log(j, r.truth, o);
+  r.data.q = r.log.q, r.data.qd = r.log.qd, r.data.t = r.log.t;
+  add_noise(r.data.qd, 0.01, 21);
+  for (std::size_t i = 0; i < r.log.q.size(); ++i) r.data.tau_f.push_back(r.log.tau[i] - j.inertia * r.log.qdd[i]);
+  return r;
 }
 
 // RMS of a - b (same sizes).

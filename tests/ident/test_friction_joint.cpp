@@ -150,26 +150,19 @@ TEST(FrictionJoint, DoesNotDegenerateOnNoisyForwardSimulation) {
   // LuGre physics (forward simulation of J qdd = tau - tau_f, B.3), noise on the torque and on the
   // logged velocity: the joint refit stays inside its bounds, does not raise the RMS and predicts
   // the true friction better than the static model.
-  SynthJoint j;
-  SynthFrictionOptions o;
-  o.duration = 12;
-  o.dt = 0.002;
-  o.noise_tau = 0.01;
-  const LugreParams truth{200.0, 1.0};
-  const auto L = synth_lugre_log(j, truth, o);
-  FrictionData d;
-  d.q = L.q, d.qd = L.qd, d.t = L.t;
-  add_noise(d.qd, 0.01, 21);
-  for (std::size_t i = 0; i < L.q.size(); ++i) d.tau_f.push_back(L.tau[i] - j.inertia * L.qdd[i]);
+  const auto n = test::noisy_lugre_log();
+  const FrictionData& d = n.data;
+  const auto& L = n.log;
+  const LugreParams truth = n.truth;
   const FrictionFitResult st = fit_friction(d, nullptr);
-  const LugreFitResult lg = fit_lugre_sigmas(st.model, d, o.dt);
-  const JointFrictionFit jl = refit_lugre_joint(st, lg, d, o.dt);
+  const LugreFitResult lg = fit_lugre_sigmas(st.model, d, n.dt);
+  const JointFrictionFit jl = refit_lugre_joint(st, lg, d, n.dt);
   const MaxwellSlipFitResult g = fit_maxwell_slip(st.model, d);
   const JointFrictionFit jg = refit_maxwell_slip_joint(st, g, 3.0, d);
   std::vector<double> fs(d.q.size());
   for (std::size_t i = 0; i < d.q.size(); ++i) fs[i] = control::friction_torque(st.model, d.q[i], d.qd[i]);
   const double e_static = rms_of(fs, L.tau_f);
-  const double e_lugre = rms_of(lugre_friction_position(jl.model, jl.lugre, d, o.dt), L.tau_f);
+  const double e_lugre = rms_of(lugre_friction_position(jl.model, jl.lugre, d, n.dt), L.tau_f);
   const double e_gms = rms_of(maxwell_slip_friction(jg.model, jg.maxwell_slip, d), L.tau_f);
   std::printf("LuGre joint: sigma0 %.4g sigma1 %.4g RMS %.4g (staged %.4g); Maxwell-slip joint RMS %.4g (staged %.4g); "
               "error to the true friction: static %.4g, LuGre joint %.4g, Maxwell-slip joint %.4g\n",

@@ -1,6 +1,7 @@
 // The opt-in position term (friction_position.hpp, a rigid-body-model error): the closed-form least
 // squares against the 2 x 2 normal equations solved by hand, recovery of a planted a sin q + b cos q
 // together with planted static friction from a synthetic log, and "off" changing nothing.
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -30,8 +31,98 @@ TEST(FrictionPosition, ParsesTheSpecAndRejectsTheRest) {
   EXPECT_EQ(f.kind, PositionModelKind::kFourier);
   EXPECT_EQ(f.size(), 6u);
   EXPECT_EQ(f.name(), "fourier3");
-  for (const char* bad : {"fourier", "fourier:0", "fourier:9", "fourier:12", "gravity2", "sin"})
+  const auto l = parse_position_model("poly:4");
+  EXPECT_EQ(l.kind, PositionModelKind::kLegendre);
+  EXPECT_EQ(l.size(), 3u);  // P_2, P_3, P_4
+  EXPECT_EQ(l.name(), "poly4");
+  EXPECT_EQ(parse_position_model("poly:2").size(), 1u);
+  EXPECT_EQ(parse_position_model("poly:8").size(), 7u);
+  for (const char* bad : {"fourier", "fourier:0", "fourier:9", "fourier:12", "gravity2", "sin", "poly", "poly:1",
+                          "poly:0", "poly:9", "poly:10"})
     EXPECT_THROW(parse_position_model(bad), std::invalid_argument) << bad;
+}
+
+TEST(FrictionPosition, LegendreBasisIsTheClosedFormOverTheLogsRange) {
+  // poly:N: P_2..P_N of x = (2 q - q_hi - q_lo) / (q_hi - q_lo), against the closed forms, held at
+  // the end values outside the range; the range comes from the data when not set.
+  auto spec = parse_position_model("poly:5");
+  double row[8];
+  EXPECT_THROW(position_basis(spec, 0.1, row), std::invalid_argument);  // no range yet
+  spec = with_q_range(spec, {-0.9, -0.4, -0.65, -0.5});
+  EXPECT_DOUBLE_EQ(spec.q_lo, -0.9);
+  EXPECT_DOUBLE_EQ(spec.q_hi, -0.4);
+  EXPECT_THROW(with_q_range(parse_position_model("poly:3"), {}), std::invalid_argument);
+  EXPECT_THROW(with_q_range(parse_position_model("poly:3"), {0.1, std::nan("")}), std::invalid_argument);
+  EXPECT_EQ(with_q_range(parse_position_model("gravity"), {}).q_lo, 0.0);  // other kinds untouched
+  const auto one = with_q_range(parse_position_model("poly:3"), {0.2, 0.2});  // one position: widened
+  EXPECT_LT(one.q_lo, 0.2);
+  EXPECT_GT(one.q_hi, 0.2);
+  for (double q : {-0.9, -0.8, -0.65, -0.52, -0.4}) {
+    const double x = (2 * q + 1.3) / 0.5;
+    position_basis(spec, q, row);
+    EXPECT_NEAR(row[0], (3 * x * x - 1) / 2, 1e-14) << q;
+    EXPECT_NEAR(row[1], (5 * x * x * x - 3 * x) / 2, 1e-14) << q;
+    EXPECT_NEAR(row[2], (35 * std::pow(x, 4) - 30 * x * x + 3) / 8, 1e-14) << q;
+    EXPECT_NEAR(row[3], (63 * std::pow(x, 5) - 70 * x * x * x + 15 * x) / 8, 1e-14) << q;
+  }
+  // Outside the range: the end values (P_k(+-1) = (+-1)^k).
+  position_basis(spec, 3.0, row);
+  for (int k = 0; k < 4; ++k) EXPECT_DOUBLE_EQ(row[k], 1.0) << k;
+  position_basis(spec, -3.0, row);
+  for (int k = 0; k < 4; ++k) EXPECT_DOUBLE_EQ(row[k], k % 2 == 0 ? 1.0 : -1.0) << k;
+  // Orthogonality on the range (midpoint rule, 2e4 points): int P_j P_k dx = 2 / (2k + 1) delta_jk.
+  double g[4][4] = {};
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    position_basis(spec, -0.9 + 0.5 * (i + 0.5) / n, row);
+    for (int j = 0; j < 4; ++j)
+      for (int k = 0; k < 4; ++k) g[j][k] += row[j] * row[k] * 2.0 / n;
+  }
+  for (int j = 0; j < 4; ++j)
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(g[j][k], j == k ? 2.0 / (2 * (j + 2) + 1) : 0.0, 1e-6) << j << k;
+}
+
+TEST(FrictionPosition, LegendreTermIsWellConditionedWhereFourierCancels) {
+  // A smooth error over a 0.5 rad range (span 0.2 N m), fitted with poly:4 and with fourier:2: both
+  // remove most of it, but the Fourier coefficients are many times the term (they cancel:
+  // flagged), the Legendre ones are its size, recovered with a small std.
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.1, -0.6);
+  std::normal_distribution<double> n(0.0, 0.01);
+  const double c2 = 0.12, c3 = -0.05, c4 = 0.03;
+  auto spec = with_q_range(parse_position_model("poly:4"), {-1.1, -0.6});
+  std::vector<double> q, r, truth;
+  double row[8];
+  for (int i = 0; i < 5000; ++i) {
+    q.push_back(u(rng));
+    position_basis(spec, q.back(), row);
+    truth.push_back(c2 * row[0] + c3 * row[1] + c4 * row[2]);
+    r.push_back(truth.back() + n(rng));
+  }
+  const auto t = fit_position_term(parse_position_model("poly:4"), q, r);  // range from q
+  ASSERT_EQ(t.coef.size(), 3u);
+  EXPECT_EQ(t.names[0], "c2");
+  EXPECT_EQ(t.names[2], "c4");
+  EXPECT_NEAR(t.spec.q_lo, -1.1, 1e-3);
+  EXPECT_NEAR(t.spec.q_hi, -0.6, 1e-3);
+  EXPECT_NEAR(t.coef[0], c2, 0.002);
+  EXPECT_NEAR(t.coef[1], c3, 0.002);
+  EXPECT_NEAR(t.coef[2], c4, 0.002);
+  for (double s : t.std) EXPECT_LT(s, 0.001);
+  EXPECT_NEAR(t.rms_after, 0.01, 0.0005);
+  EXPECT_LT(t.cancellation(), 2.0);
+  // p_min/p_max: the fitted term's range over the samples, against the planted one.
+  EXPECT_NEAR(t.p_max, *std::max_element(truth.begin(), truth.end()), 0.003);
+  EXPECT_NEAR(t.p_min, *std::min_element(truth.begin(), truth.end()), 0.003);
+  EXPECT_DOUBLE_EQ(t.q_min, *std::min_element(q.begin(), q.end()));
+  const auto f = fit_position_term(parse_position_model("fourier:2"), q, r);
+  std::printf("fourier2: RMS %.5f, cancellation %.1f; poly4: RMS %.5f, cancellation %.2f\n", f.rms_after,
+              f.cancellation(), t.rms_after, t.cancellation());
+  EXPECT_LT(f.rms_after, 1.5 * 0.01);  // fourier:2 removes most of the error too ...
+  EXPECT_GT(f.cancellation(), kCancellingRatio);  // ... with coefficients that cancel
+  // Predicted on another log, the term keeps its range (not the new log's).
+  EXPECT_DOUBLE_EQ(position_torque(t, -0.6), t.coef[0] + t.coef[1] + t.coef[2]);
+  EXPECT_DOUBLE_EQ(position_torque(t, 0.5), position_torque(t, t.spec.q_hi));
 }
 
 TEST(FrictionPosition, LeastSquaresMatchesTheNormalEquationsByHand) {
@@ -131,6 +222,33 @@ TEST(FrictionPosition, RecoversPlantedGravityErrorAndFrictionTogether) {
   FrictionModelSelection sel = select_friction_model(base, d);
   add_position_scores(sel, fits, d, 0.004, base.model.qd_threshold);
   EXPECT_EQ(sel.best, "static_b4+gravity");
+}
+
+TEST(FrictionPosition, RecoversPlantedLegendreErrorWithTheStaticModel) {
+  // tau_f = static friction (B.7) + c2 P_2(x) + c3 P_3(x) over the log's range of q + noise: the
+  // joint static + poly:3 fit recovers c2 and c3 and reaches the noise; the term's range is the log's.
+  const auto truth = planted_static();
+  FrictionData d = spline_motion(40.0, 0.004, 4);
+  const auto spec = with_q_range(parse_position_model("poly:3"), d.q);
+  const double c2 = 0.08, c3 = -0.05;
+  d.tau_f.resize(d.size());
+  double row[8];
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    position_basis(spec, d.q[i], row);
+    d.tau_f[i] = control::friction_torque(truth, d.q[i], d.qd[i]) + c2 * row[0] + c3 * row[1];
+  }
+  add_noise(d.tau_f, 0.005, 13);
+  PositionFitOptions o;
+  o.spec = parse_position_model("poly:3");  // no range: taken from d.q
+  const auto f = fit_friction_with_position(d, o).front();
+  EXPECT_EQ(f.name(), "static_b4+poly3");
+  std::printf("c2 %.5f c3 %.5f, RMS %.5f, without %.5f\n", f.term.coef[0], f.term.coef[1], f.rms, f.rms_without);
+  EXPECT_DOUBLE_EQ(f.term.spec.q_lo, spec.q_lo);
+  EXPECT_DOUBLE_EQ(f.term.spec.q_hi, spec.q_hi);
+  EXPECT_NEAR(f.term.coef[0], c2, 0.005);
+  EXPECT_NEAR(f.term.coef[1], c3, 0.005);
+  EXPECT_NEAR(f.rms, 0.005, 0.001);
+  EXPECT_GT(f.rms_without, 2 * f.rms);
 }
 
 TEST(FrictionPosition, MemoryBaseRecoversPlantedLagAndGravityError) {

@@ -165,21 +165,12 @@ TEST(Presliding, LugreRecoversPlantedParametersOnPositionDrive) {
 TEST(Presliding, DynamicModelsDoNotDegenerateOnNoisyForwardSimulation) {
   // LuGre physics (forward simulation of J qdd = tau - tau_f, B.3), then noise on the torque and on
   // the logged velocity (what makes sgn(qd) useless at rest), and a static fit first (B.4).
-  SynthJoint j;
-  SynthFrictionOptions o;
-  o.duration = 12;
-  o.dt = 0.002;
-  o.noise_tau = 0.01;
-  const LugreParams truth{200.0, 1.0};
-  const auto L = synth_lugre_log(j, truth, o);
-  FrictionData d;
-  d.q = L.q;
-  d.qd = L.qd;
-  d.t = L.t;
-  add_noise(d.qd, 0.01, 21);
-  for (std::size_t i = 0; i < L.q.size(); ++i) d.tau_f.push_back(L.tau[i] - j.inertia * L.qdd[i]);
+  const auto n = test::noisy_lugre_log();
+  const FrictionData& d = n.data;
+  const auto& L = n.log;
+  const LugreParams truth = n.truth;
   const FrictionFitResult st = fit_friction(d, nullptr);
-  const LugreFitResult r = fit_lugre_sigmas(st.model, d, o.dt);
+  const LugreFitResult r = fit_lugre_sigmas(st.model, d, n.dt);
   const MaxwellSlipFitResult g = fit_maxwell_slip(st.model, d);
   std::printf("static RMS %.4g; LuGre(position) sigma0 %.4g sigma1 %.4g RMS %.4g; Maxwell-slip RMS %.4g "
               "stiffness %.4g\n",
@@ -187,7 +178,7 @@ TEST(Presliding, DynamicModelsDoNotDegenerateOnNoisyForwardSimulation) {
   std::vector<double> fs(d.q.size());
   for (std::size_t i = 0; i < d.q.size(); ++i) fs[i] = control::friction_torque(st.model, d.q[i], d.qd[i]);
   const double true_static = rms_of(fs, L.tau_f);
-  const double true_lugre = rms_of(lugre_friction_position(st.model, r.params, d, o.dt), L.tau_f);
+  const double true_lugre = rms_of(lugre_friction_position(st.model, r.params, d, n.dt), L.tau_f);
   const double true_gms = rms_of(maxwell_slip_friction(st.model, g.model, d), L.tau_f);
   std::printf("error against the true friction: static %.4g, LuGre %.4g, Maxwell-slip %.4g\n", true_static,
               true_lugre, true_gms);

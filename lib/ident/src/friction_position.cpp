@@ -7,6 +7,7 @@
 #include <functional>
 #include <limits>
 #include <stdexcept>
+#include <tuple>
 
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
@@ -17,21 +18,39 @@
 #include "teletune/core/error.hpp"
 
 namespace teletune::ident {
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}
 
 const char* const kPositionTermNote =
     "the position term models a RIGID-BODY-MODEL ERROR (gravity, payload or inertia mismatch left in "
     "tau - J qdd - g), NOT friction: fix the rigid-body model; the friction parameters fitted with it "
     "hold only for this arm configuration";
 
-std::size_t PositionModelSpec::size() const { return enabled() ? static_cast<std::size_t>(2 * order) : 0; }
+std::size_t PositionModelSpec::size() const {
+  if (!enabled()) return 0;
+  return static_cast<std::size_t>(kind == PositionModelKind::kLegendre ? order - 1 : 2 * order);
+}
 
 std::string PositionModelSpec::name() const {
   switch (kind) {
     case PositionModelKind::kGravity: return "gravity";
     case PositionModelKind::kFourier: return fmt::format("fourier{}", order);
+    case PositionModelKind::kLegendre: return fmt::format("poly{}", order);
     case PositionModelKind::kNone: break;
   }
   return "off";
+}
+
+std::string PositionModelSpec::basis() const {
+  switch (kind) {
+    case PositionModelKind::kGravity: return "a1 sin q + b1 cos q";
+    case PositionModelKind::kFourier: return "sum_k a_k sin(k q) + b_k cos(k q)";
+    case PositionModelKind::kLegendre:
+      return "sum_{k=2..N} c_k P_k(x), Legendre P_k, x = (2 q - q_hi - q_lo) / (q_hi - q_lo) clamped to [-1, 1]";
+    case PositionModelKind::kNone: break;
+  }
+  return "";
 }
 
 PositionModelSpec parse_position_model(const std::string& s) {
@@ -41,23 +60,58 @@ PositionModelSpec parse_position_model(const std::string& s) {
     p.kind = PositionModelKind::kGravity, p.order = 1;
     return p;
   }
-  const std::string pre = "fourier:";
-  if (s.rfind(pre, 0) == 0) {
+  for (const auto& [pre, kind, lo] : {std::tuple{std::string("fourier:"), PositionModelKind::kFourier, '1'},
+                                      std::tuple{std::string("poly:"), PositionModelKind::kLegendre, '2'}}) {
+    if (s.rfind(pre, 0) != 0) continue;
     const std::string n = s.substr(pre.size());
-    if (n.size() == 1 && n[0] >= '1' && n[0] <= '8') {
-      p.kind = PositionModelKind::kFourier, p.order = n[0] - '0';
+    if (n.size() == 1 && n[0] >= lo && n[0] <= '8') {
+      p.kind = kind, p.order = n[0] - '0';
       return p;
     }
   }
-  throw std::invalid_argument(
-      fmt::format("position model '{}': expected off, gravity (a sin q + b cos q) or fourier:N with N = 1..8", s));
+  throw std::invalid_argument(fmt::format(
+      "position model '{}': expected off, gravity (a sin q + b cos q), fourier:N with N = 1..8 or poly:N "
+      "(Legendre polynomials of degree 2..N over the log's range of q) with N = 2..8",
+      s));
+}
+
+PositionModelSpec with_q_range(PositionModelSpec spec, const std::vector<double>& q) {
+  if (spec.kind != PositionModelKind::kLegendre || spec.q_lo < spec.q_hi) return spec;
+  if (q.empty()) throw std::invalid_argument("position term poly: no samples of q to take its range from");
+  double lo = kInf, hi = -kInf;
+  for (double v : q) {
+    if (!std::isfinite(v)) throw std::invalid_argument("position term poly: q is not finite");
+    lo = std::min(lo, v), hi = std::max(hi, v);
+  }
+  if (!(lo < hi)) lo -= 1e-6, hi += 1e-6;
+  spec.q_lo = lo, spec.q_hi = hi;
+  return spec;
 }
 
 void position_basis(const PositionModelSpec& spec, double q, double* row) {
+  if (spec.kind == PositionModelKind::kLegendre) {
+    if (!(spec.q_lo < spec.q_hi)) throw std::invalid_argument("position_basis: poly:N without its range of q");
+    const double x = std::clamp((2 * q - spec.q_hi - spec.q_lo) / (spec.q_hi - spec.q_lo), -1.0, 1.0);
+    // Bonnet's recursion: (k + 1) P_{k+1} = (2 k + 1) x P_k - k P_{k-1}.
+    double pm = 1, pk = x;
+    for (int k = 1; k < spec.order; ++k) {
+      const double pn = ((2 * k + 1) * x * pk - k * pm) / (k + 1);
+      pm = pk, pk = pn;
+      row[k - 1] = pk;  // P_{k+1}
+    }
+    return;
+  }
   for (int k = 1; k <= (spec.enabled() ? spec.order : 0); ++k) {
     row[2 * (k - 1)] = std::sin(k * q);
     row[2 * (k - 1) + 1] = std::cos(k * q);
   }
+}
+
+double PositionTerm::cancellation() const {
+  double c = 0;
+  for (double v : coef) c = std::max(c, std::abs(v));
+  const double p = std::max(std::abs(p_min), std::abs(p_max));
+  return p > 0 ? c / p : (c > 0 ? kInf : 0);
 }
 
 double position_torque(const PositionTerm& t, double q) {
@@ -75,7 +129,6 @@ std::vector<double> position_torque(const PositionTerm& t, const std::vector<dou
 }
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Least squares on the rows where `use` is true (all when empty).
 PositionTerm fit_rows(const PositionModelSpec& spec, const std::vector<double>& q, const std::vector<double>& r,
@@ -117,7 +170,20 @@ PositionTerm fit_rows(const PositionModelSpec& spec, const std::vector<double>& 
     const Eigen::MatrixXd cov = (As.transpose() * As).inverse() * s2;
     for (Eigen::Index k = 0; k < m; ++k) t.std[static_cast<std::size_t>(k)] = std::sqrt(cov(k, k)) / scale(k);
   }
-  for (int k = 1; k <= spec.order; ++k) t.names.push_back(fmt::format("a{}", k)), t.names.push_back(fmt::format("b{}", k));
+  if (spec.kind == PositionModelKind::kLegendre)
+    for (int k = 2; k <= spec.order; ++k) t.names.push_back(fmt::format("c{}", k));
+  else
+    for (int k = 1; k <= spec.order; ++k) t.names.push_back(fmt::format("a{}", k)), t.names.push_back(fmt::format("b{}", k));
+  // Where it was fitted and what it amounts to there.
+  t.q_min = t.p_min = kInf, t.q_max = t.p_max = -kInf;
+  const Eigen::VectorXd p = A * x;
+  row = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    if (!use.empty() && !use[i]) continue;
+    t.q_min = std::min(t.q_min, q[i]), t.q_max = std::max(t.q_max, q[i]);
+    t.p_min = std::min(t.p_min, p(row)), t.p_max = std::max(t.p_max, p(row));
+    ++row;
+  }
   return t;
 }
 
@@ -143,7 +209,7 @@ std::vector<double> base_prediction(const std::string& base, const FrictionFitRe
 
 PositionTerm fit_position_term(const PositionModelSpec& spec, const std::vector<double>& q,
                                const std::vector<double>& residual) {
-  return fit_rows(spec, q, residual, {});
+  return fit_rows(with_q_range(spec, q), q, residual, {});
 }
 
 FrictionData subtract_position_term(const FrictionData& d, const PositionTerm& t) {
@@ -162,6 +228,7 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
   if (!o.spec.enabled()) throw std::invalid_argument("fit_friction_with_position: the position model is off");
   if (d.q.size() != d.size() || d.qd.size() != d.size() || d.tau_f.size() != d.size())
     throw std::invalid_argument("fit_friction_with_position: sizes differ");
+  const PositionModelSpec spec = with_q_range(o.spec, d.q);  // poly:N: over this log's range
   std::vector<PositionFrictionFit> out;
 
   // Static (B.4) and the term together: one least-squares problem (Ceres, central differences)
@@ -173,7 +240,7 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
   std::vector<std::size_t> rows;
   for (std::size_t i = 0; i < d.size(); ++i)
     if ((moving[i] = std::abs(d.qd[i]) >= o.friction.min_speed)) rows.push_back(i);
-  if (rows.size() <= o.spec.size() + 2)
+  if (rows.size() <= spec.size() + 2)
     throw ComputationError("fit_friction_with_position: too few moving samples for the position term");
   PositionFrictionFit s;
   s.base = "static_b4";
@@ -181,7 +248,7 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
   s.fit = base_fit;
   std::vector<double> r(d.size());
   for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - control::friction_torque(base_fit.model, d.q[i], d.qd[i]);
-  s.term = fit_rows(o.spec, d.q, r, moving);
+  s.term = fit_rows(spec, d.q, r, moving);
   s.rms_without = s.term.rms_before;
   auto joint_solve = [&](const FrictionFitResult& start, const PositionTerm& term0) {
     std::vector<int> idx;
@@ -198,10 +265,10 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
       idx.push_back(k), lo.push_back(a), hi.push_back(b);
       x.push_back(std::clamp(p0[static_cast<std::size_t>(k)], a, b));
     }
-    const std::size_t ns = idx.size(), nc = o.spec.size();
+    const std::size_t ns = idx.size(), nc = spec.size();
     for (double c : term0.coef) x.push_back(c), lo.push_back(-kInf), hi.push_back(kInf);
     std::vector<double> phi(rows.size() * nc);
-    for (std::size_t i = 0; i < rows.size(); ++i) position_basis(o.spec, d.q[rows[i]], &phi[i * nc]);
+    for (std::size_t i = 0; i < rows.size(); ++i) position_basis(spec, d.q[rows[i]], &phi[i * nc]);
     auto model_of = [&, ns](const double* xx) {
       auto p = p0;
       for (std::size_t i = 0; i < ns; ++i) p[static_cast<std::size_t>(idx[i])] = xx[i];
@@ -243,7 +310,7 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
     try {
       const FrictionFitResult alt0 = fit_friction(subtract_position_term(d, s.term), nullptr, o.friction);
       for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - control::friction_torque(alt0.model, d.q[i], d.qd[i]);
-      FrictionFitResult alt = joint_solve(alt0, fit_rows(o.spec, d.q, r, moving));
+      FrictionFitResult alt = joint_solve(alt0, fit_rows(spec, d.q, r, moving));
       if (alt.rms_residual < best.rms_residual) best = std::move(alt);
     } catch (const ComputationError&) {
       // the second start is optional
@@ -253,8 +320,8 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
   }
   // The coefficients (and their std) in closed form for the final static model.
   for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - control::friction_torque(s.fit.model, d.q[i], d.qd[i]);
-  s.term = fit_rows(o.spec, d.q, r, moving);
-  s.parameters = free_static(base_fit) + o.spec.size();
+  s.term = fit_rows(spec, d.q, r, moving);
+  s.parameters = free_static(base_fit) + spec.size();
   s.rms = s.term.rms_after;
   out.push_back(std::move(s));
 
@@ -298,7 +365,7 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
     f.rms_without = f.joint->rms;
     std::vector<double> pred = base_prediction(base, f.fit, f.joint, d, o.dt);
     for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - pred[i];
-    f.term = fit_rows(o.spec, d.q, r, {});
+    f.term = fit_rows(spec, d.q, r, {});
     double best = f.term.rms_after;
     // Second start (the joint refit is not convex): staged + joint fit from the static model
     // fitted with the term, on tau_f - p_static(q).
@@ -306,7 +373,7 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
       std::optional<JointFrictionFit> j = refit(base, out.front().fit, nullptr, subtract_position_term(d, out.front().term));
       pred = base_prediction(base, f.fit, j, d, o.dt);
       for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - pred[i];
-      PositionTerm t = fit_rows(o.spec, d.q, r, {});
+      PositionTerm t = fit_rows(spec, d.q, r, {});
       if (t.rms_after < best) f.joint = std::move(j), f.term = std::move(t), best = f.term.rms_after;
     }
     for (int it = 0; it < std::max(0, o.max_iterations_dynamic); ++it) {
@@ -315,7 +382,7 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
       std::optional<JointFrictionFit> j = refit(base, st, &*f.joint, subtract_position_term(d, f.term));
       pred = base_prediction(base, f.fit, j, d, o.dt);
       for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - pred[i];
-      PositionTerm t = fit_rows(o.spec, d.q, r, {});
+      PositionTerm t = fit_rows(spec, d.q, r, {});
       f.iterations = it + 1;
       if (!(t.rms_after < best)) break;
       const bool small = t.rms_after > best * (1 - o.tolerance);
@@ -325,15 +392,15 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
     if (base == "frictional_memory") {
       // The memory model and the term together (block descent stops short where the term is
       // nearly collinear with the spring eta q), then the coefficients in closed form.
-      const std::size_t nc = o.spec.size();
+      const std::size_t nc = spec.size();
       std::vector<double> phi(d.size() * nc);
-      for (std::size_t i = 0; i < d.size(); ++i) position_basis(o.spec, d.q[i], &phi[i * nc]);
+      for (std::size_t i = 0; i < d.size(); ++i) position_basis(spec, d.q[i], &phi[i * nc]);
       std::vector<double> coef = f.term.coef;
       JointFrictionFit j = refine_memory_with_term(base_fit, *f.joint, phi, nc, coef, d, o.dt, o.joint_options);
       if (j.improved) {
         pred = memory_friction(j.model, j.memory_time, d, o.dt);
         for (std::size_t i = 0; i < d.size(); ++i) r[i] = d.tau_f[i] - pred[i];
-        PositionTerm t = fit_rows(o.spec, d.q, r, {});
+        PositionTerm t = fit_rows(spec, d.q, r, {});
         if (t.rms_after < best) {
           j.parameters = f.joint->parameters;
           f.joint = std::move(j), f.term = std::move(t), best = f.term.rms_after;
@@ -341,7 +408,7 @@ std::vector<PositionFrictionFit> fit_friction_with_position(const FrictionData& 
       }
     }
     f.rms = best;
-    f.parameters = static_cast<std::size_t>(f.joint->parameters) + o.spec.size();
+    f.parameters = static_cast<std::size_t>(f.joint->parameters) + spec.size();
     return f;
   };
   if (o.lugre || o.lugre_joint) out.push_back(dynamic("lugre_joint", o.lugre_joint));

@@ -5,15 +5,22 @@
 // hold still, a residual
 //   gravity:    p(q) = a sin q + b cos q                       (an error m g l in magnitude and phase)
 //   fourier:N   p(q) = sum_{k=1..N} a_k sin(k q) + b_k cos(k q) (coupled joints, cogging, a bent cable)
+//   poly:N      p(q) = sum_{k=2..N} c_k P_k(x), x = (2 q - q_hi - q_lo) / (q_hi - q_lo) clamped to
+//               [-1, 1]: Legendre polynomials over the fitting log's range [q_lo, q_hi] (any smooth
+//               error), held at the end values outside it; P_0 and P_1 are left out (below)
 // linear in its coefficients. No constant term: the static model's asymmetric Coulomb levels
 // already hold an offset. Static model: one least-squares problem over its free parameters and
 // the coefficients. Dynamic models (the joint LuGre / Maxwell-slip / frictional-memory refits): block descent, the
 // model refitted (warm) on tau_f - p(q), then the coefficients in closed form on its residual,
 // while the RMS falls; also started from the static model fitted with the term.
 //
-// Over a short range of q the basis is close to the static model's spring eta (q - q_o) and to a
-// polynomial in q: the coefficients are then poorly determined (see their std) although the sum
-// p(q) is; judge the term by the held-out RMS, never by the coefficients.
+// Over a short range of q the gravity and Fourier bases are close to the static model's spring
+// eta (q - q_o) and to a polynomial in q: their coefficients are then poorly determined (see their
+// std) and can be tens of N m that cancel to a term of a fraction of one, although the sum p(q) is
+// well determined (PositionTerm::p_min/p_max). poly:N is the well-conditioned basis over such a
+// range: the Legendre polynomials are orthogonal on it, each c_k is the size of one shape (|P_k| <= 1
+// on the range), and its degree 0 and 1, the constant and the line, are the static model's own
+// (asymmetric Coulomb levels, spring). Judge the term by the held-out RMS, never by the coefficients.
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -27,28 +34,45 @@
 
 namespace teletune::ident {
 
-enum class PositionModelKind { kNone, kGravity, kFourier };
+enum class PositionModelKind { kNone, kGravity, kFourier, kLegendre };
 struct PositionModelSpec {
   PositionModelKind kind = PositionModelKind::kNone;
-  int order = 0;  ///< N of fourier:N (1..8); 1 for gravity
+  int order = 0;  ///< N of fourier:N (1..8) or poly:N (2..8); 1 for gravity
+  /// poly:N: the range [rad] the basis is normalised to. Left q_lo >= q_hi, the fits set it to the
+  /// fitting data's range (with_q_range); the term keeps it, so another log is predicted alike.
+  double q_lo = 0, q_hi = 0;
   bool enabled() const { return kind != PositionModelKind::kNone; }
-  std::size_t size() const;   ///< number of coefficients: 2 N (0 when off)
-  std::string name() const;   ///< "gravity", "fourier3", "off"
+  std::size_t size() const;   ///< number of coefficients: 2 N (fourier, gravity), N - 1 (poly), 0 when off
+  std::string name() const;   ///< "gravity", "fourier3", "poly4", "off"
+  std::string basis() const;  ///< the formula, for reports ("a1 sin q + b1 cos q", ...)
 };
-/// "off" | "none" | "gravity" | "fourier:N" (N = 1..8); std::invalid_argument otherwise.
+/// "off" | "none" | "gravity" | "fourier:N" (N = 1..8) | "poly:N" (N = 2..8); std::invalid_argument
+/// otherwise.
 PositionModelSpec parse_position_model(const std::string& s);
 
-/// The basis functions at q: sin q, cos q, sin 2q, cos 2q, ... (size() values).
+/// spec with, for poly:N without a range, [min q, max q] of q (a range of zero width widened by
+/// 1e-6 rad on each side). Other kinds unchanged. std::invalid_argument when q is empty or not finite.
+PositionModelSpec with_q_range(PositionModelSpec spec, const std::vector<double>& q);
+
+/// The basis functions at q (size() values): sin q, cos q, sin 2q, cos 2q, ... (gravity, fourier);
+/// P_2(x), ..., P_N(x) (poly; the range must be set: q_lo < q_hi, else std::invalid_argument).
 void position_basis(const PositionModelSpec& spec, double q, double* row);
 
 struct PositionTerm {
   PositionModelSpec spec;
-  std::vector<std::string> names;  ///< "a1" (sin q), "b1" (cos q), "a2", ...
+  std::vector<std::string> names;  ///< "a1" (sin q), "b1" (cos q), "a2", ...; poly: "c2", "c3", ...
   std::vector<double> coef;        ///< [N m]
   std::vector<double> std;         ///< [N m] from sigma^2 (A^T A)^-1 (white errors; NaN when singular)
   double rms_before = 0;           ///< [N m] RMS of the residual it was fitted to
   double rms_after = 0;            ///< [N m] the same minus the term
+  double q_min = 0, q_max = 0;     ///< [rad] the range of q it was fitted on
+  double p_min = 0, p_max = 0;     ///< [N m] the range of p(q) over those samples
+  /// The largest |coefficient| over the largest |p(q)|: far above 1 (kCancellingRatio), the
+  /// coefficients cancel each other and say nothing on their own.
+  double cancellation() const;
 };
+/// cancellation() above this: the report says the coefficients cancel (use poly:N or judge p(q)).
+inline constexpr double kCancellingRatio = 10.0;
 double position_torque(const PositionTerm& term, double q);
 std::vector<double> position_torque(const PositionTerm& term, const std::vector<double>& q);
 
