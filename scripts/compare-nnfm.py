@@ -200,6 +200,16 @@ def main():
         row += [f4(r["table"]), f"{(v1 if term else v0) / r['table']:.2f}",
                 " / ".join(f4(r["pub"][m]) for m in ("Stribeck", "LuGre", "Dahl"))]
         w("| " + " | ".join(row) + " |\n")
+    def tally(with_term):
+        r = [best_of(x["models"], with_term)[1] / x["pub"]["PINN"] for x in results]
+        return sum(v <= 1 for v in r), min(r), max(r)
+    n0, lo0, hi0 = tally(False)
+    w(f"\nAt or below the PINN's RMS over all samples: without a term on {n0} of {len(results)} logs "
+      f"({lo0:.3f}-{hi0:.3f}x)")
+    if term:
+        n1, lo1, hi1 = tally(True)
+        w(f", with +{term} on {n1} of {len(results)} ({lo1:.3f}-{hi1:.3f}x)")
+    w(".\n")
     w("\nHeld out (fitted on the slow log, validated on the middle one), RMS [N m] over all samples:\n\n")
     hh = ["joint", "best without term", "RMS"] + ([f"best with +{term}", "RMS", "term helps held out", "validation.best"] if term else [])
     w("| " + " | ".join(hh) + " |\n|" + "---|" * len(hh) + "\n")

@@ -2,10 +2,14 @@
 # Regenerates reports/real_logs.md: teletune's friction and actuator identification on the public
 # real-robot logs of data/real (sources and license in data/real/README.md). Every number in the
 # report comes from the CLI's JSON output or from the logs themselves; nothing is typed in.
-# Usage: scripts/make-real-logs-report.sh BUILD_DIR
+# Usage: scripts/make-real-logs-report.sh BUILD_DIR [NNFM_GITDIR]
 #   BUILD_DIR: a configured and built teletune tree (BUILD_DIR/bin/teletune).
+#   NNFM_GITDIR (or $NNFM_GITDIR): the NNFM data set's git directory (not shipped: no license) for
+#   section 3, the comparison with its published fits (scripts/compare-nnfm.py); without it that
+#   section says how to generate it.
 set -euo pipefail
-if [ $# -ne 1 ]; then echo "usage: $0 BUILD_DIR" >&2; exit 2; fi
+if [ $# -lt 1 ] || [ $# -gt 2 ]; then echo "usage: $0 BUILD_DIR [NNFM_GITDIR]" >&2; exit 2; fi
+nnfm=${2:-${NNFM_GITDIR:-}}
 tt="$1/bin/teletune"
 [ -x "$tt" ] || { echo "$0: $tt not found (build the 'teletune' target first)" >&2; exit 2; }
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,6 +34,16 @@ for kp in 400 800; do
   run "xl_${kp}_sinsin" identify actuator --log "$B/kp${kp}_sin_sin.csv" --input goal_position --output position \
     --validate "$B/kp${kp}_chirp.csv" --resample 0.005
 done
+nnfm_rc=77
+if [ -n "$nnfm" ]; then
+  set +e
+  /usr/bin/python3 "$root/scripts/compare-nnfm.py" --teletune "$tt" --nnfm "$nnfm" --no-clone \
+    --cache "$work/nnfm" --out "$work/nnfm.md" 2> "$work/nnfm.err"
+  nnfm_rc=$?
+  set -e
+  if [ "$nnfm_rc" != 0 ] && [ "$nnfm_rc" != 77 ]; then echo "$0: compare-nnfm.py exited $nnfm_rc:" >&2; cat "$work/nnfm.err" >&2; exit 1; fi
+fi
+echo "$nnfm_rc" > "$work/nnfm.rc"
 
 /usr/bin/python3 - "$work" "$R" "$("$tt" --version)" > "$work/report.md" <<'PY'
 import csv, json, math, sys
@@ -209,6 +223,22 @@ p("**Verdict.** " +
   " captured. The FIR taps are ill-conditioned on this slow, oversampled excitation (" + "; ".join(fir_note) + ")" +
   (f"; where the FIR is accepted (kp {', '.join(map(str, fir_acc))}) this is a case for the 'taps explode'"
    " rejection of issue 15." if fir_acc else "."))
+
+# ---------------------------------------------------------------- NNFM (not shipped)
+p()
+p("## 3. Friction: Franka Panda joints 2 and 7 against published fits (NNFM data set)")
+p()
+p("Source: Long et al., NNFM (longshike/NNFM-A-Novel-Neural-Network-Modeling-Approach-for-Robot-Flexible-")
+p("Joints-Friction, commit a343d3a), six logs of about 25400 samples at a jittered 2 or 4 ms with the")
+p("published models' predictions (Stribeck, LuGre, Dahl, a physics-informed neural network). The")
+p("repository has no license, so the logs are not shipped (data/friction/README.md says how to fetch")
+p("them); this section is `scripts/compare-nnfm.py`'s output on them. Issue 15's goal: the best model's")
+p("RMS over all samples (stiction included, in-sample) at or below the PINN's over the same samples.")
+p()
+if open(f"{work}/nnfm.rc").read().strip() == "0":
+    p(open(f"{work}/nnfm.md").read().rstrip())
+else:
+    p("Not generated here: the data set was not given (`scripts/make-real-logs-report.sh BUILD_DIR NNFM_GITDIR`).")
 PY
 mv "$work/report.md" "$root/reports/real_logs.md"
 echo "wrote $root/reports/real_logs.md"
