@@ -674,6 +674,14 @@ struct IdentifyFrictionCmd {
                  {"coefficients_cancel", p.term.cancellation() > kCancellingRatio}};
       if (p.term.spec.kind == PositionModelKind::kLegendre)
         fj["q_range"] = {json_number(p.term.spec.q_lo), json_number(p.term.spec.q_hi)};
+      // The friction model fitted with the term (informational: it holds only with the term, and
+      // no model with a term is written to the tuning file).
+      fj["model"] = model_json(p.joint ? p.joint->model : p.fit.model);
+      if (p.joint && p.base == "frictional_memory") fj["model"]["time_constant"] = json_number(p.joint->memory_time);
+      if (p.joint && p.base == "lugre_joint")
+        fj["model"]["sigma0"] = json_number(p.joint->lugre.sigma0), fj["model"]["sigma1"] = json_number(p.joint->lugre.sigma1);
+      if (p.joint && p.base == "maxwell_slip_joint")
+        fj["model"]["delta"] = p.joint->maxwell_slip.delta, fj["model"]["weight"] = p.joint->maxwell_slip.weight;
       const Json a = fj["validation_rms"], b = fj["validation_rms_without"];
       fj["helps_validation"] = a.is_number() && b.is_number() ? Json(a.get<double>() < b.get<double>()) : Json(nullptr);
       fits.push_back(fj);

@@ -268,6 +268,9 @@ assert f['base'] == 'frictional_memory' and f['parameters'] == j['frictional_mem
 names = [m['name'] for m in j['validation']['models']]
 assert 'frictional_memory+gravity' in names and 'frictional_memory' in names, names
 assert '+' not in j['feed_forward']['runtime_model'], j['feed_forward']
+# The model fitted with the term is reported with it: its static part and lag.
+mm = f['model']
+assert mm['time_constant'] > 0 and mm['positive']['tau_c'] > 0 and mm['negative']['tau_c'] < 0, mm
 print('frictional_memory+gravity', f['coefficients'], 'held out', f['validation_rms'], 'without', f['validation_rms_without'])
 PY
 expect_exit 0 $TT identify friction --log gravity_err.csv --inertia $J --position-model fourier:2 --json
