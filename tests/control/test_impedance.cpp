@@ -7,39 +7,17 @@
 #include <string>
 
 #include "teletune/control/impedance.hpp"
+#include "plants_1dof.hpp"
 
 namespace tc = teletune::control;
 
 namespace {
-// m x'' + b x' = u (u held over the sample), integrated by RK4 with n substeps.
-struct Plant {
-  double m, b, x = 0, v = 0;
-  void advance(double u, double dt, int n = 20) {
-    const double h = dt / n;
-    for (int i = 0; i < n; ++i) {
-      auto acc = [&](double vv) { return (u - b * vv) / m; };
-      const double k1x = v, k1v = acc(v);
-      const double k2x = v + 0.5 * h * k1v, k2v = acc(v + 0.5 * h * k1v);
-      const double k3x = v + 0.5 * h * k2v, k3v = acc(v + 0.5 * h * k2v);
-      const double k4x = v + h * k3v, k4v = acc(v + h * k3v);
-      x += h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
-      v += h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
-    }
-  }
+// The shared 1-DOF plants (RK4, independent of lib/control), with 20 substeps per sample here.
+struct Plant : teletune::test::Plant {
+  void advance(double u, double dt) { teletune::test::Plant::advance(u, dt, 20); }
 };
-// a x'' + b x' + c x = f(t) integrated by RK4 (f evaluated at sample times, held).
-struct Ideal {
-  double a, b, c, x = 0, v = 0;
-  void advance(double f, double dt, int n = 20) {
-    Plant p{a, b, x, v};
-    const double h = dt / n;
-    for (int i = 0; i < n; ++i) {
-      // spring term: treat as part of the force, updated every substep (small h)
-      p.advance(f - c * p.x, h, 1);
-    }
-    x = p.x;
-    v = p.v;
-  }
+struct Ideal : teletune::test::Ideal {
+  void advance(double f, double dt) { teletune::test::Ideal::advance(f, dt, 20); }
 };
 double fh_profile(double t) { return t < 1.0 ? 0.0 : (t < 6.0 ? 5.0 : -2.0); }
 }  // namespace
