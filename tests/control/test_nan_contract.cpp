@@ -11,6 +11,7 @@
 #include <limits>
 #include <vector>
 
+#include "planar3.hpp"
 #include "teletune/control/joint_smc.hpp"
 #include "teletune/control/levant.hpp"
 #include "teletune/control/linear_diff.hpp"
@@ -230,7 +231,7 @@ TEST(NanContract, ObserversDifferentiatorsKeepTheirState) {
 
 // ---- arms: poisoned models ----
 namespace {
-class Poisonable : public RobotModel<3, 2> {
+class Poisonable : public teletune::test::Planar3Kinematics {
  public:
   bool nan_inertia = false, nan_gravity1 = false, nan_jacobian = false, nan_fk = false, nan_coriolis = false;
   void inertia(const JointVector& q, JointMatrix& B) const noexcept override {
@@ -248,24 +249,12 @@ class Poisonable : public RobotModel<3, 2> {
     if (nan_gravity1) g(1) = kNaN;
   }
   void forward_kinematics(const JointVector& q, TaskVector& x) const noexcept override {
-    double ph = 0;
-    x.setZero();
-    for (int i = 0; i < 3; ++i) ph += q(i), x(0) += std::cos(ph), x(1) += std::sin(ph);
+    Planar3Kinematics::forward_kinematics(q, x);
     if (nan_fk) x(0) = kNaN;
   }
   void jacobian(const JointVector& q, Jacobian& J) const noexcept override {
-    J.setZero();
-    double ph = 0;
-    for (int i = 0; i < 3; ++i) {
-      ph += q(i);
-      for (int j = 0; j <= i; ++j) J(0, j) -= std::sin(ph), J(1, j) += std::cos(ph);
-    }
+    Planar3Kinematics::jacobian(q, J);
     if (nan_jacobian) J(1, 2) = kNaN;
-  }
-  void jacobian_dot_qd(const JointVector& q, const JointVector& qd, TaskVector& r) const noexcept override {
-    r.setZero();
-    double ph = 0, w = 0;
-    for (int i = 0; i < 3; ++i) ph += q(i), w += qd(i), r(0) -= std::cos(ph) * w * w, r(1) -= std::sin(ph) * w * w;
   }
   /// g(q) of the unpoisoned model: the safe torque expected.
   static Eigen::Vector3d g_at(const Eigen::Vector3d& q) {

@@ -16,6 +16,7 @@
 #include "teletune/control/friction_ff.hpp"
 #include "teletune/control/impedance.hpp"
 #include "teletune/control/impedance_scheduler.hpp"
+#include "planar3.hpp"
 #include "teletune/control/joint_smc.hpp"
 #include "teletune/control/levant.hpp"
 #include "teletune/control/linear_diff.hpp"
@@ -38,7 +39,7 @@ namespace {
 #define SKIP_WITHOUT_HOOKS() \
   if (!rt_alloc::kActive) GTEST_SKIP() << "malloc is owned by the sanitizer in this build"
 
-class Planar : public RobotModel<3, 2> {  // 3 links of 1 m, point masses: gravity along -y
+class Planar : public teletune::test::Planar3Kinematics {  // 3 links of 1 m, point masses: gravity along -y
  public:
   void inertia(const JointVector& q, JointMatrix& B) const noexcept override {
     B.setIdentity();
@@ -50,24 +51,6 @@ class Planar : public RobotModel<3, 2> {  // 3 links of 1 m, point masses: gravi
   }
   void gravity(const JointVector& q, JointVector& g) const noexcept override {
     g << 9.81 * (std::cos(q(0)) + std::cos(q(0) + q(1))), 9.81 * std::cos(q(0) + q(1)), 0.0;
-  }
-  void forward_kinematics(const JointVector& q, TaskVector& x) const noexcept override {
-    double ph = 0;
-    x.setZero();
-    for (int i = 0; i < 3; ++i) ph += q(i), x(0) += std::cos(ph), x(1) += std::sin(ph);
-  }
-  void jacobian(const JointVector& q, Jacobian& J) const noexcept override {
-    J.setZero();
-    double ph = 0;
-    for (int i = 0; i < 3; ++i) {
-      ph += q(i);
-      for (int j = 0; j <= i; ++j) J(0, j) -= std::sin(ph), J(1, j) += std::cos(ph);
-    }
-  }
-  void jacobian_dot_qd(const JointVector& q, const JointVector& qd, TaskVector& r) const noexcept override {
-    r.setZero();
-    double ph = 0, w = 0;
-    for (int i = 0; i < 3; ++i) ph += q(i), w += qd(i), r(0) -= std::cos(ph) * w * w, r(1) -= std::sin(ph) * w * w;
   }
 };
 

@@ -23,6 +23,7 @@ static std::atomic<bool> g_counting{false};
 #include <cmath>
 #include <limits>
 
+#include "planar3.hpp"
 #include "teletune/control/joint_smc.hpp"
 #include "teletune/control/passivity_observer.hpp"
 #include "teletune/control/qp.hpp"
@@ -60,29 +61,11 @@ using namespace teletune::control;
 
 namespace {
 
-class Planar : public RobotModel<3, 2> {  // 3 links of 1 m, unit inertia
+class Planar : public teletune::test::Planar3Kinematics {  // 3 links of 1 m, unit inertia
  public:
   void inertia(const JointVector&, JointMatrix& B) const noexcept override { B.setIdentity(); }
   void coriolis(const JointVector&, const JointVector&, JointMatrix& C) const noexcept override { C.setZero(); }
   void gravity(const JointVector&, JointVector& g) const noexcept override { g.setZero(); }
-  void forward_kinematics(const JointVector& q, TaskVector& x) const noexcept override {
-    double ph = 0;
-    x.setZero();
-    for (int i = 0; i < 3; ++i) ph += q(i), x(0) += std::cos(ph), x(1) += std::sin(ph);
-  }
-  void jacobian(const JointVector& q, Jacobian& J) const noexcept override {
-    J.setZero();
-    double ph = 0;
-    for (int i = 0; i < 3; ++i) {
-      ph += q(i);
-      for (int j = 0; j <= i; ++j) J(0, j) -= std::sin(ph), J(1, j) += std::cos(ph);
-    }
-  }
-  void jacobian_dot_qd(const JointVector& q, const JointVector& qd, TaskVector& r) const noexcept override {
-    r.setZero();
-    double ph = 0, w = 0;
-    for (int i = 0; i < 3; ++i) ph += q(i), w += qd(i), r(0) -= std::cos(ph) * w * w, r(1) -= std::sin(ph) * w * w;
-  }
 };
 
 struct Counting {
