@@ -440,7 +440,7 @@ struct IdentifyFrictionCmd {
                 "{}: coefficients up to {:.3g} N m cancel to a term within [{:.3g}, {:.3g}] N m over q in [{:.4g}, {:.4g}] rad "
                 "(collinear basis over this short range): judge p(q), not the coefficients; poly:N is the "
                 "well-conditioned basis",
-                f.name(), f.term.cancellation() * std::max(std::abs(f.term.p_min), std::abs(f.term.p_max)),
+                f.name(), f.term.largest_coefficient(),
                 f.term.p_min, f.term.p_max, f.term.q_min, f.term.q_max));
       }
       if (val) {

@@ -107,10 +107,14 @@ void position_basis(const PositionModelSpec& spec, double q, double* row) {
   }
 }
 
-double PositionTerm::cancellation() const {
+double PositionTerm::largest_coefficient() const {
   double c = 0;
   for (double v : coef) c = std::max(c, std::abs(v));
-  const double p = std::max(std::abs(p_min), std::abs(p_max));
+  return c;
+}
+
+double PositionTerm::cancellation() const {
+  const double c = largest_coefficient(), p = std::max(std::abs(p_min), std::abs(p_max));
   return p > 0 ? c / p : (c > 0 ? kInf : 0);
 }
 
@@ -176,7 +180,7 @@ PositionTerm fit_rows(const PositionModelSpec& spec, const std::vector<double>& 
     for (int k = 1; k <= spec.order; ++k) t.names.push_back(fmt::format("a{}", k)), t.names.push_back(fmt::format("b{}", k));
   // Where it was fitted and what it amounts to there.
   t.q_min = t.p_min = kInf, t.q_max = t.p_max = -kInf;
-  const Eigen::VectorXd p = A * x;
+  const Eigen::VectorXd p = b - e;  // the term at the samples
   row = 0;
   for (std::size_t i = 0; i < q.size(); ++i) {
     if (!use.empty() && !use[i]) continue;

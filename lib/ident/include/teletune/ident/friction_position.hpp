@@ -67,7 +67,8 @@ struct PositionTerm {
   double rms_after = 0;            ///< [N m] the same minus the term
   double q_min = 0, q_max = 0;     ///< [rad] the range of q it was fitted on
   double p_min = 0, p_max = 0;     ///< [N m] the range of p(q) over those samples
-  /// The largest |coefficient| over the largest |p(q)|: far above 1 (kCancellingRatio), the
+  double largest_coefficient() const;  ///< [N m] max |coef|
+  /// largest_coefficient() over the largest |p(q)|: far above 1 (kCancellingRatio), the
   /// coefficients cancel each other and say nothing on their own.
   double cancellation() const;
 };
