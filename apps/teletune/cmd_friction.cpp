@@ -21,6 +21,7 @@
 #include "teletune/core/joints.hpp"
 #include "teletune/core/json.hpp"
 #include "teletune/core/memory.hpp"
+#include "teletune/ident/actuator.hpp"  // kMinSampleTime, kMaxSampleTime
 #include "teletune/ident/friction_fit.hpp"
 #include "teletune/ident/friction_joint.hpp"
 #include "teletune/ident/friction_position.hpp"
@@ -115,12 +116,16 @@ std::vector<std::size_t> decimate(std::size_t n, std::size_t max_points) {
 }
 
 // ------------------------------------------------------------------------- identify friction
+// |dq/dt over the logged qd - 1| above this: a warning (a unit or stamp error).
+constexpr double kVelocityScaleTolerance = 0.1;
+
 struct IdentifyFrictionCmd {
   std::string log_file, q_col = "q", qd_col = "qd", qdd_col = "qdd", tau_col = "tau", time_col;
   NonFinitePolicy nan = NonFinitePolicy::kError;
   std::string gravity_col, model_torque_col, inertia_spec, joints_spec, elastic_file, validate_file;
   std::string differentiate = "levant", loss = "huber";
   std::optional<double> sample_time;
+  std::string time_unit = "s";  // --time-unit: of the time column
   unsigned threads = 0;
   DifferentiationOptions diff;
   FrictionFitOptions opt;
@@ -145,6 +150,9 @@ struct IdentifyFrictionCmd {
     std::size_t steps = 0;
     double max_jitter = 0, min_step = 0, max_step = 0;
     bool resampled_for_derivatives = false;
+    // Per joint, where qd is logged beside time stamps: dq/dt over the logged qd (least squares,
+    // about 1 when the columns agree; NaN where not computed).
+    std::vector<double> velocity_scale;
   };
   struct JointRun {
     int joint = 0;
@@ -229,6 +237,7 @@ struct IdentifyFrictionCmd {
       const std::string cq = col(q_col, j), cqd = col(qd_col, j), cqdd = col(qdd_col, j), ctau = col(tau_col, j);
       const bool have_qd = have_qd_of(j), have_qdd = have_qdd_of(j);
       const bool need_dt = !have_qd || !have_qdd;
+      const double unit = time_unit_seconds();
       FrictionData d;
       d.q = take(cq);
       std::vector<double> qdd;
@@ -252,7 +261,7 @@ struct IdentifyFrictionCmd {
             have_t = false;
             break;
           }
-          steps.push_back(tc[i] - tc[i - 1]);
+          steps.push_back((tc[i] - tc[i - 1]) * unit);
         }
         if (have_t) {
           const auto [mn, mx] = std::minmax_element(steps.begin(), steps.end());
@@ -263,7 +272,18 @@ struct IdentifyFrictionCmd {
           dt = steps[steps.size() / 2];
           L.max_jitter = std::max(L.max_step - dt, dt - L.min_step);
           L.time_column = col(tcol, j);
+          if (!(dt >= kMinSampleTime && dt <= kMaxSampleTime)) {
+            const std::string what = fmt::format(
+                "implausible sample time: the median time step is {:.6g} s (outside {:g}..{:g} s); is the time "
+                "column in another unit (--time-unit ms|us|ns)?",
+                dt, kMinSampleTime, kMaxSampleTime);
+            if (need_dt || dynamic()) throw InputError(InputLocation(file, t.line_of_row[1], 0, col(tcol, j)), what);
+            // qd and qdd are logged and the static fit reads no time: only the report is wrong.
+            std::cerr << fmt::format("teletune identify friction: warning: {}: {}\n", file, what);
+          }
           d.t = take(col(tcol, j));
+          if (unit != 1)
+            for (double& v : d.t) v *= unit;
         }
       } else if (need_dt || dynamic()) {
         if (!sample_time)
@@ -290,6 +310,29 @@ struct IdentifyFrictionCmd {
         d.qd = take(cqd);
         qdd = take(cqdd);
       }
+      // Plausibility of the time stamps against the logged velocity: dq ~ k qd dt by least squares
+      // (qd averaged over each step). k far from 1 is a unit error in the time or velocity column,
+      // or stamps that are not the sampling instants.
+      double k = std::numeric_limits<double>::quiet_NaN();
+      if (have_t && have_qd) {
+        double num = 0, den = 0;
+        for (std::size_t i = 1; i < d.q.size(); ++i) {
+          const double vdt = 0.5 * (d.qd[i] + d.qd[i - 1]) * (d.t[i] - d.t[i - 1]);
+          num += (d.q[i] - d.q[i - 1]) * vdt, den += vdt * vdt;
+        }
+        if (den > 0) k = num / den;
+        if (std::isfinite(k) && std::abs(k - 1) > kVelocityScaleTolerance) {
+          const std::string what = fmt::format(
+              "the logged velocity '{}' disagrees with the time stamps '{}': dq/dt = {:.3g} x qd (least squares over "
+              "the log); a unit error in one of them (--time-unit), or stamps that are not the sampling instants",
+              cqd, col(tcol, j), k);
+          if (dynamic() && !(k >= 0.2 && k <= 5))
+            throw InputError(InputLocation(file, t.line_of_row[1], 0, col(tcol, j)),
+                             what + " (the dynamic models step on these stamps)");
+          std::cerr << fmt::format("teletune identify friction: warning: {}: {}\n", file, what);
+        }
+      }
+      L.velocity_scale.push_back(k);
       static const std::vector<double> none;
       d.tau_f = friction_from_log(t.column(ctau), qdd, inertia[ji],
                                   gravity_col.empty() ? none : t.column(col(gravity_col, j)),
@@ -319,6 +362,9 @@ struct IdentifyFrictionCmd {
     }
     if (sample_time && !(*sample_time > 0 && std::isfinite(*sample_time)))
       throw UsageError(fmt::format("--sample-time {} must be positive", *sample_time));
+    if (sample_time && !(*sample_time >= kMinSampleTime && *sample_time <= kMaxSampleTime))
+      throw UsageError(fmt::format("--sample-time {} s is implausible (outside {:g}..{:g} s): it is in seconds",
+                                   *sample_time, kMinSampleTime, kMaxSampleTime));
     // 0 means "derive from the data" for both; a negative or non-finite value is an error.
     if (!(diff.lipschitz >= 0 && std::isfinite(diff.lipschitz)))
       throw UsageError(fmt::format("--lipschitz {} must be > 0 [rad/s^3] (or omitted: derived from the data)", diff.lipschitz));
@@ -692,13 +738,22 @@ struct IdentifyFrictionCmd {
   }
 
   bool dynamic() const { return fit_lugre || fit_gms || fit_dynamic || fit_memory; }
+  /// Seconds per unit of the time column (--time-unit; CLI11 checks the value).
+  double time_unit_seconds() const {
+    return time_unit == "ms" ? 1e-3 : time_unit == "us" ? 1e-6 : time_unit == "ns" ? 1e-9 : 1.0;
+  }
 
   static Json sampling_json(const Log& L) {
     if (L.time_column.empty()) return Json{{"time_column", nullptr}, {"dt", json_number(L.dt)}};
     return Json{{"time_column", L.time_column}, {"median_dt", json_number(L.dt)},
                 {"max_jitter", json_number(L.max_jitter)}, {"min_dt", json_number(L.min_step)},
                 {"max_dt", json_number(L.max_step)},
-                {"derivatives_from_stamps", L.resampled_for_derivatives}};
+                {"derivatives_from_stamps", L.resampled_for_derivatives},
+                {"velocity_scale", [&] {
+                   Json a = Json::array();
+                   for (double k : L.velocity_scale) a.push_back(json_number(k));
+                   return a;
+                 }()}};
   }
 
   void print_json(const std::vector<JointRun>& runs, const Log& log) const {
@@ -1158,7 +1213,9 @@ void register_friction_commands(CLI::App& root, Registry& reg) {
     a->add_option("--qd", cmd->qd_col, "Velocity column [rad/s] (default qd; estimated from q if absent)");
     a->add_option("--qdd", cmd->qdd_col, "Acceleration column [rad/s^2] (default qdd; estimated if absent)");
     a->add_option("--tau", cmd->tau_col, "Applied torque column [N m] (default tau)");
-    a->add_option("--time", cmd->time_col, "Time column [s] for differentiation (default 'time', else 't')");
+    a->add_option("--time", cmd->time_col, "Time column for differentiation (default 'time', else 't')");
+    a->add_option("--time-unit", cmd->time_unit, "Unit of the time column: s (default), ms, us or ns")
+        ->check(CLI::IsMember({"s", "ms", "us", "ns"}));
     add_nan_option(a, cmd->nan);
     a->add_option("--sample-time", cmd->sample_time, "Sample time [s] for differentiation (no time column read)");
     a->add_option("--threads", cmd->threads,

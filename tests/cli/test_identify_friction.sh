@@ -219,6 +219,63 @@ expect_grep "does not increase" err.txt
 expect_exit 3 $TT identify friction --log backwards.csv --inertia $J --lugre
 expect_grep "backwards.csv" err.txt
 
+# --time-unit (issue 15): the time column in ns. Without the unit the median step (4e6 "s") is
+# implausible and refused where the time is used (here: qd and qdd are differentiated), exit 3
+# with the hint; with --time-unit ns the sampling is reported in seconds and the fit runs.
+/usr/bin/python3 - $D/spline_j7.csv <<'PY'
+import sys
+lines = [l for l in open(sys.argv[1]) if not l.startswith('#')]
+head = lines[0].strip().split(',')
+keep = [i for i, h in enumerate(head) if h in ('t', 'q', 'tau')]
+with open('ns.csv', 'w') as f:
+    f.write(','.join(head[i] for i in keep) + '\n')
+    for l in lines[1:]:
+        c = l.strip().split(',')
+        c[head.index('t')] = repr(round(float(c[head.index('t')]) * 1e9))
+        f.write(','.join(c[i] for i in keep) + '\n')
+PY
+expect_exit 3 $TT identify friction --log ns.csv --inertia $J
+expect_grep "implausible sample time" err.txt
+expect_grep "time-unit" err.txt
+expect_exit 0 $TT identify friction --log ns.csv --inertia $J --time-unit ns --json
+/usr/bin/python3 -c "
+import json; s=json.load(open('out.txt'))['sampling']
+assert abs(s['median_dt'] - 0.004) < 1e-9, s"
+expect_exit 2 $TT identify friction --log ns.csv --inertia $J --time-unit min
+expect_exit 2 $TT identify friction --log ns.csv --inertia $J --sample-time 4000
+# The time stamps against the logged velocity (sampling.velocity_scale = dq/dt over qd, least
+# squares): 1 on a consistent log; a log stamped in ms but read as seconds gives 1e-3, a warning
+# for the static fit (it reads no time) and a refusal (exit 3) for the dynamic models that step on
+# the stamps; --time-unit ms mends it.
+expect_exit 0 $TT identify friction --log $D/spline_j7.csv --inertia $J --json
+/usr/bin/python3 -c "
+import json; k=json.load(open('out.txt'))['sampling']['velocity_scale']
+assert len(k) == 1 and abs(k[0] - 1) < 0.01, k"
+if grep -q "disagrees with the time stamps" err.txt; then echo "FAIL: consistent log warned"; cat err.txt; exit 1; fi
+/usr/bin/python3 - $D/spline_j7.csv <<'PY'
+import sys
+lines = [l for l in open(sys.argv[1]) if not l.startswith('#')]
+head = lines[0].strip().split(',')
+it = head.index('t')
+with open('ms.csv', 'w') as f:
+    f.write(lines[0])
+    for l in lines[1:]:
+        c = l.strip().split(',')
+        c[it] = repr(float(c[it]) * 1e3)
+        f.write(','.join(c) + '\n')
+PY
+expect_exit 0 $TT identify friction --log ms.csv --inertia $J --json
+expect_grep "disagrees with the time stamps" err.txt
+/usr/bin/python3 -c "
+import json; k=json.load(open('out.txt'))['sampling']['velocity_scale']
+assert abs(k[0] - 1e-3) < 1e-5, k"
+expect_exit 3 $TT identify friction --log ms.csv --inertia $J --memory
+expect_grep "the dynamic models step on these stamps" err.txt
+expect_exit 0 $TT identify friction --log ms.csv --inertia $J --time-unit ms --json
+/usr/bin/python3 -c "
+import json; s=json.load(open('out.txt'))['sampling']
+assert abs(s['velocity_scale'][0] - 1) < 0.01 and abs(s['median_dt'] - 0.004) < 1e-9, s"
+
 # --position-model (issue 15): a planted rigid-body-model error 0.04 sin q + 0.02 cos q added to the
 # logged torque is recovered by `gravity` on every model, scored as <model>+gravity on the held-out
 # part, helps there, and is flagged loudly (a warning, the JSON note). Off by default: no key.
